@@ -1,0 +1,218 @@
+"""Calibration files (TOML): F/T scale and bias, the ATI matrix, the audio normalisation.
+
+```toml
+[ft]                      # weight_kg = scale * |dF| / g + offset_kg
+scale = 1.0
+offset_kg = 0.0
+[ati]                     # only needed when a CAN log lacks the sensor's start-up replies
+matrix = [[...], ...]     # 6 x 6
+counts_per_force = 1000000
+counts_per_torque = 1000000
+sg_bias = [0, 0, 0, 0, 0, 0]
+[audio]
+excess_floor = 1e-5       # E0, full-scale^2 * s
+excess_loud = 0.1         # E1
+band_hz = [300.0, 6000.0]
+noise_freq_hz = [...]     # motor-noise PSD from rigid reference tilts
+noise_psd = [...]
+```
+Every section is optional; a missing one means the defaults (no F/T correction, built-in audio
+normalisation).  Fitting lives in :func:`fit_ft` and :func:`fit_audio`.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import CalibrationError, HiddenPropsError, ParameterError
+from .io.decoders import AtiCalibration
+from .stability import AudioCalibration
+
+
+@dataclass
+class FtCalibration:
+    """weight_kg = scale * |dF| / g + offset_kg; residuals_kg of the fit, for the record."""
+
+    scale: float = 1.0
+    offset_kg: float = 0.0
+    residuals_kg: list[float] = field(default_factory=list)
+
+
+@dataclass
+class Calibration:
+    ft: FtCalibration = field(default_factory=FtCalibration)
+    ati: AtiCalibration | None = None
+    audio: AudioCalibration = field(default_factory=AudioCalibration)
+    source: str = "built-in defaults"
+
+
+def _num(table: dict, key: str, where: str, default=None):
+    if key not in table:
+        if default is None:
+            raise CalibrationError(f"{where}: missing key '{key}'")
+        return default
+    v = table[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise CalibrationError(f"{where}: '{key}' must be a number, got {type(v).__name__}")
+    if not np.isfinite(v):
+        raise CalibrationError(f"{where}: '{key}' must be finite")
+    return float(v)
+
+
+def _numlist(table: dict, key: str, where: str, length: int | None = None, default=None):
+    if key not in table:
+        if default is None:
+            raise CalibrationError(f"{where}: missing key '{key}'")
+        return default
+    v = table[key]
+    if not isinstance(v, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                           for x in v):
+        raise CalibrationError(f"{where}: '{key}' must be a list of numbers")
+    if length is not None and len(v) != length:
+        raise CalibrationError(f"{where}: '{key}' must have {length} values, got {len(v)}")
+    return [float(x) for x in v]
+
+
+def load_calibration(path: str | Path | None) -> Calibration:
+    """Read a calibration file; ``None`` gives the built-in defaults."""
+    if path is None:
+        return Calibration()
+    path = Path(path)
+    if not path.is_file():
+        raise CalibrationError(f"{path}: calibration file not found")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise CalibrationError(f"{path}: not valid TOML ({exc})") from None
+    cal = Calibration(source=str(path))
+    for name, section in data.items():
+        if name not in ("ft", "ati", "audio"):
+            raise CalibrationError(f"{path}: unknown section [{name}] (expected ft, ati, audio)")
+        if not isinstance(section, dict):
+            raise CalibrationError(f"{path}: '{name}' must be a table")
+    try:
+        if "ft" in data:
+            t, w = data["ft"], f"{path} [ft]"
+            cal.ft = FtCalibration(_num(t, "scale", w), _num(t, "offset_kg", w, 0.0),
+                                   _numlist(t, "residuals_kg", w, default=[]))
+            if cal.ft.scale <= 0:
+                raise CalibrationError(f"{w}: 'scale' must be positive")
+        if "ati" in data:
+            t, w = data["ati"], f"{path} [ati]"
+            m = t.get("matrix")
+            if (not isinstance(m, list) or len(m) != 6 or
+                    not all(isinstance(r, list) and len(r) == 6 for r in m)):
+                raise CalibrationError(f"{w}: 'matrix' must be a 6 x 6 list of numbers"
+                                       if "matrix" in t else f"{w}: missing key 'matrix'")
+            rows = [_numlist({"r": r}, "r", w, 6) for r in m]
+            cal.ati = AtiCalibration(np.array(rows), _num(t, "counts_per_force", w),
+                                     _num(t, "counts_per_torque", w),
+                                     np.array(_numlist(t, "sg_bias", w, 6, [0.0] * 6)))
+        if "audio" in data:
+            t, w = data["audio"], f"{path} [audio]"
+            band = _numlist(t, "band_hz", w, 2, [300.0, 6000.0])
+            cal.audio = AudioCalibration(_num(t, "excess_floor", w), _num(t, "excess_loud", w),
+                                         (band[0], band[1]), _numlist(t, "noise_freq_hz", w, default=[]),
+                                         _numlist(t, "noise_psd", w, default=[]))
+    except ParameterError as exc:
+        raise CalibrationError(f"{path}: {exc}") from None
+    except CalibrationError as exc:
+        msg = str(exc)
+        raise CalibrationError(msg if msg.startswith(str(path)) else f"{path}: {msg}") from None
+    return cal
+
+
+def _section_dict(cal: Calibration, name: str) -> dict:
+    if name == "ft":
+        return {"scale": cal.ft.scale, "offset_kg": cal.ft.offset_kg,
+                "residuals_kg": [round(r, 6) for r in cal.ft.residuals_kg]}
+    if name == "ati":
+        a = cal.ati
+        return {"matrix": a.matrix.tolist(), "counts_per_force": int(a.counts_per_force),
+                "counts_per_torque": int(a.counts_per_torque), "sg_bias": a.sg_bias.tolist()}
+    a = cal.audio
+    return {"excess_floor": a.excess_floor, "excess_loud": a.excess_loud, "band_hz": list(a.band_hz),
+            "noise_freq_hz": [round(f, 3) for f in a.noise_freq_hz],
+            "noise_psd": [float(f"{p:.5g}") for p in a.noise_psd]}
+
+
+def save_section(path: str | Path, cal: Calibration, name: str, force: bool = False) -> None:
+    """Write section ``name`` ("ft", "ati", "audio") of ``cal`` into the TOML file at ``path``.
+
+    Other sections already in the file are kept.  An existing section of the same name is replaced
+    only with ``force``.  The file is replaced atomically, so a failure leaves the old one intact.
+    """
+    import tomli_w
+
+    path = Path(path)
+    data: dict = {}
+    if path.exists():
+        try:
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise CalibrationError(f"{path}: exists and is not valid TOML ({exc}); not touching it") from None
+        if name in data and not force:
+            raise CalibrationError(f"{path}: already has a [{name}] section; use --force to replace it")
+    if not path.parent.is_dir():
+        raise CalibrationError(f"{path}: folder {path.parent} does not exist")
+    data[name] = _section_dict(cal, name)
+    text = tomli_w.dumps(data)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except OSError as exc:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise HiddenPropsError(f"{path}: cannot write calibration ({exc.strerror})") from None
+
+
+def fit_ft(raw_kg: list[float], known_kg: list[float]) -> FtCalibration:
+    """Least-squares fit of ``known = scale * raw + offset`` over reference lifts.
+
+    raw_kg: uncalibrated |dF|/g of each reference lift.  known_kg: its true mass.  One reference
+    fits the scale alone (offset 0).  Residuals (known - fitted, kg) are kept.
+    """
+    raw = np.asarray(raw_kg, dtype=float)
+    known = np.asarray(known_kg, dtype=float)
+    if len(raw) != len(known) or len(raw) == 0:
+        raise CalibrationError("F/T calibration needs at least one reference lift with a known mass")
+    if np.any(known <= 0):
+        raise CalibrationError("reference masses must be positive")
+    if len(raw) == 1 or np.ptp(known) == 0:
+        scale, offset = float(np.sum(raw * known) / np.sum(raw * raw)), 0.0
+    else:
+        A = np.column_stack([raw, np.ones_like(raw)])
+        (scale, offset), *_ = np.linalg.lstsq(A, known, rcond=None)
+    if not scale > 0:
+        raise CalibrationError("F/T calibration fit gives a non-positive scale; check the references")
+    residuals = known - (scale * raw + offset)
+    return FtCalibration(float(scale), float(offset), residuals.tolist())
+
+
+def fit_audio(rigid: list, loose: list, band_hz: tuple[float, float]) -> AudioCalibration:
+    """Audio normalisation from reference tilts.
+
+    rigid, loose: :class:`~hiddenprops.stability.ExcessEnergy` of tilts of an empty or rigid box and
+    of a box of loose spheres.  E0 = mean + 2 std of the rigid energies (at least 1e-4 of the loud
+    end); E1 = median of the loose energies.  The stored noise spectrum is the mean rigid one.
+    """
+    if not rigid or not loose:
+        raise CalibrationError("audio calibration needs at least one rigid and one loose reference")
+    er = np.array([r.energy for r in rigid])
+    el = np.array([r.energy for r in loose])
+    e1 = float(np.median(el))
+    e0 = max(float(er.mean() + 2 * er.std()), 1e-4 * e1, 1e-12)
+    if not e1 > 4 * e0:
+        raise CalibrationError(f"loose references (median excess energy {e1:.3g}) are not clearly "
+                               f"louder than rigid ones ({e0:.3g}); check the reference recordings")
+    freqs = rigid[0].freq_hz
+    psd = np.mean([np.interp(freqs, r.freq_hz, r.noise_psd) for r in rigid], axis=0)
+    return AudioCalibration(e0, e1, band_hz, freqs.tolist(), psd.tolist())

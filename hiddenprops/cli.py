@@ -1,0 +1,205 @@
+"""The ``hiddenprops`` command line.  Logic lives in the library; this only parses and prints.
+
+Expected failures (a :class:`~hiddenprops.errors.HiddenPropsError`) print one line on stderr and
+exit with status 1; usage errors exit with click's status 2.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import click
+
+from .errors import HiddenPropsError
+
+
+class _Group(click.Group):
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except HiddenPropsError as exc:
+            click.echo(f"hiddenprops: error: {exc}", err=True)
+            ctx.exit(1)
+        except KeyboardInterrupt:
+            click.echo("hiddenprops: interrupted", err=True)
+            ctx.exit(130)
+
+
+@click.group(cls=_Group)
+@click.version_option(package_name="hiddenprops")
+def main() -> None:
+    """Measure hidden properties of boxes (weight, stability) and plan how to stack them."""
+
+
+def _parse_int(value: str) -> int:
+    try:
+        return int(value, 0)
+    except ValueError:
+        raise click.BadParameter(f"{value!r} is not an integer (e.g. 32 or 0x20)") from None
+
+
+# --- measure -------------------------------------------------------------------------------------
+
+@main.command()
+@click.argument("paths", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("--calibration", "-c", type=click.Path(path_type=Path),
+              help="Calibration TOML (from `hiddenprops calibrate`).")
+@click.option("--json", "as_json", is_flag=True, help="Print a JSON list, one object per box.")
+def measure(paths, calibration, as_json):
+    """Weight and stability of each recording folder in PATHS.
+
+    A PATH is a folder with recording.toml, or a folder of such folders.
+    """
+    from .calibration import load_calibration
+    from .recording import measure as measure_all
+
+    cal = load_calibration(calibration)
+    obs = measure_all(list(paths), cal)
+    if as_json:
+        click.echo(json.dumps([o.to_dict() for o in obs], indent=2))
+        return
+    rows = [("box", "weight [kg]", "stability", "prompt fragment")]
+    for o in obs:
+        w = "-" if o.weight_kg is None else f"{o.weight_kg:.3f} ± {o.weight_std_kg:.3f}"
+        s = "-" if o.stability is None else f"{o.stability:.2f}"
+        rows.append((o.box, w, s, o.prompt))
+    widths = [max(len(r[i]) for r in rows) for i in range(3)]
+    for k, r in enumerate(rows):
+        click.echo("  ".join(v.ljust(widths[i]) for i, v in enumerate(r[:3])) + "  " + r[3])
+        if k == 0:
+            click.echo("  ".join("-" * w for w in widths) + "  " + "-" * len(r[3]))
+    click.echo(f"calibration: {cal.source}", err=True)
+
+
+# --- calibrate -----------------------------------------------------------------------------------
+
+@main.group()
+def calibrate():
+    """Fit calibration from reference recordings into a TOML file."""
+
+
+@calibrate.command("ft")
+@click.option("--ref", "refs", nargs=2, multiple=True, required=True,
+              type=(click.Path(path_type=Path), float), metavar="RECORDING MASS_KG",
+              help="A reference lift and its true mass in kg (repeat, two or more for scale and bias).")
+@click.option("--out", "-o", required=True, type=click.Path(path_type=Path),
+              help="Calibration TOML to write; other sections in it are kept.")
+@click.option("--force", is_flag=True, help="Replace an existing [ft] section.")
+def calibrate_ft(refs, out, force):
+    """Fit weight = scale * |dF|/g + offset from lifts of known masses (least squares)."""
+    from .calibration import fit_ft, load_calibration, save_section
+    from .io import read_wrench
+    from .recording import load_recording
+    from .weight import estimate_weight
+
+    base = load_calibration(out) if out.exists() else load_calibration(None)
+    raw, known = [], []
+    for path, mass in refs:
+        rec = load_recording(path)
+        if rec.ft_file is None:
+            raise HiddenPropsError(f"{path}: reference recording has no [ft] section")
+        series = read_wrench(rec.ft_file, rec.decoder, rec.base_id, base.ati, root=rec.folder)
+        raw.append(estimate_weight(series).weight_kg)
+        known.append(mass)
+    base.ft = fit_ft(raw, known)
+    save_section(out, base, "ft", force)
+    click.echo(f"scale {base.ft.scale:.5f}, offset {base.ft.offset_kg * 1000:+.1f} g")
+    for (path, mass), r in zip(refs, base.ft.residuals_kg):
+        click.echo(f"  {path}: {mass:.3f} kg, residual {r * 1000:+.1f} g")
+    click.echo(f"wrote [ft] to {out}")
+
+
+@calibrate.command("audio")
+@click.option("--rigid", multiple=True, required=True, type=click.Path(path_type=Path),
+              help="Tilt of an empty or rigidly packed box (repeatable): the noise floor.")
+@click.option("--loose", multiple=True, required=True, type=click.Path(path_type=Path),
+              help="Tilt of a box of loose spheres (repeatable): the loud end.")
+@click.option("--band", nargs=2, type=float, default=(300.0, 6000.0), show_default=True,
+              help="Band-pass edges in Hz.")
+@click.option("--out", "-o", required=True, type=click.Path(path_type=Path),
+              help="Calibration TOML to write; other sections in it are kept.")
+@click.option("--force", is_flag=True, help="Replace an existing [audio] section.")
+def calibrate_audio(rigid, loose, band, out, force):
+    """Fit the stability normalisation and the motor-noise spectrum from reference tilts."""
+    from .calibration import fit_audio, load_calibration, save_section
+    from .io import read_audio
+    from .recording import load_recording
+    from .stability import AudioCalibration, excess_energy
+
+    base = load_calibration(out) if out.exists() else load_calibration(None)
+    try:
+        probe = AudioCalibration(band_hz=(band[0], band[1]))
+    except ValueError as exc:
+        raise HiddenPropsError(f"--band: {exc}") from None
+
+    def energies(paths):
+        out_ = []
+        for p in paths:
+            rec = load_recording(p)
+            if rec.audio_file is None:
+                raise HiddenPropsError(f"{p}: reference recording has no [audio] section")
+            x, fs = read_audio(rec.audio_file)
+            out_.append(excess_energy(x, fs, rec.tilt_s, probe, str(rec.audio_file)))
+        return out_
+
+    er, el = energies(rigid), energies(loose)
+    base.audio = fit_audio(er, el, probe.band_hz)
+    save_section(out, base, "audio", force)
+    click.echo(f"excess energy: rigid {', '.join(f'{e.energy:.3g}' for e in er)}; "
+               f"loose {', '.join(f'{e.energy:.3g}' for e in el)}")
+    click.echo(f"E0 = {base.audio.excess_floor:.3g}, E1 = {base.audio.excess_loud:.3g}; wrote [audio] to {out}")
+
+
+# --- record --------------------------------------------------------------------------------------
+
+@main.command()
+@click.option("--interface", "-i", default="socketcan", show_default=True,
+              help="python-can interface: socketcan, pcan, kvaser, vector, virtual, ...")
+@click.option("--channel", "-C", default="can0", show_default=True, help="CAN channel.")
+@click.option("--bitrate", type=int, default=None, help="Bit rate, where the interface needs it.")
+@click.option("--base-id", default="0x20", show_default=True, help="ATI sensor base id (7 bits).")
+@click.option("--duration", default=6.0, show_default=True, type=float, help="Seconds to record.")
+@click.option("--rate", default=250.0, show_default=True, type=float, help="Readings per second.")
+@click.option("--timeout", default=0.1, show_default=True, type=float,
+              help="Seconds to wait for each reply.")
+@click.option("--out", "-o", required=True, type=click.Path(path_type=Path),
+              help="CAN log to write (.log, .asc, .blf, .csv, .trc); never overwritten.")
+@click.option("--simulate", type=float, default=None, metavar="MASS_KG",
+              help="Answer on the bus with a simulated ATI sensor lifting MASS_KG (virtual bus demo).")
+def record(interface, channel, bitrate, base_id, duration, rate, timeout, out, simulate):
+    """Poll a live ATI F/T sensor over CAN and write a log that `measure` reads."""
+    from .io.can import record_ati
+
+    bid = _parse_int(base_id)
+    if not 0 <= bid < 128:
+        raise click.BadParameter("base id must be 0-127", param_hint="--base-id")
+    if not (duration > 0 and rate > 0 and timeout > 0):
+        raise click.BadParameter("--duration, --rate and --timeout must be positive")
+    sensor = None
+    if simulate is not None:
+        import can
+
+        from .io.ati_sim import SimulatedATISensor, lift_wrench_fn
+
+        if interface != "virtual":
+            raise click.BadParameter("--simulate needs --interface virtual", param_hint="--simulate")
+        sensor = SimulatedATISensor(can.Bus(interface="virtual", channel=channel),
+                                    lift_wrench_fn(simulate, duration_s=max(duration, 6.0)),
+                                    base_id=bid).start()
+    try:
+        from tqdm import tqdm
+
+        with tqdm(total=int(duration * rate), unit="reading", disable=not sys.stderr.isatty()) as bar:
+            n = record_ati(out, interface, channel, duration, rate, bid, bitrate, timeout,
+                           progress=bar.update)
+    finally:
+        if sensor is not None:
+            sensor.stop()
+            sensor.bus.shutdown()
+    click.echo(f"wrote {n} readings to {out}")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,40 @@
+"""Readers for recorded sensor data, dispatched by decoder and file suffix."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import RecordingError
+from ..records import WrenchSeries
+from .audio import read_audio
+from .csv import read_ft_csv
+from .decoders import DEFAULT_BASE_ID, AtiCalibration
+
+
+def read_wrench(path: str | Path, decoder: str = "ati", base_id: int = DEFAULT_BASE_ID,
+                ati: AtiCalibration | None = None, root: Path | None = None) -> WrenchSeries:
+    """Read a force/torque stream.
+
+    decoder: ``"csv"`` (F/T CSV, see :mod:`hiddenprops.io.csv`), ``"ati"`` (a CAN log of an ATI
+    sensor) or ``"dbc:<file.dbc>"`` (a CAN log decoded with a DBC file, relative to ``root``).
+    """
+    path = Path(path)
+    if decoder == "csv":
+        return read_ft_csv(path)
+    from .can import read_can_log
+
+    if decoder == "ati":
+        from .decoders import decode_ati
+
+        return decode_ati(read_can_log(path), str(path), base_id=base_id, calibration=ati)
+    if decoder.startswith("dbc:") and len(decoder) > 4:
+        from .decoders import decode_dbc
+
+        dbc = Path(decoder[4:])
+        if root is not None and not dbc.is_absolute():
+            dbc = root / dbc
+        return decode_dbc(read_can_log(path), str(path), dbc)
+    raise RecordingError(f"{path}: unknown decoder {decoder!r} (use 'ati', 'dbc:<file.dbc>' or 'csv')")
+
+
+__all__ = ["read_wrench", "read_audio", "read_ft_csv", "AtiCalibration"]

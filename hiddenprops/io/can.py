@@ -1,0 +1,173 @@
+"""CAN I/O through python-can: recorded logs (any format python-can reads) and a live ATI sensor."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from ..errors import RecordingError, SensorTimeoutError
+from .decoders import (DEFAULT_BASE_ID, OP_COUNTS, OP_MATRIX, OP_SG0, OP_SG1, AtiCalibration,
+                       _one_line, ati_id)
+
+#: suffixes python-can's LogReader understands (also compressed with .gz)
+CAN_LOG_SUFFIXES = (".log", ".asc", ".blf", ".csv", ".trc", ".mf4")
+
+
+def read_can_log(path: str | Path) -> list:
+    """Read every frame of a CAN log with python-can's :class:`can.LogReader`.
+
+    Returns a list of :class:`can.Message`.  Raises :class:`RecordingError` naming the file when it
+    is missing, empty, of an unknown format or cannot be parsed (a truncated or damaged file).
+    """
+    import can
+
+    path = Path(path)
+    if not path.is_file():
+        raise RecordingError(f"{path}: file not found")
+    if path.stat().st_size == 0:
+        raise RecordingError(f"{path}: file is empty")
+    try:
+        with can.LogReader(str(path)) as reader:
+            messages = list(reader)
+    except ValueError as exc:
+        if "unknown file type" in str(exc).lower() or "no write support" in str(exc).lower():
+            raise RecordingError(f"{path}: not a CAN log format python-can reads "
+                                 f"({', '.join(CAN_LOG_SUFFIXES)})") from None
+        raise RecordingError(f"{path}: cannot parse CAN log: {_one_line(exc)}") from None
+    except Exception as exc:  # python-can's readers raise struct.error, IndexError, BLFParseException...
+        raise RecordingError(f"{path}: cannot parse CAN log (truncated or damaged?): "
+                             f"{_one_line(exc)}") from None
+    if not messages:
+        raise RecordingError(f"{path}: the CAN log holds no frames")
+    return messages
+
+
+# --- live sensor ---------------------------------------------------------------------------------
+
+class AtiBusClient:
+    """Polls an ATI F/T sensor over any python-can bus.
+
+    Every frame sent or received is passed to ``listener`` (e.g. a :class:`can.Logger`), so the log
+    it writes holds requests, replies and the start-up calibration read, which
+    :func:`~hiddenprops.io.decoders.decode_ati` reads back.
+    """
+
+    def __init__(self, bus, base_id: int = DEFAULT_BASE_ID, timeout_s: float = 0.1,
+                 listener: Callable | None = None, channel: str | None = None):
+        self.bus = bus
+        self.base_id = base_id
+        self.timeout_s = timeout_s
+        self.listener = listener
+        self.channel = channel
+
+    def _log(self, msg) -> None:
+        if self.listener is not None:
+            self.listener(msg)
+
+    def _send(self, opcode: int, data: bytes = b"") -> None:
+        import can
+
+        msg = can.Message(arbitration_id=ati_id(self.base_id, opcode), data=data,
+                          is_extended_id=False, timestamp=time.time(), channel=self.channel)
+        self.bus.send(msg)
+        self._log(msg)
+
+    def _expect(self, opcodes: tuple[int, ...], what: str) -> dict[int, bytes]:
+        """Wait for one reply on each of ``opcodes``; other frames are logged and skipped."""
+        want = {ati_id(self.base_id, op): op for op in opcodes}
+        got: dict[int, bytes] = {}
+        deadline = time.monotonic() + self.timeout_s
+        while len(got) < len(want):
+            left = deadline - time.monotonic()
+            msg = self.bus.recv(timeout=max(left, 0.0)) if left > 0 else None
+            if msg is None:
+                raise SensorTimeoutError(f"ATI sensor 0x{self.base_id:X} did not answer {what} "
+                                         f"within {self.timeout_s * 1000:.0f} ms")
+            if msg.timestamp == 0:
+                msg.timestamp = time.time()
+            self._log(msg)
+            if msg.arbitration_id in want and len(msg.data) > 0:
+                got[want[msg.arbitration_id]] = bytes(msg.data)
+        return got
+
+    def read_calibration(self) -> AtiCalibration:
+        """Read the 6x6 matrix (opcodes 0x2-0x4) and counts per unit (opcode 0x7)."""
+        import struct
+
+        matrix = np.zeros((6, 6))
+        for row in range(6):
+            self._send(OP_MATRIX[0], bytes([row]))
+            parts = self._expect(OP_MATRIX, f"the calibration-matrix request (row {row})")
+            for k, op in enumerate(OP_MATRIX):
+                matrix[row, 2 * k:2 * k + 2] = struct.unpack(">ff", parts[op])
+        self._send(OP_COUNTS)
+        cpf, cpt = struct.unpack(">II", self._expect((OP_COUNTS,), "the counts request")[OP_COUNTS])
+        return AtiCalibration(matrix, cpf, cpt)
+
+    def read_gauges(self) -> tuple[int, list[int]]:
+        """One strain-gauge reading: (status, [SG0..SG5])."""
+        import struct
+
+        self._send(OP_SG0)
+        parts = self._expect((OP_SG0, OP_SG1), "a strain-gauge request")
+        if len(parts[OP_SG0]) != 8 or len(parts[OP_SG1]) != 6:
+            raise RecordingError(f"ATI sensor 0x{self.base_id:X}: malformed strain-gauge reply")
+        status, sg0, sg2, sg4 = struct.unpack(">Hhhh", parts[OP_SG0])
+        sg1, sg3, sg5 = struct.unpack(">hhh", parts[OP_SG1])
+        return status, [sg0, sg1, sg2, sg3, sg4, sg5]
+
+    def poll(self, duration_s: float, rate_hz: float, progress: Callable[[int], None] | None = None) -> int:
+        """Poll strain gauges at ``rate_hz`` for ``duration_s`` seconds; returns readings taken."""
+        period = 1.0 / rate_hz
+        start = time.monotonic()
+        n = 0
+        while True:
+            due = start + n * period
+            now = time.monotonic()
+            if due - start >= duration_s:
+                break
+            if due > now:
+                time.sleep(due - now)
+            self.read_gauges()
+            n += 1
+            if progress is not None:
+                progress(1)
+        return n
+
+
+def record_ati(out: str | Path, interface: str, channel: str, duration_s: float, rate_hz: float,
+               base_id: int = DEFAULT_BASE_ID, bitrate: int | None = None, timeout_s: float = 0.1,
+               bus_factory: Callable | None = None, progress: Callable[[int], None] | None = None) -> int:
+    """Record an ATI sensor into a CAN log at ``out`` (format by suffix, as python-can's Logger).
+
+    The calibration read at start-up is in the log, so ``measure`` needs no calibration matrix.
+    Refuses to overwrite ``out``.  Returns the number of strain-gauge readings written.
+    """
+    import can
+
+    out = Path(out)
+    if out.exists():
+        raise RecordingError(f"{out}: already exists; not overwriting it")
+    if not out.parent.is_dir():
+        raise RecordingError(f"{out}: folder {out.parent} does not exist")
+    kwargs = {"interface": interface, "channel": channel}
+    if bitrate:
+        kwargs["bitrate"] = bitrate
+    try:
+        bus = bus_factory() if bus_factory else can.Bus(**kwargs)
+    except Exception as exc:
+        raise RecordingError(f"cannot open CAN bus {interface}:{channel}: {_one_line(exc)}") from None
+    tmp = out.with_name(out.stem + ".partial" + out.suffix)
+    try:
+        with bus, can.Logger(str(tmp)) as logger:
+            client = AtiBusClient(bus, base_id, timeout_s, logger.on_message_received, channel)
+            client.read_calibration()
+            n = client.poll(duration_s, rate_hz, progress)
+        tmp.replace(out)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return n

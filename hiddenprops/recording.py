@@ -1,0 +1,157 @@
+"""Recording folders (``recording.toml`` + F/T stream + tilt audio) and measuring them.
+
+```toml
+box = "box1"
+size_m = [0.30, 0.25, 0.20]     # optional: width, depth, height in metres
+[ft]
+file = "ft.log"                 # CAN log (.log .asc .blf .csv .trc, via python-can) or F/T CSV
+decoder = "ati"                 # "ati" | "dbc:<file.dbc>" | "csv"
+base_id = 0x20                  # optional, ATI base id
+[audio]
+file = "tilt.wav"               # 1 or 2 channels, any sample rate
+tilt_s = [1.0, 4.0]             # optional; detected when absent
+```
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from .calibration import Calibration
+from .errors import RecordingError
+from .io import read_audio, read_wrench
+from .io.decoders import DEFAULT_BASE_ID
+from .prompt import box_fragment
+from .records import BoxObservation
+from .stability import estimate_stability
+from .weight import estimate_weight
+
+RECORDING_FILE = "recording.toml"
+
+
+@dataclass
+class Recording:
+    """A parsed recording folder.  Paths are absolute or relative to the working directory."""
+
+    folder: Path
+    box: str
+    size_m: tuple[float, float, float] | None
+    ft_file: Path | None
+    decoder: str
+    base_id: int
+    audio_file: Path | None
+    tilt_s: tuple[float, float] | None
+
+
+def _type_error(where: str, key: str, want: str, value) -> RecordingError:
+    return RecordingError(f"{where}: '{key}' must be {want}, got {type(value).__name__} {value!r}")
+
+
+def load_recording(folder: str | Path) -> Recording:
+    """Parse ``folder/recording.toml``; errors name the file and the key."""
+    folder = Path(folder)
+    toml_path = folder / RECORDING_FILE
+    if not folder.is_dir():
+        raise RecordingError(f"{folder}: not a folder")
+    if not toml_path.is_file():
+        raise RecordingError(f"{folder}: no {RECORDING_FILE} (not a recording folder)")
+    try:
+        data = tomllib.loads(toml_path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise RecordingError(f"{toml_path}: not valid TOML ({exc})") from None
+    w = str(toml_path)
+    box = data.get("box", folder.name)
+    if not isinstance(box, str) or not box.strip():
+        raise _type_error(w, "box", "a non-empty string", box)
+    size = data.get("size_m")
+    if size is not None:
+        if (not isinstance(size, list) or len(size) != 3 or
+                not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in size)):
+            raise _type_error(w, "size_m", "three positive numbers [width, depth, height]", size)
+        size = tuple(float(v) for v in size)
+    ft = data.get("ft")
+    audio = data.get("audio")
+    if ft is None and audio is None:
+        raise RecordingError(f"{w}: needs an [ft] or an [audio] section")
+    ft_file, decoder, base_id = None, "ati", DEFAULT_BASE_ID
+    if ft is not None:
+        if not isinstance(ft, dict):
+            raise _type_error(w, "ft", "a table", ft)
+        f = ft.get("file")
+        if not isinstance(f, str):
+            raise _type_error(w, "ft.file", "a file name", f)
+        ft_file = folder / f
+        decoder = ft.get("decoder", "csv" if f.lower().endswith(".csv") else "ati")
+        if not isinstance(decoder, str):
+            raise _type_error(w, "ft.decoder", "a string", decoder)
+        if decoder not in ("ati", "csv") and not decoder.startswith("dbc:"):
+            raise RecordingError(f"{w}: unknown ft.decoder {decoder!r} (use 'ati', 'dbc:<file.dbc>' "
+                                 "or 'csv')")
+        base_id = ft.get("base_id", DEFAULT_BASE_ID)
+        if isinstance(base_id, bool) or not isinstance(base_id, int) or not 0 <= base_id < 128:
+            raise _type_error(w, "ft.base_id", "an integer 0-127", base_id)
+    audio_file, tilt = None, None
+    if audio is not None:
+        if not isinstance(audio, dict):
+            raise _type_error(w, "audio", "a table", audio)
+        f = audio.get("file")
+        if not isinstance(f, str):
+            raise _type_error(w, "audio.file", "a file name", f)
+        audio_file = folder / f
+        tilt = audio.get("tilt_s")
+        if tilt is not None:
+            if (not isinstance(tilt, list) or len(tilt) != 2 or
+                    not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in tilt) or
+                    not 0 <= tilt[0] < tilt[1]):
+                raise _type_error(w, "audio.tilt_s", "[start, end] seconds with 0 <= start < end", tilt)
+            tilt = (float(tilt[0]), float(tilt[1]))
+    return Recording(folder, box.strip(), size, ft_file, decoder, base_id, audio_file, tilt)
+
+
+def find_recordings(paths: list[str | Path]) -> list[Path]:
+    """Expand the given paths: a recording folder stays, a folder of recording folders becomes
+    its sorted sub-folders that hold a recording.toml."""
+    out: list[Path] = []
+    for p in map(Path, paths):
+        if (p / RECORDING_FILE).is_file() or not p.is_dir():
+            out.append(p)
+            continue
+        subs = sorted(d for d in p.iterdir() if (d / RECORDING_FILE).is_file())
+        if not subs:
+            raise RecordingError(f"{p}: no {RECORDING_FILE} in it or in its sub-folders")
+        out.extend(subs)
+    return out
+
+
+def measure_recording(rec: Recording, calibration: Calibration | None = None) -> BoxObservation:
+    """Weight (F/T) and stability (audio) of one recording, with the box's prompt fragment."""
+    cal = calibration or Calibration()
+    obs = BoxObservation(box=rec.box, size_m=rec.size_m)
+    details: dict = {}
+    if rec.ft_file is not None:
+        series = read_wrench(rec.ft_file, rec.decoder, rec.base_id, cal.ati, root=rec.folder)
+        w = estimate_weight(series, cal.ft.scale, cal.ft.offset_kg)
+        obs.weight_kg, obs.weight_std_kg = w.weight_kg, w.std_kg
+        details.update(baseline_s=list(w.baseline_s), hold_s=list(w.hold_s))
+    if rec.audio_file is not None:
+        samples, fs = read_audio(rec.audio_file)
+        s = estimate_stability(samples, fs, rec.tilt_s, cal.audio, str(rec.audio_file))
+        obs.stability = s.stability
+        details.update(tilt_s=[round(v, 3) for v in s.tilt_s], excess_energy=s.excess_energy,
+                       events=s.events)
+    obs.details = details
+    obs.prompt = box_fragment(obs)
+    return obs
+
+
+def measure(paths: list[str | Path], calibration: Calibration | None = None) -> list[BoxObservation]:
+    """Measure every recording under ``paths`` (see :func:`find_recordings`)."""
+    recs = [load_recording(p) for p in find_recordings(paths)]
+    seen: dict[str, Path] = {}
+    for r in recs:
+        if r.box in seen:
+            raise RecordingError(f"{r.folder}: box name {r.box!r} is also used by {seen[r.box]}")
+        seen[r.box] = r.folder
+    return [measure_recording(r, calibration) for r in recs]

@@ -1,0 +1,226 @@
+"""Stability of a box's contents from contact-microphone audio recorded during a tilt.
+
+Method (docs/sensing.md):
+
+1. band-pass each channel (Butterworth, default 300-6000 Hz) to reject mains hum and low-frequency
+   handling noise;
+2. find the tilt window (given, or detected as the longest stretch where the motor noise lifts the
+   band level 6 dB above the recording's quiet level);
+3. short-time power spectra (Hann, 32 ms frames, 50 % overlap) inside the window;
+4. the stationary noise spectrum of *this* recording: a low percentile per frequency over the tilt
+   (rattles are sparse), bias-corrected; with a calibration noise spectrum, its shape is kept and only
+   its level is fitted to this recording;
+5. per frame, the band energy above that spectrum (spectral subtraction); frames more than
+   ``gate_sigma`` noise standard deviations above it are content events, and their excess energy is
+   accumulated (full-scale^2 * s), then averaged over the channels;
+6. stability = 1 - log(1 + E/E0) / log(1 + E1/E0), clipped to [0, 1], with E0 (rigid box) and E1
+   (loose spheres) from ``hiddenprops calibrate audio``.  1 = nothing moves inside.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import ParameterError, RecordingError
+from .records import StabilityEstimate
+
+
+@dataclass
+class AudioCalibration:
+    """Normalisation of accumulated excess energy to stability, and the motor-noise spectrum.
+
+    excess_floor: E0, energy of a rigid box's tilt (full-scale^2 * s).  excess_loud: E1, energy of a
+    box of loose spheres.  band_hz: band-pass edges in hertz.  noise_freq_hz / noise_psd: the motor
+    and handling noise power spectral density (full-scale^2 / Hz) seen with rigid boxes; empty = use
+    the recording's own spectrum only.
+    """
+
+    excess_floor: float = 1e-5
+    excess_loud: float = 1e-1
+    band_hz: tuple[float, float] = (300.0, 6000.0)
+    noise_freq_hz: list[float] = field(default_factory=list)
+    noise_psd: list[float] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if not (self.excess_floor > 0 and self.excess_loud > self.excess_floor):
+            raise ParameterError("audio calibration needs 0 < excess_floor < excess_loud")
+        lo, hi = self.band_hz
+        if not 0 < lo < hi:
+            raise ParameterError(f"band_hz must be 0 < low < high, got {self.band_hz}")
+        if len(self.noise_freq_hz) != len(self.noise_psd):
+            raise ParameterError("noise_freq_hz and noise_psd must have the same length")
+
+
+FRAME_S = 0.032
+FLOOR_QUANTILE = 0.1
+GATE_SIGMA = 4.0
+#: motor on = band level this many times (power) above the quiet level
+TILT_CONTRAST = 4.0
+#: the noise level is a running median of per-frame levels over LEVEL_WINDOW_S seconds
+LEVEL_WINDOW_S = 0.12
+
+
+@dataclass
+class ExcessEnergy:
+    """Result of :func:`excess_energy` (per recording)."""
+
+    energy: float               # mean over channels, full-scale^2 * s
+    per_channel: list[float]
+    tilt_s: tuple[float, float]
+    tilt_detected: bool
+    events: int
+    freq_hz: np.ndarray         # band bins
+    noise_psd: np.ndarray       # this recording's stationary noise PSD, mean over channels
+
+
+def _frames_power(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """One-sided power per bin (sum over bins = frame mean square) of Hann frames of x (n,)."""
+    nfft = 1 << max(6, int(round(np.log2(FRAME_S * fs))))
+    hop = nfft // 2
+    if len(x) < nfft:
+        raise RecordingError("audio shorter than one analysis frame")
+    frames = np.lib.stride_tricks.sliding_window_view(x, nfft)[::hop]
+    win = np.hanning(nfft)
+    win = win / np.sqrt(np.mean(win ** 2))
+    spec = np.fft.rfft(frames * win, axis=1)
+    power = (np.abs(spec) ** 2) * (2.0 / nfft ** 2)
+    power[:, 0] /= 2
+    freqs = np.fft.rfftfreq(nfft, 1.0 / fs)
+    return power, freqs, hop / fs, nfft / fs
+
+
+def detect_tilt(band_power: np.ndarray, hop_s: float, frame_s: float) -> tuple[float, float] | None:
+    """Tilt window (s) from per-frame band power: the longest stretch where the median-smoothed
+    level is ``TILT_CONTRAST`` times the quiet level.  None when there is no such contrast."""
+    n = len(band_power)
+    k = max(1, int(round(0.25 / hop_s)) | 1)
+    if n > k:
+        padded = np.pad(band_power, k // 2, mode="edge")
+        smooth = np.median(np.lib.stride_tricks.sliding_window_view(padded, k), axis=1)
+    else:
+        smooth = band_power
+    quiet = np.percentile(smooth, 5)
+    active = smooth > TILT_CONTRAST * max(quiet, 1e-20)
+    if not active.any() or active.all():
+        return None
+    gap = int(round(0.3 / hop_s))
+    idx = np.nonzero(active)[0]
+    runs = [[idx[0], idx[0]]]
+    for i in idx[1:]:
+        if i - runs[-1][1] <= gap:
+            runs[-1][1] = i
+        else:
+            runs.append([i, i])
+    a, b = max(runs, key=lambda r: r[1] - r[0])
+    if (b - a + 1) * hop_s < 0.5:
+        return None
+    return a * hop_s, b * hop_s + frame_s
+
+
+def _noise_level(g: np.ndarray, hop_s: float) -> np.ndarray:
+    """Running median of the per-frame whitened level ``g`` over LEVEL_WINDOW_S seconds: follows the
+    motor speed, and an impact (one or two frames) does not move it."""
+    k = max(3, int(round(LEVEL_WINDOW_S / hop_s)) | 1)
+    if len(g) <= k:
+        return np.full_like(g, np.median(g))
+    padded = np.pad(g, k // 2, mode="edge")
+    return np.median(np.lib.stride_tricks.sliding_window_view(padded, k), axis=1)
+
+
+def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | None = None,
+                  calibration: AudioCalibration | None = None, source: str = "") -> ExcessEnergy:
+    """Accumulated content-motion energy above the stationary noise floor during the tilt.
+
+    samples: (n,) or (n, channels) full-scale float audio.  fs: sample rate in hertz.  tilt_s:
+    (start, end) seconds, or None to detect it.  Returns an :class:`ExcessEnergy`.
+    """
+    from scipy.signal import butter, sosfilt
+
+    cal = calibration or AudioCalibration()
+    x = np.asarray(samples, dtype=float)
+    if x.ndim == 1:
+        x = x[:, None]
+    lo, hi = cal.band_hz
+    hi = min(hi, 0.45 * fs)
+    if hi <= 1.5 * lo:
+        raise RecordingError(f"{source}: sample rate {fs:g} Hz is too low for the "
+                             f"{lo:g}-{cal.band_hz[1]:g} Hz band")
+    sos = butter(4, [lo, hi], btype="bandpass", fs=fs, output="sos")
+    y = sosfilt(sos, x, axis=0)
+    spectra = []
+    for c in range(y.shape[1]):
+        try:
+            power, freqs, hop_s, frame_s = _frames_power(y[:, c], fs)
+        except RecordingError as exc:
+            raise RecordingError(f"{source}: {exc}") from None
+        spectra.append(power)
+    band = (freqs >= lo) & (freqs <= hi)
+    freqs = freqs[band]
+    spectra = [p[:, band] for p in spectra]
+    duration = len(x) / fs
+    level = np.mean([p.sum(axis=1) for p in spectra], axis=0)
+    detected = tilt_s is None
+    if tilt_s is None:
+        found = detect_tilt(level, hop_s, frame_s)
+        tilt = found if found is not None else (0.0, duration)
+        detected = found is not None
+    else:
+        tilt = (float(tilt_s[0]), float(tilt_s[1]))
+        if not 0 <= tilt[0] < tilt[1]:
+            raise RecordingError(f"{source}: tilt_s must be [start, end] with 0 <= start < end")
+        if tilt[0] >= duration:
+            raise RecordingError(f"{source}: tilt_s starts at {tilt[0]:g} s but the audio lasts "
+                                 f"{duration:.2f} s")
+    starts = np.arange(len(level)) * hop_s
+    sel = (starts >= tilt[0]) & (starts + frame_s <= tilt[1] + 1e-9)
+    if sel.sum() < 10:
+        raise RecordingError(f"{source}: tilt window {tilt[0]:.2f}-{tilt[1]:.2f} s is too short "
+                             "to analyse")
+    df = freqs[1] - freqs[0] if len(freqs) > 1 else fs / 2
+    cal_psd = None
+    if cal.noise_psd:
+        cal_psd = np.interp(freqs, cal.noise_freq_hz, cal.noise_psd)
+        cal_psd = np.maximum(cal_psd, 1e-30)
+    energies, noise = [], []
+    events = 0
+    for p in spectra:
+        p = p[sel]
+        shape = np.quantile(p, FLOOR_QUANTILE, axis=0) / -np.log1p(-FLOOR_QUANTILE)
+        if cal_psd is not None:
+            shape = cal_psd * df * np.median(shape / (cal_psd * df))
+        shape = np.maximum(shape, 1e-30)
+        g = np.mean(p / shape, axis=1)          # whitened level of each frame
+        level = _noise_level(g, hop_s)
+        d = g / np.maximum(level, 1e-30) - 1.0   # relative excess, ~0 for motor noise alone
+        med = np.median(d)
+        sigma = max(1.4826 * np.median(np.abs(d - med)), 1e-3)
+        gated = d > med + GATE_SIGMA * sigma
+        e = (p - level[:, None] * shape).sum(axis=1)
+        gated &= e > 0
+        floor = level[:, None] * shape
+        energies.append(float(e[gated].sum() * hop_s))
+        events += int(np.sum(np.diff(np.concatenate([[0], gated.astype(int)])) == 1))
+        noise.append(np.median(floor, axis=0) / df)
+    return ExcessEnergy(
+        energy=float(np.mean(energies)), per_channel=energies, tilt_s=tilt, tilt_detected=detected,
+        events=events, freq_hz=freqs, noise_psd=np.mean(noise, axis=0))
+
+
+def stability_from_energy(energy: float, calibration: AudioCalibration | None = None) -> float:
+    """Map accumulated excess energy to [0, 1] (1 = nothing moves)."""
+    cal = calibration or AudioCalibration()
+    if energy < 0 or not np.isfinite(energy):
+        raise ParameterError(f"excess energy must be finite and >= 0, got {energy}")
+    e0, e1 = cal.excess_floor, cal.excess_loud
+    s = 1.0 - np.log1p(energy / e0) / np.log1p(e1 / e0)
+    return float(np.clip(s, 0.0, 1.0))
+
+
+def estimate_stability(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | None = None,
+                       calibration: AudioCalibration | None = None, source: str = "") -> StabilityEstimate:
+    """Stability in [0, 1] of the box whose tilt audio is ``samples`` (see module docstring)."""
+    ex = excess_energy(samples, fs, tilt_s, calibration, source)
+    return StabilityEstimate(stability=stability_from_energy(ex.energy, calibration),
+                             excess_energy=ex.energy, tilt_s=ex.tilt_s, events=ex.events)
