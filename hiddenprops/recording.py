@@ -134,7 +134,8 @@ def measure_recording(rec: Recording, calibration: Calibration | None = None) ->
         series = read_wrench(rec.ft_file, rec.decoder, rec.base_id, cal.ati, root=rec.folder)
         w = estimate_weight(series, cal.ft.scale, cal.ft.offset_kg)
         obs.weight_kg, obs.weight_std_kg = w.weight_kg, w.std_kg
-        details.update(baseline_s=list(w.baseline_s), hold_s=list(w.hold_s))
+        details.update(baseline_s=[round(v, 3) for v in w.baseline_s],
+                       hold_s=[round(v, 3) for v in w.hold_s])
     if rec.audio_file is not None:
         samples, fs = read_audio(rec.audio_file)
         s = estimate_stability(samples, fs, rec.tilt_s, cal.audio, str(rec.audio_file))

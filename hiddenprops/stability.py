@@ -2,7 +2,7 @@
 
 Method (docs/sensing.md):
 
-1. band-pass each channel (Butterworth, default 300-6000 Hz) to reject mains hum and low-frequency
+1. band-pass each channel (8th-order Butterworth, default 300-6000 Hz) to reject mains hum and low-frequency
    handling noise;
 2. find the tilt window (given, or detected as the longest stretch where the motor noise lifts the
    band level 6 dB above the recording's quiet level);
@@ -54,6 +54,8 @@ class AudioCalibration:
 
 
 FRAME_S = 0.032
+#: Butterworth band-pass order (8: handling noise at 90 Hz is 80 dB down at a 300 Hz edge)
+BAND_ORDER = 8
 FLOOR_QUANTILE = 0.1
 GATE_SIGMA = 4.0
 #: motor on = band level this many times (power) above the quiet level
@@ -147,7 +149,7 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
     if hi <= 1.5 * lo:
         raise RecordingError(f"{source}: sample rate {fs:g} Hz is too low for the "
                              f"{lo:g}-{cal.band_hz[1]:g} Hz band")
-    sos = butter(4, [lo, hi], btype="bandpass", fs=fs, output="sos")
+    sos = butter(BAND_ORDER, [lo, hi], btype="bandpass", fs=fs, output="sos")
     y = sosfilt(sos, x, axis=0)
     spectra = []
     for c in range(y.shape[1]):

@@ -124,6 +124,6 @@ def estimate_weight(series: WrenchSeries, scale: float = 1.0, offset_kg: float =
         weight_kg=scale * mag / G + offset_kg,
         std_kg=scale * sigma_n / G,
         delta_force_n=tuple(float(v) for v in delta),
-        baseline_s=(float(t[a0]), float(t[b0 - 1])),
-        hold_s=(float(t[a1]), float(t[b1 - 1])),
+        baseline_s=(float(t[a0] - t[0]), float(t[b0 - 1] - t[0])),
+        hold_s=(float(t[a1] - t[0]), float(t[b1 - 1] - t[0])),
     )

@@ -171,3 +171,51 @@ def record_ati(out: str | Path, interface: str, channel: str, duration_s: float,
         if tmp.exists():
             tmp.unlink()
     return n
+
+
+# --- writing logs (synthetic recordings, tests) --------------------------------------------------
+
+def ati_messages(t: np.ndarray, wrench: np.ndarray, calibration: AtiCalibration,
+                 base_id: int = DEFAULT_BASE_ID, include_calibration: bool = True,
+                 t0: float = 0.0, channel: str = "can0", status: int = 0) -> list:
+    """The frames a polling driver exchanges with an ATI sensor: optional start-up reads of the
+    matrix and counts, then per reading a request and its two replies (0.2 ms apart).
+
+    t: (n,) seconds; wrench: (n, 6) N and Nm.
+    """
+    import can
+
+    from .decoders import encode_counts, encode_matrix_row, encode_sg_replies
+
+    def m(ts, op, data):
+        return can.Message(timestamp=t0 + ts, arbitration_id=ati_id(base_id, op), data=data,
+                           is_extended_id=False, channel=channel, dlc=len(data))
+
+    out = []
+    start = float(t[0]) - 0.05
+    if include_calibration:
+        for row in range(6):
+            ts = start + row * 0.002
+            out.append(m(ts, OP_MATRIX[0], bytes([row])))
+            for k, (op, payload) in enumerate(zip(OP_MATRIX, encode_matrix_row(calibration.matrix[row]))):
+                out.append(m(ts + 0.0002 * (k + 1), op, payload))
+        ts = start + 0.02
+        out.append(m(ts, OP_COUNTS, b""))
+        out.append(m(ts + 0.0002, OP_COUNTS, encode_counts(calibration.counts_per_force,
+                                                           calibration.counts_per_torque)))
+    sg = calibration.strain_gauges(wrench)
+    for ti, g in zip(t, sg):
+        first, second = encode_sg_replies(status, g)
+        out.append(m(ti, OP_SG0, b""))
+        out.append(m(ti + 0.0002, OP_SG0, first))
+        out.append(m(ti + 0.0004, OP_SG1, second))
+    return out
+
+
+def write_can_log(path: str | Path, messages: list) -> None:
+    """Write frames with python-can's :class:`can.Logger` (format by suffix)."""
+    import can
+
+    with can.Logger(str(path)) as logger:
+        for msg in messages:
+            logger.on_message_received(msg)
