@@ -201,15 +201,15 @@ def fit_audio(rigid: list, loose: list, band_hz: tuple[float, float]) -> AudioCa
     """Audio normalisation from reference tilts.
 
     rigid, loose: :class:`~hiddenprops.stability.ExcessEnergy` of tilts of an empty or rigid box and
-    of a box of loose spheres.  E0 = mean + 3 std of the rigid energies (at least 1e-3 of the loud
-    end: a 30 dB range); E1 = median of the loose energies.  The stored noise spectrum is the mean rigid one.
+    of a box of loose spheres.  E0 = mean + 3 std of the rigid energies (at least 3e-3 of the loud
+    end: a 25 dB range); E1 = median of the loose energies.  The stored noise spectrum is the mean rigid one.
     """
     if not rigid or not loose:
         raise CalibrationError("audio calibration needs at least one rigid and one loose reference")
     er = np.array([r.energy for r in rigid])
     el = np.array([r.energy for r in loose])
     e1 = float(np.median(el))
-    e0 = max(float(er.mean() + 3 * er.std()), 1e-3 * e1, 1e-12)
+    e0 = max(float(er.mean() + 3 * er.std()), 3e-3 * e1, 1e-12)
     if not e1 > 4 * e0:
         raise CalibrationError(f"loose references (median excess energy {e1:.3g}) are not clearly "
                                f"louder than rigid ones ({e0:.3g}); check the reference recordings")

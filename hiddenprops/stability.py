@@ -7,11 +7,13 @@ Method (docs/sensing.md):
 2. find the tilt window (given, or detected as the longest stretch where the motor noise lifts the
    band level 6 dB above the recording's quiet level);
 3. short-time power spectra (Hann, 32 ms frames, 50 % overlap) inside the window;
-4. the stationary noise spectrum of *this* recording: a low percentile per frequency over the tilt
-   (rattles are sparse), bias-corrected; with a calibration noise spectrum, its shape is kept and only
-   its level is fitted to this recording;
-5. per frame, the band energy above that spectrum (spectral subtraction); frames more than
-   ``gate_sigma`` noise standard deviations above it are content events, and their excess energy is
+4. the stationary noise of *this* recording: its spectral shape is the per-bin median of the
+   level-normalised spectra (or, with a calibration, the calibrated motor-noise spectrum scaled to
+   this recording), and its level per frame a running median (0.12 s) of the whitened frame level,
+   which follows the motor speed while one impact does not move it (rattles are sparse);
+5. per frame, the band energy above that spectrum (spectral subtraction); an event starts at a frame
+   whose whitened level is GATE_SIGMA robust standard deviations above the floor and extends over
+   neighbouring frames above EXTEND_SIGMA (hysteresis); the excess energy of event frames is
    accumulated (full-scale^2 * s), then averaged over the channels;
 6. stability = 1 - log(1 + E/E0) / log(1 + E1/E0), clipped to [0, 1], with E0 (rigid box) and E1
    (loose spheres) from ``hiddenprops calibrate audio``.  1 = nothing moves inside.
@@ -56,8 +58,10 @@ class AudioCalibration:
 FRAME_S = 0.032
 #: Butterworth band-pass order (8: handling noise at 90 Hz is 80 dB down at a 300 Hz edge)
 BAND_ORDER = 8
-FLOOR_QUANTILE = 0.1
-GATE_SIGMA = 4.0
+#: an event starts where a frame's whitened level is GATE_SIGMA robust deviations above the floor,
+#: and extends over neighbouring frames above EXTEND_SIGMA (hysteresis, as in edge detection)
+GATE_SIGMA = 6.0
+EXTEND_SIGMA = 2.0
 #: motor on = band level this many times (power) above the quiet level
 TILT_CONTRAST = 4.0
 #: the noise level is a running median of per-frame levels over LEVEL_WINDOW_S seconds
@@ -119,6 +123,17 @@ def detect_tilt(band_power: np.ndarray, hop_s: float, frame_s: float) -> tuple[f
     if (b - a + 1) * hop_s < 0.5:
         return None
     return a * hop_s, b * hop_s + frame_s
+
+
+def _hysteresis(core: np.ndarray, weak: np.ndarray) -> np.ndarray:
+    """Frames in runs of ``weak`` that contain at least one ``core`` frame."""
+    weak = weak | core
+    edges = np.diff(np.concatenate([[0], weak.astype(int), [0]]))
+    out = np.zeros_like(weak)
+    for a, b in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]):
+        if core[a:b].any():
+            out[a:b] = True
+    return out
 
 
 def _noise_level(g: np.ndarray, hop_s: float) -> np.ndarray:
@@ -189,7 +204,10 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
     events = 0
     for p in spectra:
         p = p[sel]
-        shape = np.quantile(p, FLOOR_QUANTILE, axis=0) / -np.log1p(-FLOOR_QUANTILE)
+        # spectral shape of the stationary noise: per-bin median of the level-normalised spectra
+        # (the motor level follows the joint speed), as a mean (/ ln 2 for exponential bins)
+        total = _noise_level(p.sum(axis=1), hop_s)[:, None]
+        shape = np.median(p / total, axis=0) / np.log(2) * np.median(total)
         if cal_psd is not None:
             shape = cal_psd * df * np.median(shape / (cal_psd * df))
         shape = np.maximum(shape, 1e-30)
@@ -198,10 +216,9 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
         d = g / np.maximum(level, 1e-30) - 1.0   # relative excess, ~0 for motor noise alone
         med = np.median(d)
         sigma = max(1.4826 * np.median(np.abs(d - med)), 1e-3)
-        gated = d > med + GATE_SIGMA * sigma
-        e = (p - level[:, None] * shape).sum(axis=1)
-        gated &= e > 0
         floor = level[:, None] * shape
+        e = (p - floor).sum(axis=1)
+        gated = _hysteresis(d > med + GATE_SIGMA * sigma, d > med + EXTEND_SIGMA * sigma) & (e > 0)
         energies.append(float(e[gated].sum() * hop_s))
         events += int(np.sum(np.diff(np.concatenate([[0], gated.astype(int)])) == 1))
         noise.append(np.median(floor, axis=0) / df)

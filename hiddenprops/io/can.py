@@ -32,14 +32,19 @@ def read_can_log(path: str | Path) -> list:
     try:
         with can.LogReader(str(path)) as reader:
             messages = list(reader)
+            declared = getattr(reader, "file_size", None)  # BLF headers record the file's size
     except ValueError as exc:
         if "unknown file type" in str(exc).lower() or "no write support" in str(exc).lower():
             raise RecordingError(f"{path}: not a CAN log format python-can reads "
                                  f"({', '.join(CAN_LOG_SUFFIXES)})") from None
-        raise RecordingError(f"{path}: cannot parse CAN log: {_one_line(exc)}") from None
+        raise RecordingError(f"{path}: cannot parse CAN log (truncated or damaged?): "
+                             f"{_one_line(exc)}") from None
     except Exception as exc:  # python-can's readers raise struct.error, IndexError, BLFParseException...
         raise RecordingError(f"{path}: cannot parse CAN log (truncated or damaged?): "
                              f"{_one_line(exc)}") from None
+    size = path.stat().st_size
+    if isinstance(declared, int) and 0 < size < declared:
+        raise RecordingError(f"{path}: truncated BLF file ({size} of {declared} bytes)")
     if not messages:
         raise RecordingError(f"{path}: the CAN log holds no frames")
     return messages
@@ -167,6 +172,8 @@ def record_ati(out: str | Path, interface: str, channel: str, duration_s: float,
             client.read_calibration()
             n = client.poll(duration_s, rate_hz, progress)
         tmp.replace(out)
+    except SensorTimeoutError as exc:
+        raise SensorTimeoutError(f"{interface}:{channel}: {exc}; {out} not written") from None
     finally:
         if tmp.exists():
             tmp.unlink()

@@ -1,0 +1,103 @@
+"""Stability from synthetic tilt audio whose content motion is known (0 = rigid, 1 = loose)."""
+
+import numpy as np
+import pytest
+
+from hiddenprops.calibration import fit_audio
+from hiddenprops.stability import (AudioCalibration, estimate_stability, excess_energy,
+                                   stability_from_energy)
+from hiddenprops.synthetic import synthesize_tilt
+
+FS = 16000.0
+
+
+@pytest.fixture(scope="module")
+def calibration():
+    """Fitted on reference tilts (seeds disjoint from the test boxes)."""
+    rigid = [excess_energy(synthesize_tilt(0.0, fs=FS, tilt_s=(1.0, 4.0), seed=s)[0], FS)
+             for s in (900, 901, 902)]
+    loose = [excess_energy(synthesize_tilt(1.0, fs=FS, tilt_s=(1.0, 4.0), seed=s)[0], FS)
+             for s in (910, 911, 912)]
+    return fit_audio(rigid, loose, (300.0, 6000.0))
+
+
+def stability(motion, cal, seed, **kw):
+    kw.setdefault("tilt_s", (1.0, 4.0))
+    x, _ = synthesize_tilt(motion, fs=kw.pop("fs", FS), seed=seed, **kw)
+    return estimate_stability(x, kw.get("fs", FS), calibration=cal).stability
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3, 4, 5])
+def test_ranks_boxes_in_true_order_of_motion(calibration, seed):
+    motions = [0.0, 0.1, 0.35, 1.0]
+    s = [stability(m, calibration, seed * 10 + k) for k, m in enumerate(motions)]
+    assert s == sorted(s, reverse=True), s
+    assert s[0] >= 0.8
+    assert s[-1] <= 0.3
+
+
+@pytest.mark.parametrize("motor_level", [0.003, 0.006, 0.012])
+def test_rigid_high_and_loose_low_whatever_the_motor_noise(calibration, motor_level):
+    """The per-recording noise floor: over the 4x range of motor noise levels of the synthetic
+    robot (0.003-0.012 rms), a louder motor must not make a rigid box look loose."""
+    for seed in (21, 22):
+        assert stability(0.0, calibration, seed, motor_level=motor_level) >= 0.8
+        assert stability(1.0, calibration, seed + 100, motor_level=motor_level) <= 0.3
+
+
+@pytest.mark.parametrize("fs,channels", [(44100.0, 2), (22050.0, 1), (16000.0, 2)])
+def test_any_sample_rate_and_channel_count(calibration, fs, channels):
+    rigid = stability(0.0, calibration, 31, fs=fs, channels=channels)
+    loose = stability(1.0, calibration, 32, fs=fs, channels=channels)
+    assert rigid >= 0.8 and loose <= 0.3
+
+
+def test_mains_hum_is_rejected(calibration):
+    quiet = stability(0.1, calibration, 41, hum_level=0.0)
+    humming = stability(0.1, calibration, 41, hum_level=0.2)
+    assert abs(quiet - humming) <= 0.05
+
+
+def test_tilt_window_is_detected():
+    x, truth = synthesize_tilt(0.3, fs=FS, tilt_s=(1.3, 4.1), duration_s=5.5, seed=51)
+    ex = excess_energy(x, FS)
+    assert ex.tilt_detected
+    assert ex.tilt_s[0] == pytest.approx(1.3, abs=0.15)
+    assert ex.tilt_s[1] == pytest.approx(4.1, abs=0.15)
+
+
+def test_given_tilt_window_is_used():
+    x, _ = synthesize_tilt(0.3, fs=FS, tilt_s=(1.0, 4.0), seed=52)
+    ex = excess_energy(x, FS, tilt_s=(2.0, 3.0))
+    assert ex.tilt_s == (2.0, 3.0) and not ex.tilt_detected
+
+
+def test_rattles_outside_the_tilt_do_not_count():
+    x, _ = synthesize_tilt(0.0, fs=FS, tilt_s=(1.0, 4.0), duration_s=6.0, seed=53)
+    loud, _ = synthesize_tilt(1.0, fs=FS, tilt_s=(1.0, 4.0), duration_s=6.0, seed=54)
+    mixed = x.copy()
+    after = int(4.6 * FS)
+    mixed[after:] += loud[int(2.0 * FS):int(2.0 * FS) + len(x) - after]  # rattle after the tilt
+    e_clean = excess_energy(x, FS, tilt_s=(1.0, 4.0)).energy
+    e_mixed = excess_energy(mixed, FS, tilt_s=(1.0, 4.0)).energy
+    assert e_mixed == pytest.approx(e_clean, abs=1e-9)
+
+
+def test_calibrated_noise_spectrum_is_used(calibration):
+    assert len(calibration.noise_psd) > 10
+    x, _ = synthesize_tilt(0.35, fs=FS, tilt_s=(1.0, 4.0), seed=61)
+    with_spec = estimate_stability(x, FS, calibration=calibration).stability
+    plain = AudioCalibration(calibration.excess_floor, calibration.excess_loud, calibration.band_hz)
+    without = estimate_stability(x, FS, calibration=plain).stability
+    assert with_spec != without            # the spectrum changes the floor estimate ...
+    assert abs(with_spec - without) < 0.1  # ... but not the verdict
+
+
+def test_mapping_endpoints_and_monotonic():
+    cal = AudioCalibration(excess_floor=1e-6, excess_loud=1e-3)
+    assert stability_from_energy(0.0, cal) == 1.0
+    assert stability_from_energy(1e-3, cal) == pytest.approx(0.0, abs=1e-12)
+    assert stability_from_energy(1.0, cal) == 0.0
+    es = np.logspace(-8, -2, 30)
+    s = [stability_from_energy(e, cal) for e in es]
+    assert all(a >= b for a, b in zip(s, s[1:]))
