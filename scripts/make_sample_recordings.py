@@ -87,9 +87,9 @@ def write_ft(folder: Path, fmt: str, series: WrenchSeries) -> dict:
         for ti, w in zip(t, wrench):
             f = fm.encode({"Fx": w[0], "Fy": w[1], "Fz": w[2]}, scaling=True, strict=False)
             q = tm.encode({"Tx": w[3], "Ty": w[4], "Tz": w[5]}, scaling=True, strict=False)
-            msgs.append(can.Message(timestamp=T0 + ti, arbitration_id=fm.frame_id, data=f,
+            msgs.append(can.Message(timestamp=float(T0 + ti), arbitration_id=fm.frame_id, data=f,
                                     is_extended_id=False, channel="can0"))
-            msgs.append(can.Message(timestamp=T0 + ti + 0.0002, arbitration_id=tm.frame_id, data=q,
+            msgs.append(can.Message(timestamp=float(T0 + ti + 0.0002), arbitration_id=tm.frame_id, data=q,
                                     is_extended_id=False, channel="can0"))
         write_can_log(folder / "ft.log", msgs)
         return {"file": "ft.log", "decoder": "dbc:ft.dbc"}

@@ -127,19 +127,16 @@ class AtiBusClient:
     def poll(self, duration_s: float, rate_hz: float, progress: Callable[[int], None] | None = None) -> int:
         """Poll strain gauges at ``rate_hz`` for ``duration_s`` seconds; returns readings taken."""
         period = 1.0 / rate_hz
+        total = max(1, int(round(duration_s * rate_hz)))
         start = time.monotonic()
-        n = 0
-        while True:
-            due = start + n * period
-            now = time.monotonic()
-            if due - start >= duration_s:
-                break
-            if due > now:
-                time.sleep(due - now)
+        for n in range(total):
+            delay = start + n * period - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
             self.read_gauges()
-            n += 1
             if progress is not None:
                 progress(1)
+        n = total
         return n
 
 
@@ -195,7 +192,7 @@ def ati_messages(t: np.ndarray, wrench: np.ndarray, calibration: AtiCalibration,
     from .decoders import encode_counts, encode_matrix_row, encode_sg_replies
 
     def m(ts, op, data):
-        return can.Message(timestamp=t0 + ts, arbitration_id=ati_id(base_id, op), data=data,
+        return can.Message(timestamp=float(t0 + ts), arbitration_id=ati_id(base_id, op), data=data,
                            is_extended_id=False, channel=channel, dlc=len(data))
 
     out = []

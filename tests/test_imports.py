@@ -1,0 +1,27 @@
+"""Heavy dependencies stay lazy: `import hiddenprops` and `hiddenprops measure` load no torch or
+transformers (and `import hiddenprops` not even scipy or python-can)."""
+
+import subprocess
+import sys
+
+
+def run(code):
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+
+
+def test_import_is_light():
+    out = run("import sys, hiddenprops; print(sorted(m for m in ('torch', 'transformers', 'scipy', "
+              "'can', 'soundfile', 'cantools', 'pybullet') if m in sys.modules))")
+    assert out.strip() == "[]"
+
+
+def test_measure_loads_no_torch(samples, sample_calibration):
+    out = run(
+        "import sys\n"
+        "from hiddenprops.cli import main\n"
+        f"try:\n    main(['measure', {str(samples)!r}, '-c', {str(sample_calibration)!r}, '--json'])\n"
+        "except SystemExit as e:\n    assert e.code in (0, None), e.code\n"
+        "print('HEAVY', sorted(m for m in ('torch', 'transformers', 'peft', 'pybullet', 'librosa') "
+        "if m in sys.modules))\n")
+    assert "HEAVY []" in out
+    assert '"box1"' in out
