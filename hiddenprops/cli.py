@@ -47,7 +47,9 @@ def _parse_int(value: str) -> int:
 @click.option("--calibration", "-c", type=click.Path(path_type=Path),
               help="Calibration TOML (from `hiddenprops calibrate`).")
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON list, one object per box.")
-def measure(paths, calibration, as_json):
+@click.option("--jobs", "-j", type=click.IntRange(min=1), default=None,
+              help="Worker processes (default: one per CPU core from 8 recordings on).")
+def measure(paths, calibration, as_json, jobs):
     """Weight and stability of each recording folder in PATHS.
 
     A PATH is a folder with recording.toml, or a folder of such folders.
@@ -56,7 +58,7 @@ def measure(paths, calibration, as_json):
     from .recording import measure as measure_all
 
     cal = load_calibration(calibration)
-    obs = measure_all(list(paths), cal)
+    obs = measure_all(list(paths), cal, jobs)
     if as_json:
         click.echo(json.dumps([o.to_dict() for o in obs], indent=2))
         return

@@ -15,6 +15,7 @@ tilt_s = [1.0, 4.0]             # optional; detected when absent
 
 from __future__ import annotations
 
+import os
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,6 +30,8 @@ from .stability import estimate_stability
 from .weight import estimate_weight
 
 RECORDING_FILE = "recording.toml"
+#: `measure` uses all CPU cores from this many recordings on
+PARALLEL_FROM = 8
 
 
 @dataclass
@@ -147,12 +150,28 @@ def measure_recording(rec: Recording, calibration: Calibration | None = None) ->
     return obs
 
 
-def measure(paths: list[str | Path], calibration: Calibration | None = None) -> list[BoxObservation]:
-    """Measure every recording under ``paths`` (see :func:`find_recordings`)."""
+def measure(paths: list[str | Path], calibration: Calibration | None = None,
+            jobs: int | None = None) -> list[BoxObservation]:
+    """Measure every recording under ``paths`` (see :func:`find_recordings`), in input order.
+
+    jobs: worker processes; ``None`` = one per CPU core when there are at least
+    ``PARALLEL_FROM`` recordings, else 1.  The first failing recording's error is raised.
+    """
     recs = [load_recording(p) for p in find_recordings(paths)]
     seen: dict[str, Path] = {}
     for r in recs:
         if r.box in seen:
             raise RecordingError(f"{r.folder}: box name {r.box!r} is also used by {seen[r.box]}")
         seen[r.box] = r.folder
-    return [measure_recording(r, calibration) for r in recs]
+    if jobs is None:
+        jobs = (os.cpu_count() or 1) if len(recs) >= PARALLEL_FROM else 1
+    if jobs <= 1 or len(recs) < 2:
+        return [measure_recording(r, calibration) for r in recs]
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods()
+                                      else None)
+    with ProcessPoolExecutor(max_workers=min(jobs, len(recs)), mp_context=ctx) as pool:
+        chunk = max(1, len(recs) // (4 * jobs))
+        return list(pool.map(measure_recording, recs, [calibration] * len(recs), chunksize=chunk))

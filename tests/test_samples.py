@@ -86,3 +86,13 @@ def test_calibration_reproduces_from_references(tmp_path, root):
     assert mine["ft"]["scale"] == pytest.approx(1 / 1.03, rel=2e-3)  # the sensor reads 3 % high
     assert mine["audio"]["excess_loud"] == pytest.approx(shipped["audio"]["excess_loud"], rel=1e-9)
     assert mine["audio"]["excess_floor"] == pytest.approx(shipped["audio"]["excess_floor"], rel=1e-9)
+
+
+def test_parallel_measure_gives_the_same_result(samples, sample_calibration):
+    from hiddenprops.calibration import load_calibration
+    from hiddenprops.recording import measure
+
+    cal = load_calibration(sample_calibration)
+    serial = [o.to_dict() for o in measure([samples], cal, jobs=1)]
+    parallel = [o.to_dict() for o in measure([samples], cal, jobs=2)]
+    assert serial == parallel

@@ -1,0 +1,71 @@
+#!/usr/bin/env python3
+"""Speed of `hiddenprops measure`, against just reading the same files, measured in the same run.
+
+    python benchmarks/measure.py [--repeat 5]
+
+1. cold start: wall time of one `hiddenprops measure` process on one recording (median of --repeat
+   runs), against a Python process that only reads that recording's files;
+2. batch: recordings per second for one `hiddenprops measure` process over 100 recordings (the
+   shipped samples copied 20 times), against a process that only reads those files.
+Targets on the 2-core reference machine: cold start under 2 s, batch at least 50 recordings/s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SAMPLES = ROOT / "sample_recordings"
+CAL = ROOT / "calibration" / "sample.toml"
+READ_ONLY = ("import sys, pathlib\n"
+             "for a in sys.argv[1:]:\n"
+             "    for f in sorted(pathlib.Path(a).rglob('*')):\n"
+             "        if f.is_file(): f.read_bytes()\n")
+
+
+def wall(cmd: list[str]) -> float:
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--batch", type=int, default=100)
+    args = ap.parse_args()
+    exe = [sys.executable, "-m", "hiddenprops.cli"]
+    one = SAMPLES / "box2"
+    measure_one = [wall(exe + ["measure", str(one), "-c", str(CAL), "--json"]) for _ in range(args.repeat)]
+    read_one = [wall([sys.executable, "-c", READ_ONLY, str(one)]) for _ in range(args.repeat)]
+    m1, r1 = statistics.median(measure_one), statistics.median(read_one)
+    print(f"cold start, one recording: measure {m1:.3f} s, read-only {r1:.3f} s, "
+          f"ratio {m1 / r1:.1f}x  (target < 2 s: {'ok' if m1 < 2 else 'MISSED'})")
+
+    boxes = sorted(d for d in SAMPLES.iterdir() if (d / "recording.toml").is_file())
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        for i in range(args.batch):
+            src = boxes[i % len(boxes)]
+            dst = tmp / f"rec{i:03d}"
+            shutil.copytree(src, dst)
+            toml = (dst / "recording.toml").read_text()
+            (dst / "recording.toml").write_text(toml.replace(f'box = "{src.name}"', f'box = "b{i:03d}"'))
+        mb = statistics.median(wall(exe + ["measure", str(tmp), "-c", str(CAL), "--json"])
+                               for _ in range(max(1, args.repeat // 2)))
+        rb = statistics.median(wall([sys.executable, "-c", READ_ONLY, str(tmp)])
+                               for _ in range(max(1, args.repeat // 2)))
+    rate, read_rate = args.batch / mb, args.batch / rb
+    print(f"batch of {args.batch}: measure {mb:.2f} s = {rate:.0f} recordings/s, read-only {rb:.2f} s "
+          f"= {read_rate:.0f}/s, ratio {mb / rb:.1f}x  (target >= 50/s: {'ok' if rate >= 50 else 'MISSED'})")
+
+
+if __name__ == "__main__":
+    main()
