@@ -96,3 +96,19 @@ def test_parallel_measure_gives_the_same_result(samples, sample_calibration):
     serial = [o.to_dict() for o in measure([samples], cal, jobs=1)]
     parallel = [o.to_dict() for o in measure([samples], cal, jobs=2)]
     assert serial == parallel
+
+
+def test_parallel_measure_reports_the_failing_recording(tmp_path, samples):
+    import shutil
+
+    from hiddenprops.errors import RecordingError
+    from hiddenprops.recording import measure
+
+    for i in range(9):
+        dst = tmp_path / f"r{i}"
+        shutil.copytree(samples / "box3", dst)
+        toml = dst / "recording.toml"
+        toml.write_text(toml.read_text().replace('box = "box3"', f'box = "b{i}"'))
+    (tmp_path / "r5" / "ft.csv").write_text("t,fx\n0,1\n")
+    with pytest.raises(RecordingError, match=r"r5/ft.csv: header lacks column"):
+        measure([tmp_path], jobs=2)
