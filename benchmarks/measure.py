@@ -6,7 +6,8 @@
 1. cold start: wall time of one `hiddenprops measure` process on one recording (median of --repeat
    runs), against a Python process that only reads that recording's files;
 2. batch: recordings per second for one `hiddenprops measure` process over 100 recordings (the
-   shipped samples copied 20 times), against a process that only reads those files.
+   shipped samples copied 20 times), against a process that only reads those files; and the same
+   batch through `hiddenprops.recording.measure` in an already-running process.
 Targets on the 2-core reference machine: cold start under 2 s, batch at least 50 recordings/s.
 """
 
@@ -20,6 +21,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLES = ROOT / "sample_recordings"
@@ -60,11 +63,22 @@ def main() -> None:
             (dst / "recording.toml").write_text(toml.replace(f'box = "{src.name}"', f'box = "b{i:03d}"'))
         mb = statistics.median(wall(exe + ["measure", str(tmp), "-c", str(CAL), "--json"])
                                for _ in range(max(1, args.repeat // 2)))
+        # the same batch inside one warm process (a robot's long-running planner process)
+        from hiddenprops.calibration import load_calibration
+        from hiddenprops.recording import measure
+
+        cal = load_calibration(CAL)
+        measure([tmp / "rec000"], cal)  # warm the imports
+        t0 = time.perf_counter()
+        measure([tmp], cal)
+        warm = time.perf_counter() - t0
         rb = statistics.median(wall([sys.executable, "-c", READ_ONLY, str(tmp)])
                                for _ in range(max(1, args.repeat // 2)))
     rate, read_rate = args.batch / mb, args.batch / rb
     print(f"batch of {args.batch}: measure {mb:.2f} s = {rate:.0f} recordings/s, read-only {rb:.2f} s "
           f"= {read_rate:.0f}/s, ratio {mb / rb:.1f}x  (target >= 50/s: {'ok' if rate >= 50 else 'MISSED'})")
+    print(f"batch of {args.batch} in a warm process (imports done): {warm:.2f} s = "
+          f"{args.batch / warm:.0f} recordings/s, ratio to read-only {warm / rb:.1f}x")
 
 
 if __name__ == "__main__":
