@@ -153,7 +153,9 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
     samples: (n,) or (n, channels) full-scale float audio.  fs: sample rate in hertz.  tilt_s:
     (start, end) seconds, or None to detect it.  Returns an :class:`ExcessEnergy`.
     """
-    from scipy.signal import butter, sosfilt
+    from scipy.signal import sosfilt
+
+    from .filters import butter_sos
 
     cal = calibration or AudioCalibration()
     x = np.asarray(samples, dtype=float)
@@ -164,7 +166,7 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
     if hi <= 1.5 * lo:
         raise RecordingError(f"{source}: sample rate {fs:g} Hz is too low for the "
                              f"{lo:g}-{cal.band_hz[1]:g} Hz band")
-    sos = butter(BAND_ORDER, [lo, hi], btype="bandpass", fs=fs, output="sos")
+    sos = butter_sos(BAND_ORDER, (float(lo), float(hi)), float(fs), "bandpass")
     y = sosfilt(sos, x, axis=0)
     spectra = []
     for c in range(y.shape[1]):

@@ -26,10 +26,12 @@ def static_windows(t: np.ndarray, force: np.ndarray, cutoff_hz: float = 10.0, wi
     """Index ranges [start, stop) of a uniformly sampled force (n, 3) where the sensor is at rest."""
     n = len(t)
     fs = 1.0 / float(np.median(np.diff(t)))
-    from scipy.signal import butter, sosfiltfilt
+    from scipy.signal import sosfiltfilt
 
-    cutoff = min(cutoff_hz, 0.25 * fs)
-    sos = butter(4, cutoff, fs=fs, output="sos")
+    from .filters import butter_sos
+
+    cutoff = float(min(cutoff_hz, 0.25 * fs))
+    sos = butter_sos(4, cutoff, round(fs, 6), "lowpass")
     if n <= 3 * (2 * len(sos) + 1):
         raise RecordingError("too few samples to filter")
     filt = sosfiltfilt(sos, force, axis=0)
