@@ -1,8 +1,22 @@
-"""Language-model prompt text built from measurements."""
+"""Language-model prompt text built from measurements, and the parser from model text to actions."""
 
 from __future__ import annotations
 
-from .records import BoxObservation
+import re
+from typing import Sequence
+
+from .errors import PlannerOutputError
+from .records import Action, BoxObservation, StackState
+
+ANSWER_FORMAT = ("Answer with the actions only, as one comma-separated line, for example: "
+                 "stack box2, stack box1. \"stack box2\" puts box2 on top of the stack (on the table "
+                 "if the stack is empty), \"unstack box2\" takes box2 off the top of the stack, and "
+                 "\"wait\" asks for the next box's measurement before deciding. Stack each box once.")
+
+INSTRUCTION = ("You plan how a robot stacks boxes whose contents it cannot see. Each box's weight is "
+               "measured with a force/torque sensor while the robot lifts it, and its stability "
+               "(1 = nothing moves inside, 0 = contents move freely) with microphones while it tilts "
+               "the box. Build the stack that best follows the preference and does not fall.")
 
 
 def box_fragment(obs: BoxObservation) -> str:
@@ -20,3 +34,88 @@ def box_fragment(obs: BoxObservation) -> str:
         w, d, h = obs.size_m
         parts.append(f"size {w:.2f} x {d:.2f} x {h:.2f} m")
     return f"{obs.box}: " + ", ".join(parts)
+
+
+def stack_text(stack: Sequence[str]) -> str:
+    return "[" + ", ".join(stack) + "]" if stack else "[] (empty)"
+
+
+def user_prompt(boxes: Sequence[BoxObservation], stack: Sequence[str], preference_text: str,
+                online: bool = False) -> str:
+    """The user turn: the boxes, the current stack bottom to top, the preference, the format."""
+    lines = ["Boxes:"] + [f"- {box_fragment(b)}" for b in boxes]
+    lines.append(f"Current stack (bottom to top): {stack_text(stack)}")
+    lines.append(f"Preference: {preference_text}")
+    if online:
+        lines.append("Boxes with unknown weight or stability are still to be measured; you may "
+                     "wait for them, or stack the measured ones now and restack later.")
+    lines.append(ANSWER_FORMAT)
+    return "\n".join(lines)
+
+
+#: a worked example interaction (prompt tuning), in the style of the paper's prompt figure
+EXAMPLE = (
+    [BoxObservation("box1", 1.20, 0.02, 0.90), BoxObservation("box2", 0.50, 0.02, 0.40),
+     BoxObservation("box3", 3.40, 0.02, 0.75)],
+    [],
+    "heaviest at the bottom",
+    "stack box3, stack box1, stack box2",
+)
+
+
+def messages(boxes: Sequence[BoxObservation], stack: Sequence[str], preference_text: str,
+             online: bool = False, example: bool = True) -> list[dict]:
+    """Chat messages for the planner: system instruction, optional worked example, the question."""
+    out = [{"role": "system", "content": INSTRUCTION}]
+    if example:
+        ex_boxes, ex_stack, ex_pref, ex_answer = EXAMPLE
+        out.append({"role": "user", "content": user_prompt(ex_boxes, ex_stack, ex_pref)})
+        out.append({"role": "assistant", "content": ex_answer})
+    out.append({"role": "user", "content": user_prompt(boxes, stack, preference_text, online)})
+    return out
+
+
+def _norm(name: str) -> str:
+    return re.sub(r"[^a-z0-9]", "", name.lower())
+
+
+_ACTION = re.compile(r"\b(unstack|stack|wait)\b(?:[\s:]*(?:the\s+)?(box(?:es)?\b)?[\s#_\-]*"
+                     r"([a-z0-9_\-]+))?", re.IGNORECASE)
+
+
+def parse_actions(text: str, state: StackState) -> list[Action]:
+    """Actions in a model's answer, validated one by one against ``state``.
+
+    Tolerates case, spacing, punctuation, numbering and spellings like "box 2", "Box-2", "box #2".
+    Raises :class:`PlannerOutputError` for text with no action, unknown boxes and illegal moves
+    (unstacking a box that is not on top, stacking a box twice).  ``wait`` alone means no move.
+    """
+    from .stacking import apply
+
+    names = {_norm(b): b for b in state.boxes}
+    # a box can be named by its number alone when all names are box<N>
+    numbered = {n[3:]: b for n, b in names.items() if n.startswith("box") and n[3:].isdigit()}
+    actions: list[Action] = []
+    for m in _ACTION.finditer(text):
+        kind = m.group(1).lower()
+        if kind == "wait":
+            actions.append(Action("wait"))
+            continue
+        prefix, raw = m.group(2), m.group(3)
+        key = _norm(raw or "")
+        box = names.get(key) or names.get("box" + key) or numbered.get(key) if key else None
+        if box is None:
+            if prefix or key.startswith("box") or any(c.isdigit() for c in key):
+                raise PlannerOutputError(f"unknown box {raw!r} (boxes: "
+                                         f"{', '.join(sorted(state.boxes))})")
+            continue  # "stack" as a noun in prose ("the stack is ...")
+        actions.append(Action(kind, box))
+    if not actions:
+        snippet = " ".join(text.split())[:80]
+        raise PlannerOutputError(f"no action (stack, unstack, wait) in the answer: {snippet!r}")
+    moves = [a for a in actions if a.kind != "wait"]
+    if moves and len(moves) != len(actions):
+        raise PlannerOutputError("the answer mixes wait with stack/unstack actions")
+    for a in moves:
+        state = apply(state, a)
+    return moves or [Action("wait")]

@@ -90,3 +90,57 @@ class BoxObservation:
         if not d["details"]:
             d.pop("details")
         return d
+
+
+@dataclass(frozen=True)
+class Action:
+    """One robot action: ``stack`` a box on top (on the table if the stack is empty), ``unstack``
+    the top box to the table, or ``wait`` for the next measurement."""
+
+    kind: str
+    box: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("stack", "unstack", "wait"):
+            raise ValueError(f"unknown action {self.kind!r}")
+        if (self.kind == "wait") != (self.box is None):
+            raise ValueError("stack/unstack need a box, wait takes none")
+
+    def __str__(self) -> str:
+        return "wait" if self.kind == "wait" else f"{self.kind} {self.box}"
+
+
+@dataclass(frozen=True)
+class StackState:
+    """The stack, bottom to top, and every box in the scene (the rest stand on the table)."""
+
+    stack: tuple[str, ...]
+    boxes: frozenset[str]
+
+    @property
+    def table(self) -> list[str]:
+        return sorted(self.boxes - set(self.stack))
+
+
+@dataclass
+class PlanRequest:
+    """What a planner is asked: the boxes (unknown properties are None), the current stack
+    (bottom to top), the preference, and whether planning is offline (all boxes measured) or online
+    (revealed one by one)."""
+
+    boxes: list[BoxObservation]
+    stack: list[str]
+    preference: "object"  # hiddenprops.preferences.JointPreference
+    online: bool = False
+
+
+@dataclass
+class Plan:
+    """A planner's answer: validated actions, the stack they lead to, and the raw model text."""
+
+    actions: list[Action]
+    final_stack: list[str]
+    raw: str = ""
+
+    def to_dict(self) -> dict:
+        return {"actions": [str(a) for a in self.actions], "final_stack": list(self.final_stack)}

@@ -1,0 +1,46 @@
+"""LoRA fine-tuned LLM planner: a base causal LM plus a peft adapter directory.
+
+Fine-tuned models learned the answer format from the dataset, so the worked example is left out of
+the prompt by default (``example=True`` puts it back).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hiddenprops.errors import PlannerError
+
+from .llm import PromptTunedPlanner, load_model
+
+
+class FineTunedPlanner(PromptTunedPlanner):
+    """A base model with a LoRA adapter (peft), e.g. from `hiddenprops finetune`."""
+
+    name = "fine-tuned"
+    description = "base causal LM + LoRA adapter directory (peft)"
+    requires = ("torch", "transformers", "peft")
+    extra = "llm"
+
+    def __init__(self, adapter: str | None = None, model: str | None = None, device: str = "auto",
+                 max_new_tokens: int = 64, example: bool = False, retries: int = 1):
+        if adapter is None:
+            raise PlannerError("the fine-tuned planner needs an adapter directory (--adapter DIR)")
+        self.adapter = Path(adapter)
+        if not (self.adapter / "adapter_config.json").is_file():
+            raise PlannerError(f"{self.adapter}: not a LoRA adapter directory (no adapter_config.json)")
+        super().__init__(model=model, device=device, max_new_tokens=max_new_tokens, example=example,
+                         retries=retries)
+
+    def _load(self, model, device):
+        from peft import PeftModel
+
+        lm, tokenizer, device = load_model(model, device)
+        try:
+            lm = PeftModel.from_pretrained(lm, str(self.adapter), is_trainable=False)
+        except (RuntimeError, ValueError, KeyError) as exc:
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise PlannerError(f"{self.adapter}: adapter does not fit base model "
+                               f"{model or 'smollm2'!r}: {first[:200]}") from None
+        lm.to(device)
+        lm.eval()
+        return lm, tokenizer, device
