@@ -154,6 +154,84 @@ def calibrate_audio(rigid, loose, band, out, force):
     click.echo(f"E0 = {base.audio.excess_floor:.3g}, E1 = {base.audio.excess_loud:.3g}; wrote [audio] to {out}")
 
 
+# --- planners and plan ---------------------------------------------------------------------------
+
+@main.command("planners")
+def planners_cmd():
+    """List the registered planners and whether each can run here."""
+    from .planning import list_planners
+
+    for info in list_planners():
+        if info.available:
+            state = "ready"
+        elif info.missing:
+            state = f"needs {', '.join(info.missing)}" + (f" (pip install 'hiddenprops[{info.extra}]')"
+                                                          if info.extra else "")
+        else:
+            state = f"broken: {info.error}"
+        click.echo(f"{info.name:14} {state:12}  {info.description}" if info.available else
+                   f"{info.name:14} {state}  {info.description}")
+
+
+@main.command()
+@click.argument("inputs", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("--preference", "-p", required=True, help='e.g. "heaviest at the bottom".')
+@click.option("--planner", "planner_name", default="rule-based", show_default=True)
+@click.option("--stack", default="", help="Current stack, bottom to top: box1,box2.")
+@click.option("--online/--offline", default=False, show_default=True,
+              help="Reveal weight and stability one box at a time (input order), or all at once.")
+@click.option("--model", default=None, help="LLM: local directory, GGUF file or cached hub id.")
+@click.option("--adapter", default=None, type=click.Path(path_type=Path), help="LoRA adapter (fine-tuned).")
+@click.option("--device", default=None, help="LLM device: auto, cpu, cuda.")
+@click.option("--calibration", "-c", type=click.Path(path_type=Path),
+              help="Calibration for recording folders given as INPUTS.")
+@click.option("--json", "as_json", is_flag=True, help="Print the plan as JSON.")
+def plan(inputs, preference, planner_name, stack, online, model, adapter, device, calibration, as_json):
+    """Plan the stacking order for INPUTS: a `measure --json` file or recording folders."""
+    from .planning import get_planner, load_observations, plan_offline, plan_online
+    from .preferences import parse_preference
+
+    pref = parse_preference(preference)
+    if len(inputs) == 1 and inputs[0].is_file():
+        boxes = load_observations(inputs[0])
+    else:
+        from .calibration import load_calibration
+        from .recording import measure as measure_all
+
+        boxes = measure_all(list(inputs), load_calibration(calibration))
+    names = {b.box for b in boxes}
+    current = [s.strip() for s in stack.split(",") if s.strip()]
+    unknown = [b for b in current if b not in names]
+    if unknown:
+        raise click.BadParameter(f"unknown box {unknown[0]!r} (boxes: {', '.join(sorted(names))})",
+                                 param_hint="--stack")
+    if not online:
+        missing = [f"{b.box} ({k})" for b in boxes for k in pref.keys
+                   if (k == "weight" and b.weight_kg is None) or (k == "stability" and b.stability is None)
+                   or (k in ("size", "footprint") and b.size_m is None)]
+        if missing:
+            raise click.BadParameter(f"the preference needs values that are missing: {', '.join(missing[:4])}",
+                                     param_hint="--preference")
+    options = {k: v for k, v in (("model", model), ("adapter", adapter and str(adapter)),
+                                 ("device", device)) if v is not None}
+    planner = get_planner(planner_name, **options)
+    if online:
+        steps = plan_online(planner, boxes, pref, current)
+        if as_json:
+            click.echo(json.dumps(steps, indent=2))
+        else:
+            for s in steps:
+                click.echo(f"revealed {s['revealed']}: {', '.join(s['actions'])}  -> "
+                           f"stack {s['final_stack']}")
+        return
+    result = plan_offline(planner, boxes, pref, current)
+    if as_json:
+        click.echo(json.dumps(result.to_dict(), indent=2))
+    else:
+        click.echo(", ".join(str(a) for a in result.actions))
+        click.echo(f"final stack (bottom to top): {', '.join(result.final_stack) or '(empty)'}", err=True)
+
+
 # --- record --------------------------------------------------------------------------------------
 
 @main.command()

@@ -116,3 +116,100 @@ def get_planner(name: str, **options) -> Planner:
         return cls(**options)
     except TypeError as exc:
         raise PlannerError(f"planner {name!r}: {exc}") from None
+
+
+# --- observations in, plans out (used by `hiddenprops plan`) ------------------------------------
+
+def load_observations(path) -> list:
+    """Read the JSON list that ``hiddenprops measure --json`` prints; errors name the file, the
+    entry and the problem."""
+    import json
+    import math
+    from pathlib import Path
+
+    from .errors import ParameterError
+    from .records import BoxObservation
+
+    path = Path(path)
+    if not path.is_file():
+        raise ParameterError(f"{path}: file not found")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"{path}: not valid JSON ({exc})") from None
+    if not isinstance(data, list) or not data:
+        raise ParameterError(f"{path}: expected a non-empty JSON list of boxes (the output of "
+                             "`hiddenprops measure --json`)")
+    out, seen = [], set()
+
+    def number(entry, key, i):
+        v = entry.get(key)
+        if v is None:
+            return None
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ParameterError(f"{path}: entry {i}: '{key}' must be a number or null, got {v!r}")
+        return float(v)
+
+    for i, entry in enumerate(data):
+        if not isinstance(entry, dict):
+            raise ParameterError(f"{path}: entry {i} is not an object")
+        name = entry.get("box")
+        if not isinstance(name, str) or not name.strip():
+            raise ParameterError(f"{path}: entry {i} has no 'box' name")
+        if name in seen:
+            raise ParameterError(f"{path}: box name {name!r} appears twice")
+        seen.add(name)
+        size = entry.get("size_m")
+        if size is not None:
+            if (not isinstance(size, list) or len(size) != 3 or not all(
+                    isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in size)):
+                raise ParameterError(f"{path}: entry {i} ({name}): 'size_m' must be three positive numbers")
+            size = tuple(float(v) for v in size)
+        stability = number(entry, "stability", i)
+        if stability is not None and not 0 <= stability <= 1:
+            raise ParameterError(f"{path}: entry {i} ({name}): 'stability' must be in [0, 1]")
+        weight = number(entry, "weight_kg", i)
+        if weight is not None and weight < 0:
+            raise ParameterError(f"{path}: entry {i} ({name}): 'weight_kg' must be >= 0")
+        out.append(BoxObservation(name, weight, number(entry, "weight_std_kg", i), stability, size,
+                                  entry.get("prompt", "") or ""))
+    return out
+
+
+def _checked(plan: Plan, state):
+    """Validate a planner's actions against the state (third-party planners too)."""
+    from .stacking import apply_all
+
+    new = apply_all(state, [a for a in plan.actions if a.kind != "wait"])
+    plan.final_stack = list(new.stack)
+    return plan, new
+
+
+def plan_offline(planner: Planner, boxes: list, preference, stack=()) -> Plan:
+    """One decision with every box measured."""
+    from .records import PlanRequest
+    from .stacking import new_state
+
+    state = new_state([b.box for b in boxes], stack)
+    plan, _ = _checked(planner.plan(PlanRequest(list(boxes), list(stack), preference)), state)
+    return plan
+
+
+def plan_online(planner: Planner, boxes: list, preference, stack=()) -> list[dict]:
+    """Replay the online loop: sizes are known from the start, weight and stability are revealed
+    one box at a time (in the given order), the planner is asked after each reveal and its actions
+    run before the next one.  Returns one record per reveal."""
+    from dataclasses import replace
+
+    from .records import PlanRequest
+    from .stacking import new_state
+
+    state = new_state([b.box for b in boxes], stack)
+    view = [replace(b, weight_kg=None, weight_std_kg=None, stability=None) for b in boxes]
+    steps = []
+    for i, b in enumerate(boxes):
+        view[i] = b
+        request = PlanRequest(list(view), list(state.stack), preference, online=True)
+        plan, state = _checked(planner.plan(request), state)
+        steps.append({"revealed": b.box, **plan.to_dict()})
+    return steps

@@ -1,0 +1,83 @@
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from hiddenprops.errors import PlannerOutputError
+from hiddenprops.prompt import box_fragment, messages, parse_actions, user_prompt
+from hiddenprops.records import Action, BoxObservation
+from hiddenprops.stacking import apply, moves, new_state
+
+NAMES = [f"box{i}" for i in range(1, 6)]
+
+
+def spell(action, rng):
+    """Render an action the way a model might write it."""
+    if action.kind == "wait":
+        return rng.choice(["wait", "Wait", "WAIT"])
+    verb = rng.choice([action.kind, action.kind.upper(), action.kind.capitalize()])
+    n = action.box[3:]
+    box = rng.choice([f"box{n}", f"Box {n}", f"box {n}", f"box-{n}", f"BOX{n}", f"box #{n}",
+                      f"the box {n}", f"box_{n}"])
+    return f"{verb}{rng.choice([' ', '  ', ': ', ' '])}{box}"
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.permutations(NAMES), st.lists(st.sampled_from(NAMES), unique=True, max_size=3),
+       st.randoms(use_true_random=False), st.sampled_from([", ", ",", "; ", "\n", " then ", ". "]),
+       st.booleans(), st.booleans())
+def test_parser_reads_formatted_legal_plans(target, current, rng, sep, numbered, prose):
+    state = new_state(NAMES, current)
+    acts = moves(current, list(target))
+    parts = [spell(a, rng) for a in acts]
+    if numbered:
+        parts = [f"{i + 1}. {p}" for i, p in enumerate(parts)]
+    text = sep.join(parts)
+    if prose:
+        text = f"Sure! Here is the plan:\n{text}.\nThis puts the heavy boxes lower."
+    assert parse_actions(text, state) == acts
+
+
+def test_wait():
+    assert parse_actions("I will wait.", new_state(NAMES)) == [Action("wait")]
+
+
+@pytest.mark.parametrize("text,msg", [
+    ("stack box7", "unknown box"),
+    ("stack boxN, stack box1", "unknown box"),
+    ("stack box1, stack box1", "already in the stack"),
+    ("unstack box2", "stack is empty"),
+    ("stack box1, stack box2, unstack box1", "top of the stack is box2"),
+    ("I don't know.", "no action"),
+    ("wait, stack box1", "mixes wait"),
+])
+def test_parser_rejects(text, msg):
+    with pytest.raises(PlannerOutputError, match=msg):
+        parse_actions(text, new_state(NAMES))
+
+
+def test_prose_stack_noun_is_not_an_action():
+    state = new_state(NAMES)
+    assert parse_actions("The stack is empty, so: stack box3", state) == [Action("stack", "box3")]
+
+
+def test_prompt_contents():
+    boxes = [BoxObservation("box1", weight_kg=2.0, stability=0.9, size_m=(0.3, 0.2, 0.1)),
+             BoxObservation("box2", size_m=(0.2, 0.2, 0.2))]
+    text = user_prompt(boxes, ["box2"], "heaviest at the bottom", online=True)
+    assert "box1: weight 2.00 kg, stability 0.90, size 0.30 x 0.20 x 0.10 m" in text
+    assert "box2: weight unknown, stability unknown" in text
+    assert "Current stack (bottom to top): [box2]" in text
+    assert "Preference: heaviest at the bottom" in text
+    assert "comma-separated" in text
+    chat = messages(boxes, [], "x", example=True)
+    assert [m["role"] for m in chat] == ["system", "user", "assistant", "user"]
+    assert [m["role"] for m in messages(boxes, [], "x", example=False)] == ["system", "user"]
+    # the worked example's answer is legal and follows its own preference
+    state = new_state(["box1", "box2", "box3"])
+    ex = parse_actions(chat[2]["content"], state)
+    assert [a.box for a in ex] == ["box3", "box1", "box2"]
+
+
+def test_fragment_matches_measure_output():
+    assert box_fragment(BoxObservation("b", weight_kg=1.234, stability=0.5)) == \
+        "b: weight 1.23 kg, stability 0.50"
