@@ -171,3 +171,35 @@ def importlib_find(name):
     import importlib.util
 
     return importlib.util.find_spec(name)
+
+
+def test_cli_model_output_that_never_parses(tiny, tmp_path):
+    from click.testing import CliRunner
+
+    from hiddenprops.cli import main
+
+    obs = tmp_path / "obs.json"
+    obs.write_text(json.dumps([b.to_dict() for b in BOXES]))
+    r = CliRunner().invoke(main, ["plan", str(obs), "-p", "weight", "--planner", "prompt-tuned",
+                                  "--model", str(tiny), "--device", "cpu"])
+    assert r.exit_code == 1 and "Traceback" not in r.output
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "never parsed to legal actions" in lines[0]
+
+
+def test_online_loop_asks_after_each_reveal(planner, monkeypatch):
+    from hiddenprops.planning import plan_online
+
+    prompts = []
+    answers = iter(["wait", "stack box2, stack box1", "unstack box1, stack box3, stack box1"])
+
+    def fake(chat, done=None, max_new_tokens=None):
+        prompts.append(chat[-1]["content"])
+        return next(answers)
+
+    monkeypatch.setattr(planner, "generate", fake)
+    steps = plan_online(planner, BOXES, parse_preference("heaviest at the bottom"))
+    assert [s["revealed"] for s in steps] == ["box1", "box2", "box3"]
+    assert steps[-1]["final_stack"] == ["box2", "box3", "box1"]
+    assert "box2: weight unknown" in prompts[0] and "box2: weight 4.20 kg" in prompts[1]
+    assert "Current stack (bottom to top): [box2, box1]" in prompts[2]
