@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import RecordingError
+from ._files import existing_file
 
 #: a sample at or above this fraction of full scale counts as clipped
 CLIP_LEVEL = 0.999
@@ -25,11 +26,7 @@ def read_audio(path: str | Path, max_channels: int = 2) -> tuple[np.ndarray, flo
     """
     import soundfile
 
-    path = Path(path)
-    if not path.is_file():
-        raise RecordingError(f"{path}: file not found")
-    if path.stat().st_size == 0:
-        raise RecordingError(f"{path}: file is empty")
+    path = existing_file(path)
     try:
         data, fs = soundfile.read(str(path), dtype="float64", always_2d=True)
     except Exception as exc:  # soundfile.LibsndfileError, RuntimeError, TypeError

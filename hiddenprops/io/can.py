@@ -9,6 +9,7 @@ from typing import Callable
 import numpy as np
 
 from ..errors import RecordingError, SensorTimeoutError
+from ._files import existing_file
 from .decoders import (DEFAULT_BASE_ID, OP_COUNTS, OP_MATRIX, OP_SG0, OP_SG1, AtiCalibration,
                        _one_line, ati_id)
 
@@ -24,11 +25,7 @@ def read_can_log(path: str | Path) -> list:
     """
     import can
 
-    path = Path(path)
-    if not path.is_file():
-        raise RecordingError(f"{path}: file not found")
-    if path.stat().st_size == 0:
-        raise RecordingError(f"{path}: file is empty")
+    path = existing_file(path)
     try:
         with can.LogReader(str(path)) as reader:
             messages = list(reader)

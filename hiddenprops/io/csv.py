@@ -13,15 +13,14 @@ import numpy as np
 
 from ..errors import RecordingError
 from ..records import WrenchSeries
+from ._files import existing_file
 
 COLUMNS = ("t", "fx", "fy", "fz", "tx", "ty", "tz")
 
 
 def read_ft_csv(path: str | Path) -> WrenchSeries:
     """Read an F/T CSV file.  Errors name the file and the line."""
-    path = Path(path)
-    if not path.is_file():
-        raise RecordingError(f"{path}: file not found")
+    path = existing_file(path, allow_empty=True)  # empty: "file is empty" below
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError:

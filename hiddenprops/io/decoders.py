@@ -97,6 +97,27 @@ def encode_counts(cpf: float, cpt: float) -> bytes:
 
 # --- decoding ------------------------------------------------------------------------------------
 
+class in_time_order:
+    """Iterate (timestamp, message), raising :class:`RecordingError` when timestamps go backwards
+    and, at the end, when there was no frame at all.  ``count`` is the frames seen so far."""
+
+    def __init__(self, messages: Iterable, source: str):
+        self.messages, self.source, self.count = messages, source, 0
+
+    def __iter__(self):
+        last = -np.inf
+        for msg in self.messages:
+            self.count += 1
+            t = float(msg.timestamp)
+            if t < last - 1e-9:
+                raise RecordingError(f"{self.source}: timestamps go backwards at frame {self.count} "
+                                     f"({t:.6f} s after {last:.6f} s)")
+            last = t
+            yield t, msg
+        if self.count == 0:
+            raise RecordingError(f"{self.source}: the CAN log holds no frames")
+
+
 def decode_ati(messages: Iterable, source: str, base_id: int = DEFAULT_BASE_ID,
                calibration: AtiCalibration | None = None) -> WrenchSeries:
     """Decode python-can messages of an ATI F/T sensor into a :class:`WrenchSeries`.
@@ -113,15 +134,7 @@ def decode_ati(messages: Iterable, source: str, base_id: int = DEFAULT_BASE_ID,
     requested_row: int | None = None
     counts: tuple[int, int] | None = None
     other_ids: set[int] = set()
-    last_t = -np.inf
-    n_frames = 0
-    for msg in messages:
-        n_frames += 1
-        t = float(msg.timestamp)
-        if t < last_t - 1e-9:
-            raise RecordingError(f"{source}: timestamps go backwards at frame {n_frames} "
-                                 f"({t:.6f} s after {last_t:.6f} s)")
-        last_t = t
+    for t, msg in in_time_order(messages, source):
         if getattr(msg, "is_error_frame", False) or getattr(msg, "is_remote_frame", False):
             continue
         aid = msg.arbitration_id
@@ -175,8 +188,6 @@ def decode_ati(messages: Iterable, source: str, base_id: int = DEFAULT_BASE_ID,
     if pending is not None:
         raise RecordingError(f"{source}: strain-gauge reading at {pending[0]:.6f} s is missing its "
                              "second half (opcode 0x1 reply); the log may be truncated")
-    if n_frames == 0:
-        raise RecordingError(f"{source}: the CAN log holds no frames")
     if not gauges:
         if other_ids and not rows:
             ids = ", ".join(f"0x{i:X}" for i in sorted(other_ids)[:8])
@@ -249,21 +260,14 @@ def decode_dbc(messages: Iterable, source: str, dbc_path: str | Path) -> WrenchS
     updated: set[int] = set()
     times: list[float] = []
     values: list[np.ndarray] = []
-    last_t = -np.inf
-    n = 0
-    for msg in messages:
-        n += 1
-        t = float(msg.timestamp)
-        if t < last_t - 1e-9:
-            raise RecordingError(f"{source}: timestamps go backwards at frame {n} "
-                                 f"({t:.6f} s after {last_t:.6f} s)")
-        last_t = t
+    frames = in_time_order(messages, source)
+    for t, msg in frames:
         if msg.arbitration_id not in ids or getattr(msg, "is_error_frame", False):
             continue
         try:
             decoded = db.decode_message(msg.arbitration_id, bytes(msg.data), decode_choices=False)
         except Exception as exc:
-            raise RecordingError(f"{source}: frame {n} (id 0x{msg.arbitration_id:X}) does not "
+            raise RecordingError(f"{source}: frame {frames.count} (id 0x{msg.arbitration_id:X}) does not "
                                  f"match the DBC: {_one_line(exc)}") from None
         for name, value in decoded.items():
             if name in names:
@@ -273,8 +277,6 @@ def decode_dbc(messages: Iterable, source: str, dbc_path: str | Path) -> WrenchS
             times.append(t)
             values.append(latest.copy())
             updated.clear()
-    if n == 0:
-        raise RecordingError(f"{source}: the CAN log holds no frames")
     if not values:
         raise RecordingError(f"{source}: no frame matches the force/torque messages of {dbc_path.name}")
     w = np.array(values)
