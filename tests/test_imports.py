@@ -25,3 +25,18 @@ def test_measure_loads_no_torch(samples, sample_calibration):
         "if m in sys.modules))\n")
     assert "HEAVY []" in out
     assert '"box1"' in out
+
+
+def test_listing_planners_and_rule_based_planning_load_no_torch(tmp_path):
+    obs = tmp_path / "obs.json"
+    obs.write_text('[{"box": "a", "weight_kg": 1.0}, {"box": "b", "weight_kg": 2.0}]')
+    out = run(
+        "import sys\n"
+        "from hiddenprops.cli import main\n"
+        "for args in (['planners'], ['plan', %r, '-p', 'weight']):\n"
+        "    try:\n        main(args)\n"
+        "    except SystemExit as e:\n        assert e.code in (0, None), e.code\n"
+        "print('HEAVY', sorted(m for m in ('torch', 'transformers', 'peft') if m in sys.modules))\n"
+        % str(obs))
+    assert "HEAVY []" in out
+    assert "stack b, stack a" in out
