@@ -95,7 +95,13 @@ def write_ft(folder: Path, fmt: str, series: WrenchSeries) -> dict:
         return {"file": "ft.log", "decoder": "dbc:ft.dbc"}
     # box4's log starts after the driver's start-up reads: its matrix comes from the calibration file
     msgs = ati_messages(t, wrench, ATI, include_calibration=(fmt != "asc"), t0=T0)
-    write_can_log(folder / f"ft.{fmt}", msgs)
+    path = folder / f"ft.{fmt}"
+    write_can_log(path, msgs)
+    if fmt == "asc":  # python-can stamps the header with the time of writing: keep files reproducible
+        lines = path.read_text().splitlines(keepends=True)
+        if lines and lines[0].startswith("date "):
+            lines[0] = "date Sun Dec 14 00:00:00.000 2025\n"
+            path.write_text("".join(lines))
     return {"file": f"ft.{fmt}", "decoder": "ati"}
 
 
