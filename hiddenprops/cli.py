@@ -189,7 +189,7 @@ def planners_cmd():
 def plan(inputs, preference, planner_name, stack, online, model, adapter, device, calibration, as_json):
     """Plan the stacking order for INPUTS: a `measure --json` file or recording folders."""
     from .planning import get_planner, load_observations, plan_offline, plan_online
-    from .preferences import parse_preference
+    from .preferences import is_known, parse_preference
 
     pref = parse_preference(preference)
     if len(inputs) == 1 and inputs[0].is_file():
@@ -206,9 +206,7 @@ def plan(inputs, preference, planner_name, stack, online, model, adapter, device
         raise click.BadParameter(f"unknown box {unknown[0]!r} (boxes: {', '.join(sorted(names))})",
                                  param_hint="--stack")
     if not online:
-        missing = [f"{b.box} ({k})" for b in boxes for k in pref.keys
-                   if (k == "weight" and b.weight_kg is None) or (k == "stability" and b.stability is None)
-                   or (k in ("size", "footprint") and b.size_m is None)]
+        missing = [f"{b.box} ({k})" for b in boxes for k in pref.keys if not is_known(b, k)]
         if missing:
             raise click.BadParameter(f"the preference needs values that are missing: {', '.join(missing[:4])}",
                                      param_hint="--preference")

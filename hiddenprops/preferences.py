@@ -68,18 +68,26 @@ class JointPreference:
 
 # --- values --------------------------------------------------------------------------------------
 
+def _raw_value(obs: BoxObservation | Mapping, key: str) -> float | None:
+    get = (lambda k: obs.get(k)) if isinstance(obs, Mapping) else (lambda k: getattr(obs, k, None))
+    if key == "weight":
+        return get("weight_kg")
+    if key == "stability":
+        return get("stability")
+    size = get("size_m")
+    return None if size is None else (size[0] * size[1] * size[2] if key == "size" else size[0] * size[1])
+
+
+def is_known(obs: BoxObservation | Mapping, key: str) -> bool:
+    """Whether ``obs`` has a value for ``key`` (weight and stability are unknown until measured)."""
+    return _raw_value(obs, key) is not None
+
+
 def value(obs: BoxObservation | Mapping, key: str) -> float:
     """A box's value for ``key`` (kg, [0, 1], m^3, m^2).  Raises if it is not known."""
-    get = (lambda k: obs.get(k)) if isinstance(obs, Mapping) else (lambda k: getattr(obs, k, None))
-    name = get("box")
-    if key == "weight":
-        v = get("weight_kg")
-    elif key == "stability":
-        v = get("stability")
-    else:
-        size = get("size_m")
-        v = None if size is None else (size[0] * size[1] * size[2] if key == "size" else size[0] * size[1])
+    v = _raw_value(obs, key)
     if v is None:
+        name = obs.get("box") if isinstance(obs, Mapping) else getattr(obs, "box", None)
         raise PreferenceError(f"box {name!r} has no known {key}")
     return float(v)
 

@@ -16,17 +16,11 @@ from __future__ import annotations
 import itertools
 
 from hiddenprops.planning import Planner
-from hiddenprops.preferences import JointPreference, lev, value
+from hiddenprops.preferences import JointPreference, is_known, lev, value
 from hiddenprops.records import Action, BoxObservation, Plan, PlanRequest
 from hiddenprops.stacking import moves
 
 EXACT_MAX = 8
-
-
-def _known(obs: BoxObservation, keys) -> bool:
-    need = {"weight": obs.weight_kg, "stability": obs.stability,
-            "size": obs.size_m, "footprint": obs.size_m}
-    return all(need[k] is not None for k in keys)
 
 
 def _safety(order, boxes) -> int:
@@ -92,12 +86,12 @@ class RuleBasedPlanner(Planner):
     def plan(self, request: PlanRequest) -> Plan:
         boxes = {b.box: b for b in request.boxes}
         pref = request.preference
-        known = [b.box for b in request.boxes if _known(b, pref.keys)]
+        known = [b.box for b in request.boxes if all(is_known(b, k) for k in pref.keys)]
         current = list(request.stack)
         pending = len(known) < len(boxes)
         if request.online and pending and len(known) < 2:
             return Plan([Action("wait")], current, raw="wait")
-        # boxes already stacked stay plannable even if the request forgot their values
+        # a stacked box whose values are unknown makes best_order raise PreferenceError
         names = list(dict.fromkeys(known + [b for b in current if b in boxes]))
         target = best_order(names, pref, boxes, current)
         acts = moves(current, target)
