@@ -279,5 +279,13 @@ def record(interface, channel, bitrate, base_id, duration, rate, timeout, out, s
     click.echo(f"wrote {n} readings to {out}")
 
 
+# --- simulation and dataset (hiddenprops.sim; pybullet loads only when a command runs) -----------
+
+from .sim.cli import dataset, sim  # noqa: E402
+
+main.add_command(sim)
+main.add_command(dataset)
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()

@@ -150,15 +150,19 @@ _NEGATE = ("least", "less", "fewest", "fewer")
 _SPLIT = re.compile(r"\s*(?:,|;|&|\+|\bthen\b|\band\b|\bfollowed by\b|\bafter that\b|\bplus\b)\s*")
 
 
-def _clause(text: str, full: str) -> Preference | None:
+def _clause(text: str, full: str) -> tuple[str, int, int, bool] | None:
+    """(key, sign, position, ranged) of one clause: sign +1 = large values named, -1 = small, 0 =
+    neutral ("by weight"); position +1 = bottom, -1 = top, 0 = not said; ``ranged`` = "heavy to
+    light", which fixes the direction by itself."""
     words = re.findall(r"[a-z]+", text)
     found = [(i, _WORDS[w]) for i, w in enumerate(words) if w in _WORDS]
     if not found:
         return None
     keys = {k for _, (k, _) in found}
     if len(keys) > 1:
-        # "large base area" -> footprint; "wide and heavy" is split before we get here
-        if "footprint" in keys and words.count("base") + words.count("area") > 0:
+        # "large base area", "largest footprint" -> footprint; "wide and heavy" is split earlier
+        if "footprint" in keys and (words.count("base") + words.count("area") > 0
+                                    or keys == {"footprint", "size"}):
             keys = {"footprint"}
         else:
             raise PreferenceError(f"cannot read preference {full!r}: {text!r} names "
@@ -172,19 +176,14 @@ def _clause(text: str, full: str) -> Preference | None:
     # "heaviest to lightest", "from light to heavy": the first adjective goes at the bottom
     signs = [s for _, (k, s) in found if k == key and s != 0]
     if re.search(r"\bto\b", padded) and len(signs) >= 2 and signs[0] != signs[-1]:
-        return Preference(key, signs[0] > 0)
+        return key, signs[0], 1, True
     bottom = any(f" {p} " in padded for p in _BOTTOM)
     top = any(f" {p} " in padded for p in _TOP)
     if "base" in words and key != "footprint":
         bottom = True
     if bottom and top:
         raise PreferenceError(f"cannot read preference {full!r}: {text!r} says both top and bottom")
-    position = 1 if bottom else -1 if top else 0
-    if sign == 0:
-        return Preference(key, position >= 0)  # "by weight": largest at the bottom
-    if position == 0:
-        position = 1  # "heaviest boxes first" / "heavy ones": the named end goes down first
-    return Preference(key, sign * position > 0)
+    return key, sign, 1 if bottom else -1 if top else 0, False
 
 
 def parse_preference(text: str) -> JointPreference:
@@ -195,14 +194,27 @@ def parse_preference(text: str) -> JointPreference:
     if not isinstance(text, str) or not text.strip():
         raise PreferenceError("empty preference")
     t = text.lower().strip().rstrip(".!")
-    parts: list[Preference] = []
+    raw = []
     for clause in filter(None, (c.strip() for c in _SPLIT.split(t))):
-        p = _clause(clause, text)
-        if p is None:
+        c = _clause(clause, text)
+        if c is None:
             if re.fullmatch(r"(sort|stack|order|it|them|the boxes|boxes|by|please|\s)+", clause):
                 continue
             raise PreferenceError(f"cannot read preference {text!r}: no property in {clause!r} "
                                   f"(name {', '.join(KEYS)})")
+        raw.append(c)
+    parts: list[Preference] = []
+    for i, (key, sign, position, ranged) in enumerate(raw):
+        if ranged:
+            p = Preference(key, sign > 0)
+        elif sign == 0:
+            p = Preference(key, position >= 0)  # "by weight": largest at the bottom
+        else:
+            if position == 0:
+                # "light and small boxes on top": a clause without a position takes the next
+                # clause's; "heavy ones" alone means the named end goes down first
+                position = next((q[2] for q in raw[i + 1:] if q[2] != 0 and q[1] != 0), 1)
+            p = Preference(key, sign * position > 0)
         same = [q for q in parts if q.key == p.key]
         if same and same[0].descending != p.descending:
             raise PreferenceError(f"cannot read preference {text!r}: it asks for {p.key} both ways")

@@ -190,7 +190,7 @@ def simulate_orders(scene: Scene, naive: bool = False, progress: bool = False) -
 
         k = len(scene.boxes)
         bar = tqdm(total=k * math.factorial(k) if naive else distinct_prefixes(k), unit="placement",
-                   desc="orders", leave=False)
+                   desc="orders", leave=False, disable=None)
     try:
         part = _simulate(scene, naive, None, bar.update if bar else None)
     finally:
@@ -231,7 +231,8 @@ def _run_tasks(tasks, jobs: int, executor: str, on_done):
             raise SceneError("--executor ray needs ray: pip install 'hiddenprops[ray]'") from None
         if not ray.is_initialized():
             ray.init(address=os.environ.get("RAY_ADDRESS") or None, num_cpus=None if os.environ.get(
-                "RAY_ADDRESS") else jobs, include_dashboard=False, log_to_driver=False)
+                "RAY_ADDRESS") else jobs, include_dashboard=False, log_to_driver=False,
+                     logging_level="WARNING")
         remote = ray.remote(_task)
         refs = {remote.remote(*t): i for i, t in enumerate(tasks)}
         pending = list(refs)
@@ -249,7 +250,9 @@ def _run_tasks(tasks, jobs: int, executor: str, on_done):
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
+    # fork where there is one: workers start at once and need no importable __main__
+    ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
         futures = {pool.submit(_task, *t): i for i, t in enumerate(tasks)}
         for f in as_completed(futures):
             on_done(futures[f], f.result())
@@ -278,7 +281,7 @@ def simulate_scenes(scenes: list[Scene], naive: bool = False, jobs: int | None =
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(scenes), initial=len(scenes) - len(todo), unit="scene", desc="scenes")
+        bar = tqdm(total=len(scenes), initial=len(scenes) - len(todo), unit="scene", desc="scenes", disable=None)
 
     def on_done(t, part):
         i = owner[t]

@@ -51,8 +51,26 @@ ROLLING_FRICTION = 0.01
 
 
 def _pybullet():
+    """Import pybullet without its banner: it writes "pybullet build time ..." to the process's
+    stderr from C at import, which would add a line to every error message and progress bar."""
+    import sys
+
+    if "pybullet" in sys.modules:
+        return sys.modules["pybullet"]
     try:
-        import pybullet
+        import ctypes
+        import os
+
+        sys.stderr.flush()
+        saved, devnull = os.dup(2), os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 2)
+        try:
+            import pybullet
+            ctypes.CDLL(None).fflush(None)
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            os.close(devnull)
     except ImportError:
         from ..errors import HiddenPropsError
 

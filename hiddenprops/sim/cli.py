@@ -1,0 +1,171 @@
+"""``hiddenprops sim scenes|orders|record`` and ``hiddenprops dataset build``.
+
+Only click is imported here; numpy, pybullet and ray load when a command runs.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+EXECUTORS = click.Choice(["process", "ray"])
+
+
+def parse_box_counts(text: str) -> list[int]:
+    """``"3-6"`` -> [3, 4, 5, 6]; ``"4"`` -> [4]; ``"3,5"`` -> [3, 5]."""
+    out: list[int] = []
+    try:
+        for part in text.split(","):
+            a, _, b = part.strip().partition("-")
+            lo, hi = int(a), int(b or a)
+            if lo > hi:
+                raise ValueError
+            out.extend(range(lo, hi + 1))
+    except ValueError:
+        raise click.BadParameter(f"{text!r} is not a box count or range (e.g. 4 or 3-6)") from None
+    if not out or min(out) < 1 or max(out) > 8:
+        raise click.BadParameter(f"{text!r}: box counts must be between 1 and 8 (8! orders is the most "
+                                 f"this simulates)")
+    return out
+
+
+def _boxes(ctx, param, value):
+    return parse_box_counts(value) if value is not None else None
+
+
+@click.group("sim")
+def sim() -> None:
+    """PyBullet simulation: sample scenes, simulate every stacking order, write sensor recordings.
+
+    Needs the [sim] extra (pybullet); --executor ray needs the [ray] extra.
+    """
+
+
+@sim.command("scenes")
+@click.option("--boxes", "-k", type=click.IntRange(1, 8), required=True, help="Boxes in the scene.")
+@click.option("--seed", "-s", type=int, default=0, show_default=True, help="Scene seed.")
+@click.option("--out", "-o", type=click.Path(path_type=Path), required=True, help="Scene JSON to write.")
+@click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
+def scenes_cmd(boxes, seed, out, force):
+    """Sample one scene of BOXES closed boxes with contents and write it as JSON."""
+    from .scene import sample_scene, save_scene
+
+    scene = sample_scene(boxes, seed)
+    save_scene(scene, out, overwrite=force)
+    for b in scene.boxes:
+        w, d, h = b.size_m
+        click.echo(f"{b.name}: {w:.2f} x {d:.2f} x {h:.2f} m {b.material}, {len(b.objects)} objects, "
+                   f"{b.weight_kg:.2f} kg, stability score {b.stability_score:.2f}")
+    click.echo(f"wrote {out}")
+
+
+@sim.command("orders")
+@click.argument("scene_file", type=click.Path(path_type=Path))
+@click.option("--naive", is_flag=True, help="Replay every order from scratch (reference mode).")
+@click.option("--json", "as_json", is_flag=True, help="Print every order as JSON.")
+@click.option("--jobs", "-j", type=click.IntRange(min=1), default=None,
+              help="Worker processes (default: one per CPU core).")
+@click.option("--executor", type=EXECUTORS, default="process", show_default=True,
+              help="Run the work in local processes or on a Ray cluster ($RAY_ADDRESS, else local).")
+@click.option("--cache", type=click.Path(path_type=Path), default=None,
+              help="Folder for finished results (reused on the next run).")
+def orders_cmd(scene_file, naive, as_json, jobs, executor, cache):
+    """Simulate all K! stacking orders of SCENE_FILE (prefix sharing unless --naive)."""
+    from .orders import simulate_scenes
+    from .scene import load_scene
+
+    scene = load_scene(scene_file)
+    res = simulate_scenes([scene], naive=naive, jobs=jobs, executor=executor, cache_dir=cache,
+                          progress=not as_json)[0]
+    if as_json:
+        click.echo(json.dumps({"placements": res.placements, "naive": res.naive,
+                               "orders": [o.to_dict() for o in res.orders]}))
+        return
+    stood = len(res.stable_orders)
+    click.echo(f"{scene_file}: {stood} of {len(res.orders)} orders stood; {res.placements} placements "
+               f"({'naive' if naive else 'prefix-shared'}), {res.wall_s:.1f} s")
+    for o in res.orders:
+        if o.stood:
+            click.echo("  stood: " + " ".join(o.order))
+
+
+@sim.command("record")
+@click.argument("scene_file", type=click.Path(path_type=Path))
+@click.option("--out", "-o", type=click.Path(path_type=Path), required=True,
+              help="Folder for one recording folder per box.")
+@click.option("--seed", "-s", type=int, default=0, show_default=True, help="Sensor noise seed.")
+@click.option("--force", is_flag=True, help="Replace existing recording folders.")
+@click.option("--measure/--no-measure", default=True, show_default=True,
+              help="Measure the recordings and compare with the simulated truth.")
+def record_cmd(scene_file, out, seed, force, measure):
+    """Write sensor recordings (ATI CAN lift log, tilt audio) for every box of SCENE_FILE."""
+    from .record import compare, record_scene
+    from .scene import load_scene
+
+    scene = load_scene(scene_file)
+    paths = record_scene(scene, out, seed=seed, overwrite=force)
+    click.echo(f"wrote {len(paths)} recordings under {out}")
+    if measure:
+        rows, rho = compare(scene, paths)
+        for r in rows:
+            click.echo(f"{r['box']}: weight {r['weight_kg']:.3f} kg (true {r['true_weight_kg']:.3f}), "
+                       f"stability {r['stability']:.2f} (geometric score {r['stability_score']:.2f})")
+        click.echo(f"Spearman rank correlation, measured stability vs geometric score: {rho:.2f}")
+
+
+@click.group("dataset")
+def dataset() -> None:
+    """The fine-tuning dataset built from simulated stacking orders."""
+
+
+@dataset.command("build")
+@click.option("--scenes", "-n", "n_scenes", type=click.IntRange(min=1), required=True,
+              help="Number of scenes.")
+@click.option("--boxes", "-k", default="3-6", show_default=True, callback=_boxes,
+              help="Boxes per scene: a count or a range; scenes cycle through it.")
+@click.option("--seed", "-s", type=int, default=0, show_default=True,
+              help="Run seed (scene i has seed SEED*100000+i).")
+@click.option("--preference", "-p", "preferences", multiple=True,
+              help="A preference to include (repeatable; default: every one with paraphrases).")
+@click.option("--split", type=click.Choice(["train", "heldout", "all"]), default="train",
+              show_default=True, help="Paraphrase set for the preference texts.")
+@click.option("--episodes", type=click.IntRange(min=0), default=2, show_default=True,
+              help="Online episodes (random reveal orders) per scene and preference.")
+@click.option("--offline/--no-offline", default=True, show_default=True,
+              help="Also one offline sample per scene and preference.")
+@click.option("--out", "-o", type=click.Path(path_type=Path), required=True, help="JSONL file to write.")
+@click.option("--jobs", "-j", type=click.IntRange(min=1), default=None,
+              help="Worker processes (default: one per CPU core).")
+@click.option("--executor", type=EXECUTORS, default="process", show_default=True)
+@click.option("--cache", type=click.Path(path_type=Path), default=None,
+              help="Simulation results folder (default: OUT's name + .cache); a rerun resumes from it.")
+@click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
+def build_cmd(n_scenes, boxes, seed, preferences, split, episodes, offline, out, jobs, executor,
+              cache, force):
+    """Simulate scenes and write chat samples (JSONL) plus a dataset card."""
+    from .dataset import build_dataset, card_path, scene_seeds
+    from .orders import simulate_scenes
+    from .paraphrases import canonical, known_preferences
+    from .scene import SceneError, sample_scene
+
+    prefs = [canonical(p) for p in preferences] if preferences else known_preferences()
+    if out.exists() and not force:
+        raise SceneError(f"{out}: exists (choose another --out or pass --force)")
+    if not out.parent.is_dir():
+        raise SceneError(f"{out.parent}: output folder does not exist")
+    if episodes == 0 and not offline:
+        raise click.BadParameter("nothing to write: --episodes 0 with --no-offline")
+    cache = cache or out.with_name(out.name + ".cache")
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SceneError(f"{cache}: cannot create the cache folder ({exc.strerror or exc})") from None
+    boxes = boxes or [3, 4, 5, 6]
+    scenes = [sample_scene(boxes[i % len(boxes)], s) for i, s in enumerate(scene_seeds(n_scenes, seed))]
+    results = simulate_scenes(scenes, jobs=jobs, executor=executor, cache_dir=cache)
+    card = build_dataset(scenes, results, prefs, out, split=split, seed=seed, episodes=episodes,
+                         offline=offline, overwrite=force)
+    click.echo(f"wrote {card.samples} samples from {card.scenes} scenes to {out} "
+               f"(card: {card_path(out)})")
