@@ -11,7 +11,7 @@ def run(code):
 
 def test_import_is_light():
     out = run("import sys, hiddenprops; print(sorted(m for m in ('torch', 'transformers', 'scipy', "
-              "'can', 'soundfile', 'cantools', 'pybullet') if m in sys.modules))")
+              "'can', 'soundfile', 'cantools', 'pybullet', 'ray') if m in sys.modules))")
     assert out.strip() == "[]"
 
 
@@ -40,3 +40,16 @@ def test_listing_planners_and_rule_based_planning_load_no_torch(tmp_path):
         % str(obs))
     assert "HEAVY []" in out
     assert "stack b, stack a" in out
+
+
+def test_cli_and_sim_help_load_no_pybullet_or_ray():
+    out = run(
+        "import sys\n"
+        "from hiddenprops.cli import main\n"
+        "for args in (['--help'], ['sim', '--help'], ['dataset', 'build', '--help']):\n"
+        "    try:\n        main(args)\n"
+        "    except SystemExit as e:\n        assert e.code in (0, None), e.code\n"
+        "import hiddenprops.sim.scene, hiddenprops.sim.orders, hiddenprops.sim.dataset\n"
+        "print('HEAVY', sorted(m for m in ('pybullet', 'ray', 'torch') if m in sys.modules))\n")
+    assert "HEAVY []" in out
+    assert "orders" in out and "--preference" in out

@@ -6,9 +6,9 @@ physics ground truth.
 
 - **lift** (``ft.log``): :func:`hiddenprops.synthetic.synthesize_lift` with the box's true mass
   (shell + contents), sent as the ATI CAN frames of :func:`hiddenprops.io.can.ati_messages`.  The
-  simulated sensor is :func:`~hiddenprops.io.ati_sim.example_calibration` with 250 000 counts per
-  newton (0.004 N per count... 1 count = 4 mN, range about +-1300 N) so the heaviest sampled boxes
-  (about 50 kg) stay in range; the matrix and counts are in the log, so no calibration is needed.
+  simulated sensor is :func:`~hiddenprops.io.ati_sim.example_calibration` with a quarter of its
+  counts per newton (0.04 N per strain-gauge count, range about +-1300 N), so the heaviest sampled
+  boxes (about 50 kg) stay in range; matrix and counts are in the log, so no calibration is needed.
 - **tilt** (:func:`simulate_tilt`, PyBullet): the box is built as in the stacking simulation
   (:meth:`hiddenprops.sim.physics.World._add_box`: six wall plates, contents as free rigid bodies on
   the cavity floor), held 1 m above the ground by a fixed constraint and turned by it from 0 to
@@ -58,7 +58,7 @@ CHANNEL_DELAY_S = (0.0, 0.00025)
 FT_RATE_HZ = 200.0
 AUDIO_RATE_HZ = 16000.0
 T0 = 1765670400.0             # CAN log timestamps start here (2025-12-14), for reproducible files
-COUNTS_PER_FORCE = 250_000    # simulated sensor: 4 mN per count
+COUNTS_PER_FORCE = 250_000    # simulated sensor's counts per newton (0.04 N per strain-gauge count)
 
 
 @dataclass
