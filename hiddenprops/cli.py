@@ -281,10 +281,13 @@ def record(interface, channel, bitrate, base_id, duration, rate, timeout, out, s
 
 # --- simulation and dataset (hiddenprops.sim; pybullet loads only when a command runs) -----------
 
-from .sim.cli import dataset, sim  # noqa: E402
+from .sim.cli import dataset, evaluate_cmd, sim  # noqa: E402
+from .training.cli import finetune  # noqa: E402
 
 main.add_command(sim)
 main.add_command(dataset)
+main.add_command(finetune)
+main.add_command(evaluate_cmd)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -11,7 +11,7 @@ from click.testing import CliRunner
 from hiddenprops.cli import main
 from hiddenprops.recording import load_recording, measure_recording
 from hiddenprops.sim import record
-from hiddenprops.sim.record import (TiltContacts, check_recordings, record_scene, simulate_tilt, tilt_audio,
+from hiddenprops.sim.record import (TiltContacts, compare, record_scene, simulate_tilt, tilt_audio,
                                     write_recording)
 from hiddenprops.sim.scene import Scene, SceneError, SimBox, SimObject, check_scene
 
@@ -73,12 +73,12 @@ def test_loose_spheres_rattle_and_a_snug_plate_does_not(written):
     # physics: the spheres roll about 7 cm each and hit the wall; the plate has nowhere to go
     assert sph["travel_m"] > 0.2 and plate["travel_m"] < 0.005
     assert sph["impulse_Ns"] > 3 * plate["impulse_Ns"]
-    check = check_recordings(boxes, folders)
-    s_sph, s_plate = (r.measured_stability for r in check.boxes)
+    rows, rho = compare(boxes, folders)
+    s_sph, s_plate = (r["stability"] for r in rows)
     # measured on 4 seeds x 3 audio seeds: spheres 0.40-0.62, plate 0.99-1.0
     assert s_plate > 0.9 and s_sph < 0.75
-    assert check.spearman == pytest.approx(1.0)
-    assert [r.true_weight_kg for r in check.boxes] == [b.weight_kg for b in boxes]
+    assert rho == pytest.approx(1.0)  # spheres score 0, the plate 19/3
+    assert [r["true_weight_kg"] for r in rows] == [b.weight_kg for b in boxes]
 
 
 def test_gain_is_one_constant_and_the_audio_never_clips():
@@ -122,6 +122,15 @@ def test_an_interrupted_write_leaves_no_folder(tmp_path, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         write_recording(plate_box(), tmp_path / "plate")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_sim_record_command(tmp_path):
+    scene_file = tmp_path / "scene.json"
+    scene_file.write_text(json.dumps(Scene([plate_box()]).to_dict()))
+    r = CliRunner().invoke(main, ["sim", "record", str(scene_file), "-o", str(tmp_path / "rec")])
+    assert r.exit_code == 0, r.output
+    assert "wrote 1 recordings" in r.output and "plate: weight" in r.output
+    assert (tmp_path / "rec" / "plate" / "recording.toml").is_file()
 
 
 def test_record_scene_rejects_a_box_name_that_is_not_a_folder_name(tmp_path):

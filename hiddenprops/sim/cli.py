@@ -169,3 +169,36 @@ def build_cmd(n_scenes, boxes, seed, preferences, split, episodes, offline, out,
                          offline=offline, overwrite=force)
     click.echo(f"wrote {card.samples} samples from {card.scenes} scenes to {out} "
                f"(card: {card_path(out)})")
+
+
+@click.command("evaluate")
+@click.option("--planner", "planner_name", default="rule-based", show_default=True,
+              help="Registered planner (see `hiddenprops planners`).")
+@click.option("--scenes", "-n", type=click.IntRange(min=1), default=200, show_default=True,
+              help="Episodes (one scene each), spread equally over the paper's five preferences.")
+@click.option("--boxes", "-k", default="3-6", show_default=True, callback=_boxes,
+              help="Boxes per scene: a count or a range.")
+@click.option("--seed", "-s", type=int, default=0, show_default=True, help="Run seed.")
+@click.option("--out", "-o", type=click.Path(path_type=Path), required=True,
+              help="Folder for episodes.jsonl, summary.json, table.md/csv and the plot; reruns resume.")
+@click.option("--jobs", "-j", type=click.IntRange(min=1), default=None,
+              help="Worker processes (default: one per CPU core for rule-based, 1 for LLMs).")
+@click.option("--model", default=None, help="LLM: local directory, GGUF file or cached hub id.")
+@click.option("--adapter", default=None, type=click.Path(path_type=Path),
+              help="LoRA adapter (fine-tuned planner).")
+@click.option("--device", default=None, help="LLM device: auto, cpu, cuda.")
+def evaluate_cmd(planner_name, scenes, boxes, seed, out, jobs, model, adapter, device):
+    """Run online stacking episodes in PyBullet and report the paper's metrics per preference and
+    box count."""
+    import os
+
+    from .evaluate import evaluate, markdown_table
+
+    options = {k: v for k, v in (("model", model), ("adapter", adapter and str(adapter)),
+                                 ("device", device)) if v is not None}
+    if jobs is None:
+        jobs = (os.cpu_count() or 1) if planner_name == "rule-based" else 1
+    boxes = boxes or [3, 4, 5, 6]
+    summary = evaluate(planner_name, out, scenes, boxes, seed=seed, options=options, jobs=jobs)
+    click.echo(markdown_table({planner_name: summary}, boxes))
+    click.echo(f"wrote {out}/episodes.jsonl, summary.json, table.md, table.csv, preferences.png", err=True)

@@ -270,41 +270,34 @@ def record_scene(scene: Scene, out_dir: str | Path, seed: int = 0, overwrite: bo
             for i, b in enumerate(scene.boxes)]
 
 
-@dataclass
-class BoxCheck:
-    """One box: true and measured weight (kg), geometric score and measured stability in [0, 1]."""
+def compare(scene: Scene | list[SimBox], folders: list[str | Path],
+            calibration=None) -> tuple[list[dict], float]:
+    """Measure ``folders`` (the recordings of the scene's boxes, same order) with
+    :func:`hiddenprops.recording.measure` and compare with the boxes' ground truth.
 
-    box: str
-    true_weight_kg: float
-    measured_weight_kg: float
-    stability_score: float
-    measured_stability: float
+    Returns per-box rows ``{box, true_weight_kg, weight_kg, stability_score, stability}`` (kg; the
+    paper's geometric score; measured stability in [0, 1]) and the Spearman rank correlation between
+    measured stability and the geometric score (nan for one box or constant values).
+    """
+    from ..recording import measure
+
+    boxes = scene.boxes if isinstance(scene, Scene) else list(scene)
+    if len(boxes) != len(folders):
+        raise SceneError(f"{len(boxes)} boxes but {len(folders)} recording folders")
+    rows = [{"box": b.name, "true_weight_kg": b.weight_kg, "weight_kg": o.weight_kg,
+             "stability_score": b.stability_score, "stability": o.stability}
+            for b, o in zip(boxes, measure(list(folders), calibration))]
+    return rows, spearman([r["stability"] for r in rows], [r["stability_score"] for r in rows])
 
 
-@dataclass
-class RecordingCheck:
-    """Per-box checks and the Spearman rank correlation between measured stability and the
-    paper's geometric stability score (nan when either is constant)."""
-
-    boxes: list[BoxCheck]
-    spearman: float
-
-
-def check_recordings(boxes: list[SimBox], folders: list[str | Path], calibration=None) -> RecordingCheck:
-    """Measure ``folders`` (the recordings of ``boxes``, same order) with
-    :func:`hiddenprops.recording.measure` and compare with the boxes' ground truth."""
+def spearman(x, y) -> float:
+    """Spearman rank correlation of two sequences; nan when shorter than 2 or constant."""
     import warnings
 
     from scipy.stats import spearmanr
 
-    from ..recording import measure
-
-    if len(boxes) != len(folders):
-        raise SceneError(f"{len(boxes)} boxes but {len(folders)} recording folders")
-    obs = measure(list(folders), calibration)
-    rows = [BoxCheck(b.name, b.weight_kg, o.weight_kg, b.stability_score, o.stability)
-            for b, o in zip(boxes, obs)]
+    if len(x) < 2:
+        return float("nan")
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # constant input: nan
-        rho = spearmanr([r.measured_stability for r in rows], [r.stability_score for r in rows])[0]
-    return RecordingCheck(rows, float(rho) if len(rows) > 1 else float("nan"))
+        warnings.simplefilter("ignore")  # constant input
+        return float(spearmanr(x, y)[0])
