@@ -1,0 +1,151 @@
+"""Evaluation: metrics on hand-made episodes, the physics oracle against data generation, a tiny
+end-to-end run with the rule-based planner, resuming, invalid answers and bad settings."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from hiddenprops import planning
+from hiddenprops.records import Action, Plan
+from hiddenprops.sim import evaluate as ev
+from hiddenprops.sim.evaluate import (Oracle, best_achievable, episode_specs, markdown_table,
+                                      max_actions, run_episode, summarize)
+from hiddenprops.sim.orders import simulate_orders
+from hiddenprops.sim.paraphrases import PAPER_PREFERENCES, paraphrases
+from hiddenprops.preferences import parse_preference, preference_score
+from hiddenprops.sim.scene import sample_scene
+from test_bad_input import assert_clean_error, run_cli, snapshot
+
+
+def episode(pref, k, success, rel, actions=3, latency=0.01):
+    return {"preference": pref, "boxes": k, "success": success, "relative_score": rel if success else None,
+            "actions": actions, "latency_s": latency, "invalid_answers": 0}
+
+
+def test_metrics_on_hand_made_episodes():
+    eps = [episode("weight", 3, False, None),          # the stack fell
+           episode("weight", 3, True, 1.0),            # perfect
+           episode("weight", 3, True, 0.5, actions=6),  # half the best score
+           episode("size", 4, True, 0.8)]
+    s = summarize(eps)
+    w = s["weight"]["3"]
+    assert w["success_rate"] == pytest.approx(2 / 3, abs=1e-4)
+    assert w["preference_score"] == pytest.approx(0.75)
+    assert w["success_scaled"] == pytest.approx(0.5, abs=1e-4)
+    assert w["episodes"] == 3 and w["mean_actions"] == pytest.approx(4.0)
+    assert s["size"]["all"]["success_rate"] == 1.0
+    table = markdown_table({"rule-based": s}, [3, 4])
+    assert "| weight | rule-based | 0.67 / 0.75 / 0.50 | - |" in table
+    # no success at all: the paper's "-" for the score
+    assert summarize([episode("size", 3, False, None)])["size"]["3"]["preference_score"] is None
+
+
+def test_episodes_are_spread_equally_over_preferences_and_box_counts():
+    specs = episode_specs(40, [3, 4, 5, 6], seed=0)
+    pairs = [(s.preference, s.boxes) for s in specs]
+    assert len(set(pairs)) == 20 and all(pairs.count(p) == 2 for p in set(pairs))
+    assert {s.preference for s in specs} == set(PAPER_PREFERENCES)
+
+
+def test_the_oracle_reproduces_data_generation_physics():
+    scene = sample_scene(3, 4)
+    ref = simulate_orders(scene)
+    oracle = Oracle(scene)
+    for o in ref.orders:
+        assert oracle.stands(o.order) is o.stood
+    assert oracle.placements == ref.placements
+    pref = parse_preference("weight")
+    order, score = best_achievable(scene, pref, Oracle(scene))
+    truth = scene.observations()
+    assert score == max(preference_score(o, pref, truth) for o in ref.stable_orders)
+    assert order in ref.stable_orders
+
+
+def test_end_to_end_with_the_rule_based_planner(tmp_path):
+    r = run_cli("evaluate", "--planner", "rule-based", "--scenes", 10, "--boxes", 3, "--seed", 1,
+                "--out", tmp_path / "run", "-j", 1)
+    assert r.exit_code == 0, r.output
+    run = tmp_path / "run"
+    for name in ("episodes.jsonl", "summary.json", "table.md", "table.csv", "preferences.png", "config.json"):
+        assert (run / name).is_file(), name
+    eps = [json.loads(line) for line in (run / "episodes.jsonl").read_text().splitlines()]
+    assert sorted(e["episode"] for e in eps) == list(range(10))
+    summary = json.loads((run / "summary.json").read_text())
+    assert set(summary) == set(PAPER_PREFERENCES)
+    for e in eps:
+        assert e["preference_text"] in paraphrases(e["preference"], "heldout")
+        assert e["best_score"] >= 0.4
+        assert e["actions"] <= max_actions(3)
+        if e["success"]:
+            pref = parse_preference(e["preference"])
+            score = preference_score(e["final_stack"], pref, sample_scene(3, e["scene_seed"]).observations())
+            assert e["relative_score"] == pytest.approx(score / e["best_score"], abs=1e-5)
+    # the rule-based planner knows every value in the end and these scenes have stable best stacks
+    assert sum(e["success"] for e in eps) >= 8
+    assert "| weight & stability | rule-based |" in r.stdout
+
+
+def test_rerun_resumes_without_redoing_episodes(tmp_path, monkeypatch):
+    out = tmp_path / "run"
+    ev.evaluate("rule-based", out, 5, [3], seed=2, progress=False)
+    first = (out / "episodes.jsonl").read_text().splitlines()
+    # an interruption cut the last line short
+    (out / "episodes.jsonl").write_text("\n".join(first[:4]) + "\n" + first[4][:30])
+    ran = []
+    real = ev.run_episode
+    monkeypatch.setattr(ev, "run_episode", lambda p, s: ran.append(s.index) or real(p, s))
+    ev.evaluate("rule-based", out, 8, [3], seed=2, progress=False)
+    assert ran == [4, 5, 6, 7]
+    lines = (out / "episodes.jsonl").read_text().splitlines()
+    assert lines[:4] == first[:4] and len(lines) == 8
+    redone, original = json.loads(lines[4]), json.loads(first[4])
+    redone.pop("latency_s"), original.pop("latency_s")
+    assert redone == original  # redone the same way (only the timing differs)
+
+
+class Babbler(planning.Planner):
+    """Answers something illegal first, then like the rule-based planner."""
+
+    name = "babbler"
+
+    def __init__(self):
+        from planners.rule_based import RuleBasedPlanner
+        self.inner, self.calls = RuleBasedPlanner(), 0
+
+    def plan(self, request):
+        self.calls += 1
+        if self.calls == 2:
+            from hiddenprops.errors import PlannerOutputError
+            raise PlannerOutputError("no action in the answer")
+        if self.calls == 3:
+            return Plan([Action("unstack", "box9")], [])  # an illegal move
+        return self.inner.plan(request)
+
+
+def test_invalid_answers_are_counted_and_never_executed():
+    spec = episode_specs(1, [3], seed=3)[0]
+    e = run_episode(Babbler(), spec)
+    assert e["invalid_answers"] == 2
+    assert [s.get("invalid") is not None for s in e["log"][:3]] == [False, True, True]
+    assert e["success"]  # the extra questions after the reveals let it finish
+
+
+def test_other_settings_in_the_same_folder_are_refused(tmp_path):
+    out = tmp_path / "run"
+    assert run_cli("evaluate", "--scenes", 2, "--boxes", 3, "--out", out, "-j", 1).exit_code == 0
+    before = snapshot(tmp_path)
+    r = run_cli("evaluate", "--scenes", 2, "--boxes", 4, "--out", out, "-j", 1)
+    assert_clean_error(r, str(out), "other settings", tmp_path)
+    assert snapshot(tmp_path) == before
+
+
+def test_a_damaged_episode_file_is_reported_with_its_line(tmp_path):
+    out = tmp_path / "run"
+    assert run_cli("evaluate", "--scenes", 3, "--boxes", 3, "--out", out, "-j", 1).exit_code == 0
+    lines = (out / "episodes.jsonl").read_text().splitlines()
+    lines[1] = "{broken"
+    (out / "episodes.jsonl").write_text("\n".join(lines) + "\n")
+    r = run_cli("evaluate", "--scenes", 3, "--boxes", 3, "--out", out, "-j", 1)
+    assert_clean_error(r, ["episodes.jsonl", "line 2"], "not a JSON episode", tmp_path)
