@@ -206,7 +206,9 @@ def _task(scene_dict: dict, naive: bool, first: str) -> _Partial:
 
 
 def cache_path(cache_dir: str | Path, scene: Scene, naive: bool) -> Path:
-    return Path(cache_dir) / f"{scene.key()}{'-naive' if naive else ''}.json"
+    from .physics import PHYSICS_VERSION
+
+    return Path(cache_dir) / f"{scene.key()}-p{PHYSICS_VERSION}{'-naive' if naive else ''}.json"
 
 
 def load_cached(cache_dir: str | Path | None, scene: Scene, naive: bool) -> OrdersResult | None:
@@ -281,18 +283,19 @@ def simulate_scenes(scenes: list[Scene], naive: bool = False, jobs: int | None =
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(scenes), initial=len(scenes) - len(todo), unit="scene", desc="scenes", disable=None)
+        bar = tqdm(total=len(scenes), initial=len(scenes) - len(todo), unit="scene", desc="scenes", disable=None,
+                   bar_format="{l_bar}{bar}| {n:.1f}/{total} [{elapsed}<{remaining}]")
 
     def on_done(t, part):
         i = owner[t]
         parts[i].append(part)
+        if bar:  # a scene is K tasks (one per bottom box): the bar moves by 1/K per task
+            bar.update(1 / len(scenes[i].names))
         if len(parts[i]) == len(scenes[i].names):
             res = _merge(scenes[i], naive, parts[i], time.perf_counter() - started[i])
             results[i] = res
             if cache_dir is not None:
                 atomic_write_text(cache_path(cache_dir, scenes[i], naive), json.dumps(res.to_dict()))
-            if bar:
-                bar.update(1)
 
     try:
         _run_tasks(tasks, jobs, executor, on_done)

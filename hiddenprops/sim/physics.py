@@ -17,8 +17,11 @@ Model (paper, "Dataset Generation"; design.md "Simulation"):
   Gaussian noise sigma 2 cm per axis, bottom face ``DROP_GAP_M`` above the stack top; the box and
   its contents start with 0.4 m/s pointing down, tilted from the gravity vector by an angle with
   sigma 13 degrees (half-normal) toward a uniform random azimuth;
-- rest: every body slower than ``REST_LIN`` m/s and ``REST_ANG`` rad/s at two checks in a row
-  (checked every ``CHECK_EVERY`` steps), or ``MAX_SETTLE_S`` simulated seconds;
+- rest: every box shell slower than ``REST_LIN`` m/s and ``REST_ANG`` rad/s, and every object
+  inside slower than ``REST_LIN_CONTENT`` and ``REST_ANG_CONTENT``, at two checks in a row (checked
+  every ``CHECK_EVERY`` steps, from ``MIN_SETTLE_S`` on), or ``MAX_SETTLE_S`` simulated seconds.
+  Objects get the looser limit because a light object jittering against a wall inside a resting
+  box would otherwise hold a placement for the full 3 s;
 - **the stack fell** when, at any check, a box in it is tilted more than ``FALL_TILT_DEG`` from
   upright, or its bottom face has dropped more than ``FALL_DROP_M`` below where it would sit on the
   box below (a box that slid off or a tower that leans).  A fall ends the settling at once.
@@ -33,6 +36,8 @@ import numpy as np
 
 from .scene import SimBox
 
+#: bump when the physics changes: cached simulation results carry it and older ones are recomputed
+PHYSICS_VERSION = 2
 TIMESTEP_S = 1.0 / 240.0
 SOLVER_ITERATIONS = 30
 PLACE_SIGMA_M = 0.02
@@ -42,8 +47,10 @@ DROP_GAP_M = 0.002
 CHECK_EVERY = 6
 MIN_SETTLE_S = 0.15
 MAX_SETTLE_S = 3.0
-REST_LIN = 0.01
-REST_ANG = 0.1
+REST_LIN = 0.02            # box shells (m/s, rad/s)
+REST_ANG = 0.2
+REST_LIN_CONTENT = 0.05    # objects inside the boxes
+REST_ANG_CONTENT = 1.0
 FALL_TILT_DEG = 20.0
 FALL_DROP_M = 0.03
 FRICTION = 0.5
@@ -170,8 +177,10 @@ class World:
         p, c = self.p, self.cid
         p.resetSimulation(physicsClientId=c)
         p.setGravity(0, 0, -9.81, physicsClientId=c)
+        # pyramid friction (enableConeFriction=0) steps about 1.5x faster than the cone model
         p.setPhysicsEngineParameter(fixedTimeStep=TIMESTEP_S, numSolverIterations=SOLVER_ITERATIONS,
-                                    deterministicOverlappingPairs=1, physicsClientId=c)
+                                    deterministicOverlappingPairs=1, enableConeFriction=0,
+                                    physicsClientId=c)
         plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=c)
         ground = p.createMultiBody(0, plane, physicsClientId=c)
         p.changeDynamics(ground, -1, lateralFriction=FRICTION, physicsClientId=c)
@@ -242,6 +251,8 @@ class World:
         heights = [boxes[b].size_m[2] for b in stack]
         all_ids = [i for group in ids for i in group]
         shells = [g[0] for g in ids]
+        rest_limits = {i: (REST_LIN_CONTENT ** 2, REST_ANG_CONTENT ** 2) for i in all_ids}
+        rest_limits.update({i: (REST_LIN ** 2, REST_ANG ** 2) for i in shells})
 
         cos_fall = math.cos(math.radians(FALL_TILT_DEG))
         max_steps = int(MAX_SETTLE_S / TIMESTEP_S)
@@ -271,8 +282,8 @@ class World:
             moving = False
             for bid in all_ids:
                 lin, ang = p.getBaseVelocity(bid, physicsClientId=c)
-                if (lin[0] ** 2 + lin[1] ** 2 + lin[2] ** 2 > REST_LIN ** 2 or
-                        ang[0] ** 2 + ang[1] ** 2 + ang[2] ** 2 > REST_ANG ** 2):
+                vl, va = rest_limits[bid]
+                if lin[0] ** 2 + lin[1] ** 2 + lin[2] ** 2 > vl or ang[0] ** 2 + ang[1] ** 2 + ang[2] ** 2 > va:
                     moving = True
                     break
             calm = 0 if moving else calm + 1
