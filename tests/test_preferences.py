@@ -33,6 +33,11 @@ PHRASES = [
     ("heavy ones down, light ones up", [(W, True)]),
     ("Biggest first.", [(Z, True)]),
     ("solid boxes underneath followed by the lighter ones on top", [(S, True), (W, True)]),
+    # a clause without a position takes the next clause's
+    ("light and small boxes on top", [(W, True), (Z, True)]),
+    ("heavy and stable boxes at the bottom", [(W, True), (S, True)]),
+    ("light and wobbly boxes at the bottom", [(W, False), (S, False)]),
+    ("largest footprint first", [(F, True)]),
 ]
 
 
