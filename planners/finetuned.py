@@ -28,8 +28,36 @@ class FineTunedPlanner(PromptTunedPlanner):
         self.adapter = Path(adapter)
         if not (self.adapter / "adapter_config.json").is_file():
             raise PlannerError(f"{self.adapter}: not a LoRA adapter directory (no adapter_config.json)")
+        self._check_base(model)
         super().__init__(model=model, device=device, max_new_tokens=max_new_tokens, example=example,
                          retries=retries)
+
+    def _check_base(self, model) -> None:
+        """An adapter from `hiddenprops finetune` records its base model in training.json: refuse
+        another base even when the shapes happen to match (peft would load it silently)."""
+        import json
+        import os
+
+        from .llm import resolve_model
+
+        info = self.adapter / "training.json"
+        if not info.is_file():
+            return  # an adapter from elsewhere: peft's shape check is all there is
+        try:
+            trained_on = json.loads(info.read_text()).get("model")
+        except (ValueError, OSError):
+            return
+        def where(m):
+            spec = resolve_model(m)
+            return (os.path.realpath(spec.path) if os.path.exists(spec.path) else spec.path, spec.gguf_file)
+        try:
+            same = where(trained_on) == where(model)
+        except PlannerError:
+            return  # the recorded base is gone (moved?): leave it to peft's shape check
+        if not same:
+            raise PlannerError(f"{self.adapter}: adapter was trained on base model "
+                               f"{trained_on or 'smollm2'!r}, not {model or 'smollm2'!r} "
+                               f"(pass --model {trained_on or 'smollm2'})")
 
     def _load(self, model, device):
         from peft import PeftModel

@@ -108,22 +108,18 @@ def _clear(out_dir: Path) -> None:
         shutil.rmtree(p) if p.is_dir() else p.unlink()
 
 
-def prepare_out_dir(out_dir: Path, identity: dict, config: dict, resume: bool, force: bool
-                    ) -> tuple[int, Path] | None:
-    """Check ``out_dir`` against this run; returns the checkpoint to resume from, or None.
+def check_out_dir(out_dir: Path, identity: dict, config: dict, resume: bool, force: bool
+                  ) -> tuple[tuple[int, Path] | None, bool]:
+    """What to do with ``out_dir`` for this run, changing nothing: (checkpoint to resume from or
+    None, whether earlier outputs must be removed first).
 
     Never silently replaces a user's adapter: a folder holding another run (different dataset or
     base model), an adapter made elsewhere, or, with ``resume`` off, any earlier output of this run
-    is refused unless ``force`` (which removes those outputs first)."""
+    is refused with a :class:`ParameterError` unless ``force``."""
     if out_dir.exists() and not out_dir.is_dir():
         raise ParameterError(f"{out_dir}: exists and is not a folder")
     if not out_dir.exists():
-        try:
-            out_dir.mkdir(parents=True)
-        except OSError as exc:
-            raise ParameterError(f"{out_dir}: cannot create the output folder "
-                                 f"({exc.strerror or exc})") from None
-        return None
+        return None, False
     problem = None
     info = out_dir / "training.json"
     if info.is_file():
@@ -134,7 +130,7 @@ def prepare_out_dir(out_dir: Path, identity: dict, config: dict, resume: bool, f
         mine = {k: prev.get(k) for k in identity}
         if mine != identity:
             diff = [k for k in identity if mine.get(k) != identity[k] and k != "data_sha256"]
-            what = ", ".join(f"{k} {mine.get(k)!r}" for k in diff) or "a different dataset content"
+            what = ", ".join(f"{k} {mine.get(k)!r}" for k in diff) or "the same dataset path, other content"
             problem = f"holds another training run ({what})"
     elif any((out_dir / f).exists() for f in ADAPTER_FILES):
         problem = "holds an adapter that `hiddenprops finetune` did not make (no training.json)"
@@ -146,22 +142,38 @@ def prepare_out_dir(out_dir: Path, identity: dict, config: dict, resume: bool, f
         diff = [k for k in RESUME_KEYS if old.get(k) != config.get(k)]
         if diff:
             k = diff[0]
-            problem = (f"has {path.name} made with {k} {old.get(k)!r}, not {config.get(k)!r}; "
-                       "use the same options to resume, or pass --force to start again")
+            problem = f"has {path.name} made with {k} {old.get(k)!r}, not {config.get(k)!r} (resume needs the same options)"
         elif step > config["steps"]:
             problem = f"has {path.name}, beyond --steps {config['steps']}"
         else:
-            return step, path
+            return (step, path), False
     if problem is None and _ours(out_dir):
         problem = ("holds the outputs of an earlier run of this training with no checkpoint to "
                    "resume from" if resume else "holds the outputs of an earlier run (--no-resume)")
     if problem is None:
-        return None
+        return None, False
     if not force:
         raise ParameterError(f"{out_dir}: {problem}; choose another --out, or pass --force to "
                              "replace it")
-    _clear(out_dir)
-    return None
+    return None, True
+
+
+def prepare_out_dir(out_dir: Path, identity: dict, config: dict, resume: bool, force: bool
+                    ) -> tuple[int, Path] | None:
+    """:func:`check_out_dir`, then create the folder or remove the earlier outputs it allows to
+    replace; returns the checkpoint to resume from, or None."""
+    resume_from, clear = check_out_dir(out_dir, identity, config, resume, force)
+    _apply(out_dir, clear)
+    return resume_from
+
+
+def _apply(out_dir: Path, clear: bool) -> None:
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ParameterError(f"{out_dir}: cannot create the output folder ({exc.strerror or exc})") from None
+    if clear:
+        _clear(out_dir)
 
 
 def _truncate_log(log: Path, step: int) -> None:
@@ -196,6 +208,9 @@ def plot_log(log, png) -> bool:
     steps = [r["step"] for r in rows]
     ax.plot(steps, [r["loss"] for r in rows], color="tab:blue", lw=1.2, label="loss")
     ax.set_xlabel("step")
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_ylabel("training loss (assistant tokens)", color="tab:blue")
     ax2 = ax.twinx()
     ax2.plot(steps, [r["token_accuracy"] for r in rows], color="tab:orange", lw=1.2,
@@ -329,19 +344,26 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
 
     accelerator = _make_accelerator(device)
     main_proc = accelerator.is_main_process
-    resume_from = prepare_out_dir(out_dir, identity, config, resume, force) if main_proc else None
+    # every process checks (and fails alike) before the main one changes anything
+    resume_from, clear = check_out_dir(out_dir, identity, config, resume, force)
+    created = not out_dir.exists()
     accelerator.wait_for_everyone()
-    if not main_proc:  # the other processes follow the main one's decision
-        ck = checkpoints(out_dir)
-        resume_from = ck[-1] if (resume and ck) else None
+    if main_proc:
+        _apply(out_dir, clear)
+    accelerator.wait_for_everyone()
 
     import torch
     from peft import LoraConfig, get_peft_model, set_peft_model_state_dict
 
     from planners.llm import load_model
 
-    lm, tokenizer, _ = load_model(model, str(accelerator.device))
-    if str(accelerator.device) == "cpu" and lm.dtype != torch.float32:
+    try:
+        lm, tokenizer, _ = load_model(model, str(accelerator.device))
+    except BaseException:
+        if main_proc and created and out_dir.is_dir() and not any(out_dir.iterdir()):
+            out_dir.rmdir()  # leave no empty output folder behind a model that did not load
+        raise
+    if accelerator.device.type == "cpu" and lm.dtype != torch.float32:
         lm = lm.float()
     lm.config.use_cache = False
     if gradient_checkpointing:
@@ -370,8 +392,8 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
         start_step, ck = resume_from
         from safetensors.torch import load_file
 
-        set_peft_model_state_dict(peft_model, load_file(str(ck / "adapter_model.safetensors"),
-                                                        device=str(accelerator.device)))
+        # loaded on the CPU (safetensors rejects "cpu:0"); copied into the parameters' device
+        set_peft_model_state_dict(peft_model, load_file(str(ck / "adapter_model.safetensors")))
         optimizer.load_state_dict(torch.load(ck / "optimizer.pt", map_location="cpu", weights_only=False))
         scheduler.load_state_dict(torch.load(ck / "scheduler.pt", weights_only=False))
         state = json.loads((ck / "trainer_state.json").read_text(encoding="utf-8"))
@@ -421,6 +443,11 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
                     shutil.rmtree(old, ignore_errors=True)
         accelerator.wait_for_everyone()
 
+    # the lm_head (a large share of a small model's compute and memory: 49k x 576 for SmolLM2)
+    # only needs to run where the loss is, the answer positions
+    import inspect
+
+    keep_arg = "logits_to_keep" in inspect.signature(lm.forward).parameters
     from tqdm.auto import tqdm
 
     bar = tqdm(total=steps, initial=start_step, desc="finetune", unit="step", file=sys.stderr,
@@ -447,9 +474,15 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
                 b = {key: v.to(accelerator.device) for key, v in b.items()}
                 ctx = accelerator.no_sync(wrapped) if k < len(micro) - 1 else _null()
                 with ctx:
-                    out = wrapped(input_ids=b["input_ids"], attention_mask=b["attention_mask"])
-                    logits = out.logits[:, :-1].float()
                     labels = b["labels"][:, 1:]
+                    if keep_arg:  # logits only where some sample of the batch has an answer token
+                        where = (labels != -100).any(0).nonzero().squeeze(1)
+                        out = wrapped(input_ids=b["input_ids"], attention_mask=b["attention_mask"],
+                                      logits_to_keep=where)
+                        logits, labels = out.logits.float(), labels[:, where]
+                    else:
+                        out = wrapped(input_ids=b["input_ids"], attention_mask=b["attention_mask"])
+                        logits = out.logits[:, :-1].float()
                     ls = torch.nn.functional.cross_entropy(logits.reshape(-1, logits.shape[-1]),
                                                            labels.reshape(-1), ignore_index=-100,
                                                            reduction="sum")
@@ -544,4 +577,4 @@ class _null:
 
 
 __all__ = ["TrainResult", "finetune", "checkpoints", "read_log", "plot_log", "auto_target_modules",
-           "prepare_out_dir"]
+           "prepare_out_dir", "check_out_dir"]
