@@ -40,7 +40,7 @@ from ..records import BoxObservation
 from ..stacking import moves
 from .orders import OrdersResult
 from .paraphrases import canonical, paraphrases
-from .scene import Scene, SceneError
+from .scene import Scene, SceneError, atomic_write_text
 
 MIN_BEST_SCORE = 0.4
 
@@ -211,8 +211,6 @@ def write_dataset(samples_by_scene: Iterable[list[Sample]], out: str | Path, car
                     card.add(s)
             f.flush()
             os.fsync(f.fileno())
-        from .scene import atomic_write_text
-
         atomic_write_text(out.with_name(out.stem + ".card.json"), json.dumps(card.to_dict(), indent=1) + "\n")
         atomic_write_text(card_path(out), card.markdown(out.name) + "\n")
         os.replace(tmp, out)

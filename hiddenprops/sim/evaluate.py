@@ -37,13 +37,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import HiddenPropsError, PlannerError, PlannerOutputError
+from ..errors import HiddenPropsError, PlannerOutputError
 from ..preferences import parse_preference, preference_score
 from ..records import BoxObservation, PlanRequest
 from ..stacking import apply, new_state
 from .orders import placement_rng
 from .paraphrases import PAPER_PREFERENCES, paraphrases
-from .scene import Scene, SceneError, atomic_write_text, sample_scene
+from .scene import Scene, atomic_write_text, sample_scene
 from .dataset import MIN_BEST_SCORE
 
 EVAL_SEED_BASE = 1_000_000_000
@@ -187,8 +187,6 @@ def run_episode(planner, spec: EpisodeSpec) -> dict:
             state = apply(state, a)
         if end in ("fell", "step bound"):
             break
-    else:
-        end = "complete" if len(state.stack) == k else end
     if end not in ("fell", "step bound") and len(state.stack) == k:
         end = "complete"
     success = end == "complete"
@@ -378,12 +376,12 @@ def evaluate(planner_name: str, out: str | Path, scenes: int, boxes: list[int], 
                 for s in specs:
                     record(run_episode(planner, s))
             else:
-                import multiprocessing as mp
                 from concurrent.futures import ProcessPoolExecutor, as_completed
 
+                from .orders import pool_context
+
                 get_planner(planner_name, **options)  # fail here, not in every worker
-                ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
-                with ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_init_worker,
+                with ProcessPoolExecutor(jobs, mp_context=pool_context(), initializer=_init_worker,
                                          initargs=(planner_name, options)) as pool:
                     for fut in as_completed([pool.submit(_worker_episode, s) for s in specs]):
                         record(fut.result())
@@ -410,6 +408,3 @@ def load_summary(folder: str | Path) -> dict:
         raise EvaluationError(f"{path}: not found (run `hiddenprops evaluate` into {folder} first)")
     return json.loads(path.read_text())
 
-
-__all__ = ["Oracle", "best_achievable", "episode_specs", "run_episode", "summarize", "markdown_table",
-           "evaluate", "EvaluationError", "PlannerError", "SceneError"]

@@ -224,6 +224,13 @@ def load_cached(cache_dir: str | Path | None, scene: Scene, naive: bool) -> Orde
     return res if res.scene_key == scene.key() else None
 
 
+def pool_context():
+    """fork where there is one: workers start at once and need no importable ``__main__``."""
+    import multiprocessing as mp
+
+    return mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+
+
 def _run_tasks(tasks, jobs: int, executor: str, on_done):
     """Run (scene_dict, naive, first) tasks; call on_done(i, _Partial) as each finishes."""
     if executor == "ray":
@@ -249,12 +256,9 @@ def _run_tasks(tasks, jobs: int, executor: str, on_done):
         for i, t in enumerate(tasks):
             on_done(i, _task(*t))
         return
-    import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    # fork where there is one: workers start at once and need no importable __main__
-    ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=pool_context()) as pool:
         futures = {pool.submit(_task, *t): i for i, t in enumerate(tasks)}
         for f in as_completed(futures):
             on_done(futures[f], f.result())
