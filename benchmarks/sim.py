@@ -67,8 +67,7 @@ def main() -> int:
         print(f"   {stood} of {len(scenes) * math.factorial(k)} orders stood; minimum placements when "
               f"nothing falls: {len(scenes) * distinct_prefixes(k)} shared vs "
               f"{len(scenes) * k * math.factorial(k)} naive")
-        reached = sum(len({o.order[:j + 1] for o in r.orders
-                           for j in range(k if o.stood else o.fell_at + 1)}) for r in shared)
+        reached = sum(len(r.reached()) for r in shared)
         same = reached == sum(r.placements for r in shared)
         ok &= same
         print(f"   placements == distinct partial stacks reached ({reached}): {same}")

@@ -136,8 +136,7 @@ def test_prefix_sharing_agrees_with_naive_replay_order_by_order(seed):
     assert [o.order for o in shared.orders] == list(itertools.permutations(scene.names))
     # naive places every box of an order until it falls; sharing places each reached prefix once
     assert naive.placements == sum(3 if o.stood else o.fell_at + 1 for o in naive.orders)
-    reached = {o.order[:j + 1] for o in shared.orders for j in range(3 if o.stood else o.fell_at + 1)}
-    assert shared.placements == len(reached) <= distinct_prefixes(3) == 15
+    assert shared.placements == len(shared.reached()) <= distinct_prefixes(3) == 15
     assert shared.stood == naive.stood
 
 

@@ -148,13 +148,10 @@ def build_cmd(n_scenes, boxes, seed, preferences, split, episodes, offline, out,
     from .dataset import build_dataset, card_path, scene_seeds
     from .orders import simulate_scenes
     from .paraphrases import canonical, known_preferences
-    from .scene import SceneError, sample_scene
+    from .scene import SceneError, check_output, sample_scene
 
     prefs = [canonical(p) for p in preferences] if preferences else known_preferences()
-    if out.exists() and not force:
-        raise SceneError(f"{out}: exists (choose another --out or pass --force)")
-    if not out.parent.is_dir():
-        raise SceneError(f"{out.parent}: output folder does not exist")
+    check_output(out, force)  # before minutes of simulation, not after
     if episodes == 0 and not offline:
         raise click.BadParameter("nothing to write: --episodes 0 with --no-offline")
     cache = cache or out.with_name(out.name + ".cache")

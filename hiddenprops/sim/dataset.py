@@ -40,7 +40,7 @@ from ..records import BoxObservation
 from ..stacking import moves
 from .orders import OrdersResult
 from .paraphrases import canonical, paraphrases
-from .scene import Scene, SceneError, atomic_write_text
+from .scene import Scene, SceneError, atomic_write_text, check_output
 
 MIN_BEST_SCORE = 0.4
 
@@ -102,7 +102,7 @@ def online_episode(orders: OrdersResult, pref: JointPreference, boxes: dict[str,
 def scene_samples(scene: Scene, orders: OrdersResult, preferences: list[str], split: str,
                   rng: np.random.Generator, episodes: int = 2, offline: bool = True) -> tuple[list[Sample], Counter]:
     """Samples of one scene for every preference; also counts of skipped pairs."""
-    truth = {b.name: b.observation() for b in scene.boxes}
+    truth = scene.observations()
     samples: list[Sample] = []
     skipped: Counter = Counter()
     for name in preferences:
@@ -197,11 +197,7 @@ def write_dataset(samples_by_scene: Iterable[list[Sample]], out: str | Path, car
     """Write samples as JSONL through ``<out>.partial`` (renamed when complete) and the card next to
     it (``<stem>.card.md`` and ``<stem>.card.json``).  A failed write (full disk, unwritable folder)
     removes the partial file and raises :class:`SceneError`; nothing complete-looking is left."""
-    out = Path(out)
-    if out.exists() and not overwrite:
-        raise SceneError(f"{out}: exists (choose another --out or pass --force)")
-    if not out.parent.is_dir():
-        raise SceneError(f"{out.parent}: output folder does not exist")
+    out = check_output(out, overwrite)
     tmp = out.with_name(out.name + ".partial")
     try:
         with open(tmp, "w", encoding="utf-8") as f:

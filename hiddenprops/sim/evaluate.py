@@ -41,7 +41,6 @@ from ..errors import HiddenPropsError, PlannerOutputError
 from ..preferences import parse_preference, preference_score
 from ..records import BoxObservation, PlanRequest
 from ..stacking import apply, new_state
-from .orders import placement_rng
 from .paraphrases import PAPER_PREFERENCES, paraphrases
 from .scene import Scene, atomic_write_text, sample_scene
 from .dataset import MIN_BEST_SCORE
@@ -78,16 +77,14 @@ class Oracle:
 
     def stands(self, stack: tuple[str, ...]) -> bool:
         """Whether ``stack`` (bottom first), built box by box, stands."""
-        from .orders import _world
-        from .physics import draw_placement
+        from .orders import _world, place_partial
 
         stack = tuple(stack)
         if stack in self.snapshots:
             return True
         if stack in self.fell or (stack and not self.stands(stack[:-1])):
             return False
-        r = _world().place(self.snapshots[stack[:-1]], self.boxes, stack[-1],
-                           draw_placement(placement_rng(self.scene, stack)))
+        r = place_partial(_world(), self.scene, self.boxes, self.snapshots[stack[:-1]], stack[-1])
         self.placements += 1
         if r.fell:
             self.fell.add(stack)
@@ -100,7 +97,7 @@ def best_achievable(scene: Scene, pref, oracle: Oracle) -> tuple[tuple[str, ...]
     """The best-scoring order that stands, and its score (None when no order stands)."""
     import itertools
 
-    truth = {b.name: b.observation() for b in scene.boxes}
+    truth = scene.observations()
     ranked = sorted(itertools.permutations(scene.names),
                     key=lambda o: (-round(preference_score(o, pref, truth), 9), o))
     for order in ranked:
@@ -143,7 +140,7 @@ def run_episode(planner, spec: EpisodeSpec) -> dict:
     texts = paraphrases(spec.preference, "heldout")
     text = texts[int(rng.integers(len(texts)))]
     pref = parse_preference(text)
-    truth = {b.name: b.observation() for b in scene.boxes}
+    truth = scene.observations()
     reveal = [scene.names[i] for i in rng.permutation(len(scene.names))]
     k = len(scene.names)
     view = {n: BoxObservation(n, None, None, None, truth[n].size_m) for n in scene.names}

@@ -63,6 +63,11 @@ class OrdersResult:
     def stable_orders(self) -> list[tuple[str, ...]]:
         return [o.order for o in self.orders if o.stood]
 
+    def reached(self) -> set[tuple[str, ...]]:
+        """Every partial stack that was placed: each order's prefixes up to where it fell."""
+        return {o.order[:j + 1] for o in self.orders
+                for j in range(len(o.order) if o.stood else o.fell_at + 1)}
+
     def outcomes(self) -> list[tuple[tuple[str, ...], bool, int | None]]:
         return [(o.order, o.stood, o.fell_at) for o in self.orders]
 
@@ -84,6 +89,15 @@ def placement_rng(scene: Scene, partial: tuple[str, ...]) -> np.random.Generator
     index = {n: i for i, n in enumerate(scene.names)}
     return np.random.default_rng([int(scene.seed) & 0xFFFFFFFF, len(scene.boxes), 7919]
                                  + [index[b] + 1 for b in partial])
+
+
+def place_partial(world, scene: Scene, boxes: dict, snapshot, name: str):
+    """Place box ``name`` on the resting stack ``snapshot`` with the noise of that partial stack
+    (:func:`placement_rng`): the one placement step of data generation and evaluation."""
+    from .physics import draw_placement
+
+    partial = snapshot.stack + (name,)
+    return world.place(snapshot, boxes, name, draw_placement(placement_rng(scene, partial)))
 
 
 def distinct_prefixes(k: int) -> int:
@@ -114,7 +128,7 @@ class _Partial:
 
 
 def _simulate(scene: Scene, naive: bool, first: str | None, tick: Callable[[int], None] | None) -> _Partial:
-    from .physics import StackSnapshot, draw_placement
+    from .physics import StackSnapshot
 
     world = _world()
     boxes = {b.name: b for b in scene.boxes}
@@ -124,7 +138,7 @@ def _simulate(scene: Scene, naive: bool, first: str | None, tick: Callable[[int]
 
     def place(snap, name):
         partial = snap.stack + (name,)
-        r = world.place(snap, boxes, name, draw_placement(placement_rng(scene, partial)))
+        r = place_partial(world, scene, boxes, snap, name)
         out.placements += 1
         out.steps += r.steps
         if tick:

@@ -375,10 +375,19 @@ def atomic_write_text(path: str | Path, text: str) -> None:
         raise SceneError(f"{path}: cannot write ({exc.strerror or exc})") from None
 
 
-def save_scene(scene: Scene, path: str | Path, overwrite: bool = False) -> Path:
-    """Write ``scene`` as JSON; refuses to overwrite an existing file unless asked."""
+def check_output(path: str | Path, overwrite: bool = False) -> Path:
+    """``path`` as a Path, if a file may be written there: it must not exist (unless
+    ``overwrite``) and its folder must.  Raises :class:`SceneError` naming the path."""
     path = Path(path)
     if path.exists() and not overwrite:
         raise SceneError(f"{path}: exists (choose another --out or pass --force)")
+    if not path.parent.is_dir():
+        raise SceneError(f"{path.parent}: output folder does not exist")
+    return path
+
+
+def save_scene(scene: Scene, path: str | Path, overwrite: bool = False) -> Path:
+    """Write ``scene`` as JSON; refuses to overwrite an existing file unless asked."""
+    path = check_output(path, overwrite)
     atomic_write_text(path, json.dumps(scene.to_dict(), indent=1) + "\n")
     return path
