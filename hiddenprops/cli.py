@@ -12,6 +12,7 @@ from pathlib import Path
 
 import click
 
+from .cli_options import llm_option_values, llm_options, read_preference
 from .errors import HiddenPropsError
 
 
@@ -180,18 +181,23 @@ def planners_cmd():
 @click.option("--stack", default="", help="Current stack, bottom to top: box1,box2.")
 @click.option("--online/--offline", default=False, show_default=True,
               help="Reveal weight and stability one box at a time (input order), or all at once.")
-@click.option("--model", default=None, help="LLM: local directory, GGUF file or cached hub id.")
-@click.option("--adapter", default=None, type=click.Path(path_type=Path), help="LoRA adapter (fine-tuned).")
-@click.option("--device", default=None, help="LLM device: auto, cpu, cuda.")
+@llm_options
 @click.option("--calibration", "-c", type=click.Path(path_type=Path),
               help="Calibration for recording folders given as INPUTS.")
 @click.option("--json", "as_json", is_flag=True, help="Print the plan as JSON.")
-def plan(inputs, preference, planner_name, stack, online, model, adapter, device, calibration, as_json):
-    """Plan the stacking order for INPUTS: a `measure --json` file or recording folders."""
-    from .planning import get_planner, load_observations, plan_offline, plan_online
-    from .preferences import is_known, parse_preference
+def plan(inputs, preference, planner_name, stack, online, model, adapter, device, dtype,
+         prompt_format, unconstrained, calibration, as_json):
+    """Plan the stacking order for INPUTS: a `measure --json` file or recording folders.
 
-    pref = parse_preference(preference)
+    The rule-based planner needs a preference its parser can read; the LLM planners get the text
+    as written."""
+    import time
+
+    from .planning import get_planner, load_observations, plan_offline, plan_online, planner_class
+    from .preferences import HIDDEN_KEYS, is_known, needed_keys
+
+    cls = planner_class(planner_name)
+    pref = read_preference(preference, cls)
     if len(inputs) == 1 and inputs[0].is_file():
         boxes = load_observations(inputs[0])
     else:
@@ -205,26 +211,35 @@ def plan(inputs, preference, planner_name, stack, online, model, adapter, device
     if unknown:
         raise click.BadParameter(f"unknown box {unknown[0]!r} (boxes: {', '.join(sorted(names))})",
                                  param_hint="--stack")
-    if not online:
-        missing = [f"{b.box} ({k})" for b in boxes for k in pref.keys if not is_known(b, k)]
-        if missing:
-            raise click.BadParameter(f"the preference needs values that are missing: {', '.join(missing[:4])}",
-                                     param_hint="--preference")
-    options = {k: v for k, v in (("model", model), ("adapter", adapter and str(adapter)),
-                                 ("device", device)) if v is not None}
+    # offline every value the preference needs must be there; online the hidden ones come later
+    keys = [k for k in needed_keys(pref) if not online or k not in HIDDEN_KEYS]
+    missing = [f"{b.box} ({k})" for b in boxes for k in keys if not is_known(b, k)]
+    if missing:
+        why = "the preference needs" if pref is not None else "the text could not be read, so every key is needed:"
+        raise click.BadParameter(f"{why} values that are missing in {inputs[0]}: {', '.join(missing[:4])}",
+                                 param_hint="--preference")
+    options = llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained)
+    reading = (f"read as: {pref.describe()}" if pref is not None else
+               "read as: (not a phrasing the rule parser knows) passed to the model as written")
+    t0 = time.perf_counter()
     planner = get_planner(planner_name, **options)
+    load_s = round(time.perf_counter() - t0, 4)
+    extra = {"preference": pref.name if pref is not None else None, "load_s": load_s}
     if online:
-        steps = plan_online(planner, boxes, pref, current)
+        steps = plan_online(planner, boxes, pref, current, text=preference)
+        click.echo(reading, err=True)  # how the text was read, before the plan (one line on errors)
         if as_json:
-            click.echo(json.dumps(steps, indent=2))
+            click.echo(json.dumps([{**s, **extra} for s in steps], indent=2))
         else:
             for s in steps:
                 click.echo(f"revealed {s['revealed']}: {', '.join(s['actions'])}  -> "
                            f"stack {s['final_stack']}")
         return
-    result = plan_offline(planner, boxes, pref, current)
+    result = plan_offline(planner, boxes, pref, current, text=preference)
+    click.echo(reading, err=True)
     if as_json:
-        click.echo(json.dumps(result.to_dict(), indent=2))
+        click.echo(json.dumps({**result.to_dict(), **extra, "decide_s": round(result.decide_s, 4)},
+                              indent=2))
     else:
         click.echo(", ".join(str(a) for a in result.actions))
         click.echo(f"final stack (bottom to top): {', '.join(result.final_stack) or '(empty)'}", err=True)

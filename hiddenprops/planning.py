@@ -36,6 +36,10 @@ class Planner:
     description = ""
     requires: tuple[str, ...] = ()
     extra: str | None = None
+    #: True for planners that read the preference text themselves (LLMs): they get requests whose
+    #: ``preference`` is None when the rule parser cannot read the text.  False (the default, and
+    #: what third-party planners get unless they say otherwise): the text must parse.
+    reads_text = False
 
     def plan(self, request: PlanRequest) -> Plan:  # pragma: no cover - interface
         """Decide the next actions for ``request``.  Raise PlannerOutputError if no legal answer."""
@@ -102,20 +106,54 @@ def list_planners() -> list[PlannerInfo]:
     return [planner_info(n) for n in sorted(_targets())]
 
 
-def get_planner(name: str, **options) -> Planner:
-    """Instantiate planner ``name`` with ``options``; clear errors for unknown names, missing
-    extras and bad options."""
+def planner_class(name: str):
+    """The class of planner ``name`` (imported, not instantiated); PlannerError when it cannot be
+    used here."""
     info = planner_info(name)
     if info.error:
         raise PlannerError(f"planner {name!r}: {info.error}")
     if info.missing:
         extra = f"; install it with: pip install 'hiddenprops[{info.extra}]'" if info.extra else ""
         raise PlannerError(f"planner {name!r} needs {', '.join(info.missing)}{extra}")
-    cls = _find_class(info.target)
+    return _find_class(info.target)
+
+
+def accepted_options(cls) -> set[str] | None:
+    """The keyword options ``cls`` takes (None when it takes any)."""
+    import inspect
+
+    try:
+        params = inspect.signature(cls.__init__).parameters.values()
+    except (TypeError, ValueError):
+        return None
+    if any(p.kind is p.VAR_KEYWORD for p in params):
+        return None
+    return {p.name for p in params if p.name != "self" and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
+
+
+def get_planner(name: str, **options) -> Planner:
+    """Instantiate planner ``name`` with ``options``; clear errors for unknown names, missing
+    extras and options the planner does not take."""
+    cls = planner_class(name)
+    takes = accepted_options(cls)
+    if takes is not None:
+        bad = sorted(set(options) - takes)
+        if bad:
+            others = [n for n in sorted(_targets()) if n != name and _takes(n, bad[0])]
+            hint = f" (planners that take it: {', '.join(others)})" if others else ""
+            raise PlannerError(f"planner {name!r} takes no --{bad[0].replace('_', '-')} option{hint}")
     try:
         return cls(**options)
     except TypeError as exc:
         raise PlannerError(f"planner {name!r}: {exc}") from None
+
+
+def _takes(name: str, option: str) -> bool:
+    try:
+        takes = accepted_options(planner_class(name))
+    except PlannerError:
+        return False
+    return takes is None or option in takes
 
 
 # --- observations in, plans out (used by `hiddenprops plan`) ------------------------------------
@@ -178,38 +216,74 @@ def load_observations(path) -> list:
 
 def _checked(plan: Plan, state):
     """Validate a planner's actions against the state (third-party planners too)."""
+    from .errors import PlannerOutputError
     from .stacking import apply_all
 
-    new = apply_all(state, [a for a in plan.actions if a.kind != "wait"])
+    if not isinstance(plan, Plan) or not plan.actions:
+        raise PlannerOutputError("the planner returned no actions")
+    moves_ = [a for a in plan.actions if a.kind != "wait"]
+    if moves_ and len(moves_) != len(plan.actions):
+        raise PlannerOutputError("the planner's answer mixes wait with stack/unstack actions")
+    new = apply_all(state, moves_)
     plan.final_stack = list(new.stack)
     return plan, new
 
 
-def plan_offline(planner: Planner, boxes: list, preference, stack=()) -> Plan:
-    """One decision with every box measured."""
+def _split_preference(preference):
+    """(parsed preference or None, text) from a JointPreference or a text."""
+    if isinstance(preference, str):
+        from .preferences import PreferenceError, parse_preference
+
+        try:
+            return parse_preference(preference), preference
+        except PreferenceError:
+            return None, preference
+    return preference, getattr(preference, "text", "") or getattr(preference, "name", "")
+
+
+def plan_offline(planner: Planner, boxes: list, preference, stack=(), text: str | None = None) -> Plan:
+    """One decision with every box measured.  ``preference``: a JointPreference, None (a text
+    only an LLM planner reads) or a text; ``text`` is the user's wording.  The plan must put every
+    box in the stack: an incomplete one is a :class:`PlannerOutputError`."""
+    import time
+
+    from .errors import PlannerOutputError
     from .records import PlanRequest
     from .stacking import new_state
 
+    pref, words = _split_preference(preference)
     state = new_state([b.box for b in boxes], stack)
-    plan, _ = _checked(planner.plan(PlanRequest(list(boxes), list(stack), preference)), state)
+    t0 = time.perf_counter()
+    raw = planner.plan(PlanRequest(list(boxes), list(stack), pref, preference_text=text or words))
+    plan, new = _checked(raw, state)
+    plan.decide_s = time.perf_counter() - t0
+    left = sorted(state.boxes - set(new.stack))
+    if left:
+        raise PlannerOutputError(f"the planner's offline plan leaves {', '.join(left)} off the stack "
+                                 f"(answer: {' '.join(str(plan.raw or '').split())[:80]!r})")
     return plan
 
 
-def plan_online(planner: Planner, boxes: list, preference, stack=()) -> list[dict]:
+def plan_online(planner: Planner, boxes: list, preference, stack=(), text: str | None = None) -> list[dict]:
     """Replay the online loop: sizes are known from the start, weight and stability are revealed
     one box at a time (in the given order), the planner is asked after each reveal and its actions
-    run before the next one.  Returns one record per reveal."""
+    run before the next one.  Returns one record per reveal, with ``decide_s`` (seconds)."""
+    import time
     from dataclasses import replace
 
     from .records import PlanRequest
     from .stacking import new_state
 
+    pref, words = _split_preference(preference)
     state = new_state([b.box for b in boxes], stack)
     view = [replace(b, weight_kg=None, weight_std_kg=None, stability=None) for b in boxes]
     steps = []
     for i, b in enumerate(boxes):
         view[i] = b
-        request = PlanRequest(list(view), list(state.stack), preference, online=True)
+        request = PlanRequest(list(view), list(state.stack), pref, online=True,
+                              preference_text=text or words)
+        t0 = time.perf_counter()
         plan, state = _checked(planner.plan(request), state)
-        steps.append({"revealed": b.box, **plan.to_dict()})
+        steps.append({"revealed": b.box, **plan.to_dict(),
+                      "decide_s": round(time.perf_counter() - t0, 4)})
     return steps

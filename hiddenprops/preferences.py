@@ -65,6 +65,14 @@ class JointPreference:
     def needs_hidden(self) -> bool:
         return any(k in HIDDEN_KEYS for k in self.keys)
 
+    def describe(self) -> str:
+        """How the preference reads, e.g. ``weight (heaviest at the bottom)``."""
+        return f"{self.name} ({', then '.join(_END_WORDS[p.key][0 if p.descending else 1] + ' at the bottom' for p in self.parts)})"
+
+
+_END_WORDS = {"weight": ("heaviest", "lightest"), "stability": ("most stable", "least stable"),
+              "size": ("largest", "smallest"), "footprint": ("widest footprint", "narrowest footprint")}
+
 
 # --- values --------------------------------------------------------------------------------------
 
@@ -81,6 +89,20 @@ def _raw_value(obs: BoxObservation | Mapping, key: str) -> float | None:
 def is_known(obs: BoxObservation | Mapping, key: str) -> bool:
     """Whether ``obs`` has a value for ``key`` (weight and stability are unknown until measured)."""
     return _raw_value(obs, key) is not None
+
+
+def needed_keys(pref: "JointPreference | None") -> tuple[str, ...]:
+    """The keys a preference needs values for; every key when the text could not be read (an LLM
+    planner given free text may use any of them)."""
+    return KEYS if pref is None else pref.keys
+
+
+def known_boxes(boxes: Sequence[BoxObservation], pref: "JointPreference | None") -> list[str]:
+    """Names of the boxes that have a value for every key ``pref`` needs (:func:`needed_keys`), in
+    input order.  The one definition of "known" for every planner: online, a plan is complete when
+    every known box stands in the stack."""
+    keys = needed_keys(pref)
+    return [b.box for b in boxes if all(is_known(b, k) for k in keys)]
 
 
 def value(obs: BoxObservation | Mapping, key: str) -> float:

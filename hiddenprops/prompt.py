@@ -63,15 +63,68 @@ EXAMPLE = (
 )
 
 
+# --- the compact format ---------------------------------------------------------------------------
+
+COMPACT_INSTRUCTION = ("You plan how a robot stacks boxes. Weight is measured when the robot lifts a "
+                       "box; stability when it tilts it (1 = nothing moves inside, 0 = contents "
+                       "move freely). Answer with comma-separated actions: \"stack boxN\" puts boxN "
+                       "on top, \"unstack boxN\" takes the top box off, \"wait\" waits for the "
+                       "next measurement. Follow the preference; the stack must not fall.")
+COMPACT_ONLINE = (" A ? is not measured yet: wait, or stack the measured boxes now and restack "
+                  "later.")
+COMPACT_COLUMNS = ("box", "weight_kg", "stability", "volume_L", "footprint_dm2")
+
+
+def _compact_values(obs: BoxObservation) -> list[str]:
+    size = obs.size_m
+    return [obs.box,
+            "?" if obs.weight_kg is None else f"{obs.weight_kg:.2f}",
+            "?" if obs.stability is None else f"{obs.stability:.2f}",
+            "?" if size is None else f"{size[0] * size[1] * size[2] * 1000:.1f}",
+            "?" if size is None else f"{size[0] * size[1] * 100:.2f}"]
+
+
+def compact_table(boxes: Sequence[BoxObservation]) -> str:
+    """One line per box under a header, every number in the same unit and to the same decimals,
+    right-aligned to the widest value of its column (so a small model compares like with like):
+    weight in kg, stability in [0, 1], volume in litres, footprint (width x depth) in dm^2."""
+    rows = [_compact_values(b) for b in boxes]
+    widths = [max(len(r[i]) for r in rows) for i in range(len(COMPACT_COLUMNS))]
+    lines = [" ".join(COMPACT_COLUMNS)]
+    lines += [" ".join(v if i == 0 else v.rjust(widths[i]) for i, v in enumerate(r)) for r in rows]
+    return "\n".join(lines)
+
+
+def compact_user_prompt(boxes: Sequence[BoxObservation], stack: Sequence[str], preference_text: str,
+                        online: bool = False) -> str:
+    """The user turn of the compact format.  The preference comes first: it is fixed for an
+    episode, so the model's key/value cache of everything up to the box table is reused."""
+    return (f"Preference: {preference_text}\n{compact_table(boxes)}\n"
+            f"Stack (bottom to top): {', '.join(stack) if stack else 'empty'}")
+
+
+#: prompt formats: "compact" (one short line per box, fixed part first) and "paper" (the paper's
+#: prompt figure: one sentence per box, sizes in metres)
+PROMPT_FORMATS = ("compact", "paper")
+
+
 def messages(boxes: Sequence[BoxObservation], stack: Sequence[str], preference_text: str,
-             online: bool = False, example: bool = True) -> list[dict]:
-    """Chat messages for the planner: system instruction, optional worked example, the question."""
-    out = [{"role": "system", "content": INSTRUCTION}]
+             online: bool = False, example: bool = True, fmt: str = "paper") -> list[dict]:
+    """Chat messages for the planner: system instruction, optional worked example, the question,
+    in prompt format ``fmt`` (:data:`PROMPT_FORMATS`)."""
+    if fmt == "paper":
+        system, user = INSTRUCTION, user_prompt
+    elif fmt == "compact":
+        system = COMPACT_INSTRUCTION + (COMPACT_ONLINE if online else "")
+        user = compact_user_prompt
+    else:
+        raise ValueError(f"unknown prompt format {fmt!r} (use {', '.join(PROMPT_FORMATS)})")
+    out = [{"role": "system", "content": system}]
     if example:
         ex_boxes, ex_stack, ex_pref, ex_answer = EXAMPLE
-        out.append({"role": "user", "content": user_prompt(ex_boxes, ex_stack, ex_pref)})
+        out.append({"role": "user", "content": user(ex_boxes, ex_stack, ex_pref)})
         out.append({"role": "assistant", "content": ex_answer})
-    out.append({"role": "user", "content": user_prompt(boxes, stack, preference_text, online)})
+    out.append({"role": "user", "content": user(boxes, stack, preference_text, online)})
     return out
 
 

@@ -126,12 +126,24 @@ class StackState:
 class PlanRequest:
     """What a planner is asked: the boxes (unknown properties are None), the current stack
     (bottom to top), the preference, and whether planning is offline (all boxes measured) or online
-    (revealed one by one)."""
+    (revealed one by one).
+
+    ``preference`` is the parsed :class:`~hiddenprops.preferences.JointPreference`, or None when
+    the text could not be read by the rule parser (only planners that read free text get such a
+    request); ``preference_text`` is the user's text as written."""
 
     boxes: list[BoxObservation]
     stack: list[str]
-    preference: "object"  # hiddenprops.preferences.JointPreference
+    preference: "object"  # hiddenprops.preferences.JointPreference | None
     online: bool = False
+    preference_text: str = ""
+
+    @property
+    def text(self) -> str:
+        """The preference as the user wrote it (the canonical name when no text was given)."""
+        if self.preference_text:
+            return self.preference_text
+        return getattr(self.preference, "text", "") or getattr(self.preference, "name", "")
 
 
 @dataclass
@@ -141,6 +153,7 @@ class Plan:
     actions: list[Action]
     final_stack: list[str]
     raw: str = ""
+    decide_s: float | None = None
 
     def to_dict(self) -> dict:
         return {"actions": [str(a) for a in self.actions], "final_stack": list(self.final_stack)}

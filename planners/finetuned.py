@@ -21,16 +21,36 @@ class FineTunedPlanner(PromptTunedPlanner):
     requires = ("torch", "transformers", "peft")
     extra = "llm"
 
-    def __init__(self, adapter: str | None = None, model: str | None = None, device: str = "auto",
-                 max_new_tokens: int = 64, example: bool = False, retries: int = 1):
+    def __init__(self, adapter: str | None = None, model: str | None = None, device: str | None = "auto",
+                 max_new_tokens: int = 64, example: bool = False, retries: int = 1,
+                 constrained: bool = True, prompt_format: str | None = None, dtype: str | None = "auto"):
         if adapter is None:
             raise PlannerError("the fine-tuned planner needs an adapter directory (--adapter DIR)")
         self.adapter = Path(adapter)
         if not (self.adapter / "adapter_config.json").is_file():
             raise PlannerError(f"{self.adapter}: not a LoRA adapter directory (no adapter_config.json)")
         self._check_base(model)
+        trained = self._trained_format()
+        if prompt_format is not None and prompt_format != trained:
+            raise PlannerError(f"{self.adapter}: adapter was trained on the {trained!r} prompt format, "
+                               f"not {prompt_format!r}")
         super().__init__(model=model, device=device, max_new_tokens=max_new_tokens, example=example,
-                         retries=retries)
+                         retries=retries, constrained=constrained, prompt_format=trained, dtype=dtype)
+
+    def _trained_format(self) -> str:
+        """The prompt format recorded in the adapter's training.json; adapters from before the
+        record (and from elsewhere) were trained on the paper's format."""
+        import json
+
+        from hiddenprops.prompt import PROMPT_FORMATS
+
+        try:
+            fmt = json.loads((self.adapter / "training.json").read_text()).get("prompt_format", "paper")
+        except (OSError, ValueError, AttributeError):
+            return "paper"
+        if fmt not in PROMPT_FORMATS:
+            raise PlannerError(f"{self.adapter}: training.json names an unknown prompt format {fmt!r}")
+        return fmt
 
     def _check_base(self, model) -> None:
         """An adapter from `hiddenprops finetune` records its base model in training.json: refuse
@@ -59,10 +79,10 @@ class FineTunedPlanner(PromptTunedPlanner):
                                f"{trained_on or 'smollm2'!r}, not {model or 'smollm2'!r} "
                                f"(pass --model {trained_on or 'smollm2'})")
 
-    def _load(self, model, device):
+    def _load(self, model, device, dtype="auto"):
         from peft import PeftModel
 
-        lm, tokenizer, device = load_model(model, device)
+        lm, tokenizer, device = load_model(model, device, dtype)
         try:
             lm = PeftModel.from_pretrained(lm, str(self.adapter), is_trainable=False)
         except (RuntimeError, ValueError, KeyError) as exc:

@@ -16,7 +16,8 @@ from __future__ import annotations
 import itertools
 
 from hiddenprops.planning import Planner
-from hiddenprops.preferences import JointPreference, is_known, lev, value
+from hiddenprops.errors import PlannerError
+from hiddenprops.preferences import JointPreference, known_boxes, lev, value
 from hiddenprops.records import Action, BoxObservation, Plan, PlanRequest
 from hiddenprops.stacking import moves
 
@@ -80,13 +81,16 @@ def best_order(names: list[str], pref: JointPreference, boxes: dict[str, BoxObse
 class RuleBasedPlanner(Planner):
     """Exact best order under the preference (all permutations up to 8 boxes)."""
 
+    reads_text = False
     name = "rule-based"
     description = "exact best order under the preference; ties toward safe stacks"
 
     def plan(self, request: PlanRequest) -> Plan:
         boxes = {b.box: b for b in request.boxes}
         pref = request.preference
-        known = [b.box for b in request.boxes if all(is_known(b, k) for k in pref.keys)]
+        if pref is None:
+            raise PlannerError(f"the rule-based planner needs a preference it can read, not {request.text!r}")
+        known = known_boxes(request.boxes, pref)
         current = list(request.stack)
         pending = len(known) < len(boxes)
         if request.online and pending and len(known) < 2:

@@ -168,7 +168,7 @@ def test_adapter_reloads_into_the_fine_tuned_planner(tiny, data, tmp_path):
     res = finetune(data, out, model=str(tiny), steps=4, lr=1e-2, save_every=4, **FAST)
     assert res.target_modules == ["q_proj", "k_proj", "v_proj", "o_proj", "gate_proj", "up_proj",
                                   "down_proj"]  # the automatic choice: attention and MLP
-    planner = FineTunedPlanner(adapter=str(out), model=str(tiny), device="cpu")
+    planner = FineTunedPlanner(adapter=str(out), model=str(tiny), device="cpu", dtype="float32")
     ids = planner.tokenizer("stack box1 , stack box2 wait", return_tensors="pt")
     with torch.no_grad():
         trained = res.model(**ids).logits

@@ -47,7 +47,8 @@ def tiny(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def planner(tiny):
-    return PromptTunedPlanner(model=str(tiny), device="cpu", max_new_tokens=12)
+    """The unconstrained planner (the paper's free decoding): parse, validate, retry once."""
+    return PromptTunedPlanner(model=str(tiny), device="cpu", max_new_tokens=12, constrained=False)
 
 
 def request(pref="heaviest at the bottom", stack=()):
@@ -174,17 +175,26 @@ def importlib_find(name):
 
 
 def test_cli_model_output_that_never_parses(tiny, tmp_path):
+    """Unconstrained, the random model's text never parses: one line, exit 1.  Constrained (the
+    default), the same model can only write a legal, complete plan."""
     from click.testing import CliRunner
 
     from hiddenprops.cli import main
 
     obs = tmp_path / "obs.json"
     obs.write_text(json.dumps([b.to_dict() for b in BOXES]))
-    r = CliRunner().invoke(main, ["plan", str(obs), "-p", "weight", "--planner", "prompt-tuned",
-                                  "--model", str(tiny), "--device", "cpu"])
+    args = ["plan", str(obs), "-p", "weight", "--planner", "prompt-tuned", "--model", str(tiny),
+            "--device", "cpu", "--json"]
+    r = CliRunner().invoke(main, args + ["--unconstrained"])
     assert r.exit_code == 1 and "Traceback" not in r.output
     lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1 and "never parsed to legal actions" in lines[0]
+    assert lines[-1].startswith("hiddenprops: error:") and "never parsed to legal actions" in lines[-1]
+    assert [ln for ln in lines if ln.startswith("hiddenprops: error")] == lines[-1:]
+    r = CliRunner().invoke(main, args)
+    assert r.exit_code == 0, r.output
+    out = json.loads(r.stdout)
+    assert sorted(out["final_stack"]) == ["box1", "box2", "box3"]
+    assert out["preference"] == "weight" and out["load_s"] >= 0 and out["decide_s"] > 0
 
 
 def test_online_loop_asks_after_each_reveal(planner, monkeypatch):
@@ -201,5 +211,15 @@ def test_online_loop_asks_after_each_reveal(planner, monkeypatch):
     steps = plan_online(planner, BOXES, parse_preference("heaviest at the bottom"))
     assert [s["revealed"] for s in steps] == ["box1", "box2", "box3"]
     assert steps[-1]["final_stack"] == ["box2", "box3", "box1"]
-    assert "box2: weight unknown" in prompts[0] and "box2: weight 4.20 kg" in prompts[1]
-    assert "Current stack (bottom to top): [box2, box1]" in prompts[2]
+    # the compact table: unknown values as ?, then the measured weight 4.20 kg and stability 1.00
+    assert "box2    ?    ? 30.0 12.00" in prompts[0] and "box2 4.20 1.00 30.0 12.00" in prompts[1]
+    assert "Stack (bottom to top): box2, box1" in prompts[2]
+
+
+def test_paper_prompt_format_is_kept(tiny):
+    p = PromptTunedPlanner(model=str(tiny), device="cpu", prompt_format="paper", constrained=False)
+    chat = p.chat(PlanRequest(BOXES, [], None, online=True, preference_text="sturdy boxes low"))
+    assert "Preference: sturdy boxes low" in chat[-1]["content"]
+    assert "- box1: weight 0.35 kg, stability 0.22, size 0.25 x 0.20 x 0.15 m" in chat[-1]["content"]
+    with pytest.raises(PlannerError, match="unknown prompt format"):
+        PromptTunedPlanner(model=str(tiny), device="cpu", prompt_format="haiku")

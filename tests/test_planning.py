@@ -62,7 +62,10 @@ def test_third_party_entry_point(monkeypatch, tmp_path):
                                {"box": "b", "weight_kg": 2.0, "stability": 0.5}]))
     r = CliRunner().invoke(main, ["plan", str(obs), "-p", "weight", "--planner", "echo", "--json"])
     assert r.exit_code == 0, r.output
-    assert json.loads(r.stdout) == {"actions": ["stack a", "stack b"], "final_stack": ["a", "b"]}
+    out = json.loads(r.stdout)
+    assert {k: out[k] for k in ("actions", "final_stack", "preference")} == {
+        "actions": ["stack a", "stack b"], "final_stack": ["a", "b"], "preference": "weight"}
+    assert out["load_s"] >= 0 and out["decide_s"] >= 0
     # a plug-in's illegal answer never reaches the robot
     r = CliRunner().invoke(main, ["plan", str(obs), "-p", "weight", "--planner", "bad"])
     assert r.exit_code == 1 and "cannot unstack a" in r.stderr and "Traceback" not in r.output

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import click
 
+from ..cli_options import llm_option_values, llm_options
+
 EXECUTORS = click.Choice(["process", "ray"])
 
 
@@ -142,8 +144,11 @@ def dataset() -> None:
 @click.option("--cache", type=click.Path(path_type=Path), default=None,
               help="Simulation results folder (default: OUT's name + .cache); a rerun resumes from it.")
 @click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
+@click.option("--prompt-format", type=click.Choice(["compact", "paper"]), default="compact",
+              show_default=True, help="Prompt format of the samples (the fine-tuned planner uses the "
+                                      "one its adapter was trained on).")
 def build_cmd(n_scenes, boxes, seed, preferences, split, episodes, offline, out, jobs, executor,
-              cache, force):
+              cache, force, prompt_format):
     """Simulate scenes and write chat samples (JSONL) plus a dataset card."""
     from .dataset import build_dataset, card_path, scene_seeds
     from .orders import simulate_scenes
@@ -163,7 +168,7 @@ def build_cmd(n_scenes, boxes, seed, preferences, split, episodes, offline, out,
     scenes = [sample_scene(boxes[i % len(boxes)], s) for i, s in enumerate(scene_seeds(n_scenes, seed))]
     results = simulate_scenes(scenes, jobs=jobs, executor=executor, cache_dir=cache)
     card = build_dataset(scenes, results, prefs, out, split=split, seed=seed, episodes=episodes,
-                         offline=offline, overwrite=force)
+                         offline=offline, overwrite=force, prompt_format=prompt_format)
     click.echo(f"wrote {card.samples} samples from {card.scenes} scenes to {out} "
                f"(card: {card_path(out)})")
 
@@ -180,19 +185,16 @@ def build_cmd(n_scenes, boxes, seed, preferences, split, episodes, offline, out,
               help="Folder for episodes.jsonl, summary.json, table.md/csv and the plot; reruns resume.")
 @click.option("--jobs", "-j", type=click.IntRange(min=1), default=None,
               help="Worker processes (default: one per CPU core for rule-based, 1 for LLMs).")
-@click.option("--model", default=None, help="LLM: local directory, GGUF file or cached hub id.")
-@click.option("--adapter", default=None, type=click.Path(path_type=Path),
-              help="LoRA adapter (fine-tuned planner).")
-@click.option("--device", default=None, help="LLM device: auto, cpu, cuda.")
-def evaluate_cmd(planner_name, scenes, boxes, seed, out, jobs, model, adapter, device):
+@llm_options
+def evaluate_cmd(planner_name, scenes, boxes, seed, out, jobs, model, adapter, device, dtype,
+                 prompt_format, unconstrained):
     """Run online stacking episodes in PyBullet and report the paper's metrics per preference and
     box count."""
     import os
 
     from .evaluate import evaluate, markdown_table
 
-    options = {k: v for k, v in (("model", model), ("adapter", adapter and str(adapter)),
-                                 ("device", device)) if v is not None}
+    options = llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained)
     if jobs is None:
         jobs = (os.cpu_count() or 1) if planner_name == "rule-based" else 1
     boxes = boxes or [3, 4, 5, 6]

@@ -34,7 +34,7 @@ from typing import Iterable
 
 import numpy as np
 
-from ..preferences import JointPreference, is_known, parse_preference, phi
+from ..preferences import JointPreference, known_boxes, parse_preference, phi
 from ..prompt import messages
 from ..records import BoxObservation
 from ..stacking import moves
@@ -86,7 +86,7 @@ def online_episode(orders: OrdersResult, pref: JointPreference, boxes: dict[str,
         revealed.add(name)
         obs = [boxes[b] if b in revealed else BoxObservation(b, None, None, None, boxes[b].size_m)
                for b in order_names]
-        known = [o.box for o in obs if all(is_known(o, k) for k in pref.keys)]
+        known = known_boxes(obs, pref)
         pending = j < len(reveal) - 1
         before = list(current)
         actions = ["wait"]
@@ -100,7 +100,8 @@ def online_episode(orders: OrdersResult, pref: JointPreference, boxes: dict[str,
 
 
 def scene_samples(scene: Scene, orders: OrdersResult, preferences: list[str], split: str,
-                  rng: np.random.Generator, episodes: int = 2, offline: bool = True) -> tuple[list[Sample], Counter]:
+                  rng: np.random.Generator, episodes: int = 2, offline: bool = True,
+                  prompt_format: str = "compact") -> tuple[list[Sample], Counter]:
     """Samples of one scene for every preference; also counts of skipped pairs."""
     truth = scene.observations()
     samples: list[Sample] = []
@@ -117,18 +118,19 @@ def scene_samples(scene: Scene, orders: OrdersResult, preferences: list[str], sp
             continue
         texts = paraphrases(name, split)
         meta = {"scene": scene.key(), "seed": scene.seed, "boxes": len(scene.boxes), "preference": pref.name,
-                "target": list(target), "best_score": round(score, 4)}
+                "target": list(target), "best_score": round(score, 4), "prompt_format": prompt_format}
         if offline:
             text = texts[int(rng.integers(len(texts)))]
             answer = ", ".join(f"stack {b}" for b in target)
-            samples.append(Sample(messages(list(truth.values()), [], text, online=False, example=False)
+            samples.append(Sample(messages(list(truth.values()), [], text, online=False, example=False,
+                                           fmt=prompt_format)
                                   + [{"role": "assistant", "content": answer}],
                                   {**meta, "mode": "offline", "step": 0, "preference_text": text}))
         for e in range(episodes):
             reveal = [scene.names[i] for i in rng.permutation(len(scene.names))]
             text = texts[int(rng.integers(len(texts)))]
             for j, (obs, current, actions) in enumerate(online_episode(orders, pref, truth, reveal)):
-                samples.append(Sample(messages(obs, current, text, online=True, example=False)
+                samples.append(Sample(messages(obs, current, text, online=True, example=False, fmt=prompt_format)
                                       + [{"role": "assistant", "content": ", ".join(actions)}],
                                       {**meta, "mode": "online", "episode": e, "step": j,
                                        "revealed": reveal[:j + 1], "stack": current,
@@ -143,6 +145,7 @@ class DatasetCard:
     scenes: int = 0
     samples: int = 0
     split: str = "train"
+    prompt_format: str = "compact"
     per_preference: Counter = field(default_factory=Counter)
     per_boxes: Counter = field(default_factory=Counter)
     per_mode: Counter = field(default_factory=Counter)
@@ -163,6 +166,7 @@ class DatasetCard:
 
     def to_dict(self) -> dict:
         return {"scenes": self.scenes, "samples": self.samples, "split": self.split,
+                "prompt_format": self.prompt_format,
                 **{k: dict(sorted(getattr(self, k).items())) for k in
                    ("per_preference", "per_boxes", "per_mode", "actions", "answers", "skipped")}}
 
@@ -177,7 +181,8 @@ class DatasetCard:
                  "order (see docs/simulation.md). One JSON object per line: `messages` and `meta` "
                  "(scene key, box count, preference, mode, step, target).", "",
                  f"- scenes: {self.scenes}", f"- samples: {self.samples}",
-                 f"- preference paraphrases: {self.split} split", ""]
+                 f"- preference paraphrases: {self.split} split",
+                 f"- prompt format: {self.prompt_format} (`hiddenprops.prompt.messages`)", ""]
         lines += table("Samples per preference", self.per_preference)
         lines += table("Samples per box count", self.per_boxes)
         lines += table("Samples per mode", self.per_mode)
@@ -228,16 +233,17 @@ def write_dataset(samples_by_scene: Iterable[list[Sample]], out: str | Path, car
 
 def build_dataset(scenes: list[Scene], results: list[OrdersResult], preferences: list[str], out,
                   split: str = "train", seed: int = 0, episodes: int = 2, offline: bool = True,
-                  overwrite: bool = False) -> DatasetCard:
+                  overwrite: bool = False, prompt_format: str = "compact") -> DatasetCard:
     """Samples for every scene and preference (see the module docstring), written to ``out``."""
     prefs = [canonical(p) for p in preferences]
     paraphrases(prefs[0], split)  # checks the split name before any work
-    card = DatasetCard(scenes=len(scenes), split=split)
+    card = DatasetCard(scenes=len(scenes), split=split, prompt_format=prompt_format)
 
     def gen():
         for i, (scene, res) in enumerate(zip(scenes, results)):
             rng = np.random.default_rng([int(seed) & 0xFFFFFFFF, i, 104729])
-            samples, skipped = scene_samples(scene, res, prefs, split, rng, episodes, offline)
+            samples, skipped = scene_samples(scene, res, prefs, split, rng, episodes, offline,
+                                             prompt_format)
             card.skipped.update(skipped)
             yield samples
 

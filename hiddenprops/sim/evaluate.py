@@ -157,7 +157,8 @@ def run_episode(planner, spec: EpisodeSpec) -> dict:
         elif len(state.stack) == k:
             end = "complete"
             break
-        request = PlanRequest([view[n] for n in scene.names], list(state.stack), pref, online=True)
+        request = PlanRequest([view[n] for n in scene.names], list(state.stack), pref, online=True,
+                              preference_text=text)
         t0 = time.perf_counter()
         try:
             plan = planner.plan(request)

@@ -39,6 +39,7 @@ class Example:
 
     line: int
     messages: list[dict]
+    prompt_format: str = "paper"  # meta.prompt_format; samples from before the record used the paper's
 
 
 def _row_error(path, line: int, problem: str) -> DatasetError:
@@ -100,11 +101,20 @@ def read_jsonl(path) -> list[Example]:
                     obj = json.loads(text)
                 except json.JSONDecodeError as exc:
                     raise _row_error(path, n, f"not valid JSON ({exc.msg} at column {exc.colno})") from None
-                examples.append(Example(n, check_messages(obj, path, n)))
+                meta = obj.get("meta") if isinstance(obj.get("meta"), dict) else {}
+                fmt = meta.get("prompt_format", "paper")
+                if fmt not in ("compact", "paper"):
+                    raise _row_error(path, n, f"unknown meta.prompt_format {fmt!r}")
+                examples.append(Example(n, check_messages(obj, path, n), fmt))
     except OSError as exc:
         raise DatasetError(f"{path}: cannot read ({exc.strerror or exc})") from None
     if not examples:
         raise DatasetError(f"{path}: no samples (empty dataset)")
+    formats = {e.prompt_format for e in examples}
+    if len(formats) > 1:
+        first = next(e for e in examples if e.prompt_format != examples[0].prompt_format)
+        raise _row_error(path, first.line, f"prompt format {first.prompt_format!r} differs from line "
+                         f"{examples[0].line}'s {examples[0].prompt_format!r} (one format per dataset)")
     return examples
 
 

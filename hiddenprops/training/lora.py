@@ -335,7 +335,8 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
     out_dir = Path(out_dir)
     examples = read_jsonl(data_path)  # a malformed dataset fails before the model loads
     identity = {"model": _model_id(model),
-                "data": str(data_path.resolve()), "data_sha256": file_sha256(data_path)}
+                "data": str(data_path.resolve()), "data_sha256": file_sha256(data_path),
+                "prompt_format": examples[0].prompt_format}
     config = {"steps": steps, "batch_size": batch_size, "grad_accum": grad_accum, "lr": lr,
               "rank": rank, "alpha": alpha, "dropout": dropout,
               "target_modules": list(target_modules) if target_modules else None, "seed": seed,
@@ -358,7 +359,9 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
     from planners.llm import load_model
 
     try:
-        lm, tokenizer, _ = load_model(model, str(accelerator.device))
+        # master weights in float32 on the CPU (bf16 inference casts the weights themselves)
+        lm, tokenizer, _ = load_model(model, str(accelerator.device),
+                                      "float32" if accelerator.device.type == "cpu" else "auto")
     except BaseException:
         if main_proc and created and out_dir.is_dir() and not any(out_dir.iterdir()):
             out_dir.rmdir()  # leave no empty output folder behind a model that did not load

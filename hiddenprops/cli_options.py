@@ -1,0 +1,45 @@
+"""Command-line options shared by several commands (kept apart so the sub-command modules can
+import them without importing the whole command line)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+
+def llm_options(f):
+    """The options every in-process LLM planner takes (plan and evaluate)."""
+    for opt in reversed([
+        click.option("--model", default=None, help="LLM: local directory, GGUF file or cached hub id."),
+        click.option("--adapter", default=None, type=click.Path(path_type=Path),
+                     help="LoRA adapter (fine-tuned planner)."),
+        click.option("--device", default=None, help="LLM device: auto, cpu, cuda, cuda:N, mps."),
+        click.option("--dtype", default=None, type=click.Choice(["auto", "float32", "bfloat16"]),
+                     help="LLM number format (default auto: bfloat16 where the CPU or GPU has it)."),
+        click.option("--prompt-format", default=None, type=click.Choice(["compact", "paper"]),
+                     help="LLM prompt: compact (default) or the paper's (fine-tuned: as trained)."),
+        click.option("--unconstrained", is_flag=True,
+                     help="LLM: free decoding, parsed and validated (the paper's baseline), instead "
+                          "of decoding constrained to legal answers."),
+    ]):
+        f = opt(f)
+    return f
+
+
+def llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained) -> dict:
+    opts = {"model": model, "adapter": adapter and str(adapter), "device": device, "dtype": dtype,
+            "prompt_format": prompt_format, "constrained": False if unconstrained else None}
+    return {k: v for k, v in opts.items() if v is not None}
+
+
+def read_preference(text: str, planner_cls):
+    """The parsed preference, or None when the text is for a planner that reads free text."""
+    from .preferences import PreferenceError, parse_preference
+
+    try:
+        return parse_preference(text)
+    except PreferenceError:
+        if getattr(planner_cls, "reads_text", False) and text.strip():
+            return None
+        raise
