@@ -10,11 +10,14 @@ The rules:
 
 - ``stack B`` only for a box B not in the stack; online only for a *known* box (one with a value
   for every key the preference needs, :func:`hiddenprops.preferences.known_boxes`);
-- ``unstack B`` only for the current top, and not right after ``stack B`` (a no-op pair);
+- ``unstack B`` only for the current top, and only before the first ``stack``; the first
+  ``stack`` after unstacking is not the box just taken off: every answer is a shortest move
+  sequence to the stack it builds (:func:`hiddenprops.stacking.moves`), so no answer moves boxes
+  to no purpose;
 - ``wait`` only as the whole answer: online while some box is still unknown, and otherwise only
   when the stack is already complete;
 - the answer may end only when the plan is complete: offline every box stacked, online every known
-  box in the stack;
+  box in the stack; an ``unstack`` is offered only when a legal end is still reachable after it;
 - at most ``2 * len(stack) + len(targets)`` actions (at least one), and an action is allowed only when the plan
   can still be completed within that bound, so every path through the machine ends in a complete
   plan (no dead ends, no endless stack/unstack loops).
@@ -80,21 +83,36 @@ class AnswerRules:
     def complete(self, stack: Sequence[str]) -> bool:
         return self._missing(stack) == 0
 
+    def _viable(self, stack: tuple[str, ...], last_unstacked: str | None) -> bool:
+        """Whether an answer that has reached ``stack`` can still end legally; ``last_unstacked``
+        is the box the previous action took off (None once stacking has begun)."""
+        if self.complete(stack):
+            return True
+        if any(b != last_unstacked for b in self.stackable - set(stack)):
+            return True
+        return last_unstacked is not None and bool(stack) and self._viable(stack[:-1], stack[-1])
+
     def next_actions(self, actions: Sequence[Action]) -> list[Action]:
-        """The actions that may follow ``actions`` (sorted: stacks by box name, then the unstack)."""
+        """The actions that may follow ``actions`` (sorted: stacks by box name, then the unstack).
+
+        Answers have the form of a shortest move sequence (:func:`hiddenprops.stacking.moves`):
+        unstacks first, then stacks, and the first stack is not the box just taken off (that
+        pair would cancel out).  Every useful answer has that form, and it rules out loops."""
         if actions and actions[0].kind == "wait":
             return []
         out: list[Action] = [Action("wait")] if not actions and self.wait_ok else []
         stack = self.after(actions).stack
         n = len(actions) + 1
         on = set(stack)
+        last = actions[-1] if actions else None
+        stacking = last is not None and last.kind == "stack"
+        undo = last.box if last is not None and last.kind == "unstack" else None
         for b in sorted(self.stackable - on):
-            if n + self._missing(stack + (b,)) <= self.max_actions:
+            if b != undo and n + self._missing(stack + (b,)) <= self.max_actions:
                 out.append(Action("stack", b))
-        if stack:
+        if stack and not stacking:
             top = stack[-1]
-            undo = bool(actions) and actions[-1] == Action("stack", top)
-            if not undo and n + self._missing(stack[:-1]) <= self.max_actions:
+            if n + self._missing(stack[:-1]) <= self.max_actions and self._viable(stack[:-1], top):
                 out.append(Action("unstack", top))
         return out
 

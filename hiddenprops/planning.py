@@ -122,6 +122,8 @@ def accepted_options(cls) -> set[str] | None:
     """The keyword options ``cls`` takes (None when it takes any)."""
     import inspect
 
+    if cls.__init__ is object.__init__:
+        return set()
     try:
         params = inspect.signature(cls.__init__).parameters.values()
     except (TypeError, ValueError):
@@ -141,11 +143,16 @@ def get_planner(name: str, **options) -> Planner:
         if bad:
             others = [n for n in sorted(_targets()) if n != name and _takes(n, bad[0])]
             hint = f" (planners that take it: {', '.join(others)})" if others else ""
-            raise PlannerError(f"planner {name!r} takes no --{bad[0].replace('_', '-')} option{hint}")
+            flag = _FLAGS.get(bad[0], bad[0].replace("_", "-"))
+            raise PlannerError(f"planner {name!r} takes no --{flag} option{hint}")
     try:
         return cls(**options)
     except TypeError as exc:
         raise PlannerError(f"planner {name!r}: {exc}") from None
+
+
+#: planner options whose command-line flag has another name
+_FLAGS = {"constrained": "unconstrained"}
 
 
 def _takes(name: str, option: str) -> bool:

@@ -67,27 +67,28 @@ EXAMPLE = (
 
 COMPACT_INSTRUCTION = ("You plan how a robot stacks boxes. Weight is measured when the robot lifts a "
                        "box; stability when it tilts it (1 = nothing moves inside, 0 = contents "
-                       "move freely). Answer with comma-separated actions: \"stack boxN\" puts boxN "
+                       "move freely; in percent here). Answer with comma-separated actions: \"stack boxN\" puts boxN "
                        "on top, \"unstack boxN\" takes the top box off, \"wait\" waits for the "
                        "next measurement. Follow the preference; the stack must not fall.")
 COMPACT_ONLINE = (" A ? is not measured yet: wait, or stack the measured boxes now and restack "
                   "later.")
-COMPACT_COLUMNS = ("box", "weight_kg", "stability", "volume_L", "footprint_dm2")
+COMPACT_COLUMNS = ("box", "weight_kg", "stability_%", "volume_L", "footprint_cm2")
 
 
 def _compact_values(obs: BoxObservation) -> list[str]:
     size = obs.size_m
     return [obs.box,
             "?" if obs.weight_kg is None else f"{obs.weight_kg:.2f}",
-            "?" if obs.stability is None else f"{obs.stability:.2f}",
+            "?" if obs.stability is None else f"{obs.stability * 100:.0f}",
             "?" if size is None else f"{size[0] * size[1] * size[2] * 1000:.1f}",
-            "?" if size is None else f"{size[0] * size[1] * 100:.2f}"]
+            "?" if size is None else f"{size[0] * size[1] * 10000:.0f}"]
 
 
 def compact_table(boxes: Sequence[BoxObservation]) -> str:
     """One line per box under a header, every number in the same unit and to the same decimals,
     right-aligned to the widest value of its column (so a small model compares like with like):
-    weight in kg, stability in [0, 1], volume in litres, footprint (width x depth) in dm^2."""
+    weight in kg (2 decimals), stability in percent (0-100, whole numbers: fewer tokens than
+    0.00-1.00), volume in litres (1 decimal), footprint (width x depth) in cm^2 (whole numbers)."""
     rows = [_compact_values(b) for b in boxes]
     widths = [max(len(r[i]) for r in rows) for i in range(len(COMPACT_COLUMNS))]
     lines = [" ".join(COMPACT_COLUMNS)]

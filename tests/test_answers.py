@@ -7,7 +7,7 @@ from hiddenprops.answers import AnswerRules, answer_text
 from hiddenprops.errors import PlannerOutputError
 from hiddenprops.prompt import parse_actions
 from hiddenprops.records import Action
-from hiddenprops.stacking import apply_all, new_state
+from hiddenprops.stacking import apply_all, moves, new_state
 
 BOXES = ["box1", "box2", "box3"]
 
@@ -32,6 +32,14 @@ def test_unstack_only_the_top_and_never_right_after_stacking_it():
     assert "unstack box3" not in kinds(r.next_actions(after))  # stack box3, unstack box3 is a no-op
 
 
+def test_answers_are_shortest_move_sequences():
+    r = AnswerRules.for_question(BOXES, ["box1", "box2"], BOXES, online=False)
+    after_unstack = (Action("unstack", "box2"),)
+    assert kinds(r.next_actions(after_unstack)) == ["stack box3", "unstack box1"]  # not box2 again
+    after_stack = after_unstack + (Action("stack", "box3"),)
+    assert kinds(r.next_actions(after_stack)) == ["stack box2"]  # no unstack once stacking began
+
+
 def test_wait_rules():
     # online with a box still unknown: wait is allowed, and only as the whole answer
     r = AnswerRules.for_question(BOXES, [], ["box1"], online=True)
@@ -43,9 +51,9 @@ def test_wait_rules():
     # every box known and the stack complete: wait is the way to say "nothing to do"
     r = AnswerRules.for_question(BOXES, ["box3", "box1", "box2"], BOXES, online=False)
     assert "wait" in kinds(r.next_actions(()))
-    # online, the known boxes are all stacked: the plan is complete after any legal detour
+    # online, the known boxes are all stacked: unstacking box2 could only put it back, so wait
     r = AnswerRules.for_question(BOXES, ["box2"], ["box2"], online=True)
-    assert kinds(r.next_actions(())) == ["wait", "unstack box2"]  # box1, box3 are not known yet
+    assert kinds(r.next_actions(())) == ["wait"]  # box1, box3 are not known yet
 
 
 def test_unknown_boxes_are_never_stacked_online():
@@ -86,6 +94,8 @@ def test_every_walk_ends_in_a_legal_complete_answer(q, rnd):
         acts = acts + (rnd.choice(options),)
         assert len(acts) <= r.max_actions
     assert r.is_legal(acts)
+    if acts[0].kind != "wait":  # the answer is the shortest way to the stack it builds
+        assert list(acts) == moves(stack, list(r.after(acts).stack))
     state = new_state(boxes, stack)
     parsed = parse_actions(answer_text(acts), state)
     final = apply_all(state, [a for a in parsed if a.kind != "wait"]).stack

@@ -554,3 +554,59 @@ def test_duplicate_box_names_in_a_folder_of_recordings(tmp_path):
 def test_library_errors_are_hiddenprops_errors():
     assert issubclass(RecordingError, HiddenPropsError)
     assert issubclass(CalibrationError, HiddenPropsError)
+
+
+# --- planning: options, incomplete plans ----------------------------------------------------------
+
+class HalfPlanner:
+    """A third-party planner that stacks only the first box (an incomplete offline plan)."""
+
+    reads_text = False
+
+    def plan(self, request):
+        from hiddenprops.records import Action, Plan
+
+        return Plan([Action("stack", request.boxes[0].box)], [])
+
+
+def _obs(tmp_path) -> Path:
+    obs = tmp_path / "obs.json"
+    obs.write_text(json.dumps([{"box": "box1", "weight_kg": 1.0, "stability": 0.5},
+                               {"box": "box2", "weight_kg": 2.0, "stability": 0.9}]))
+    return obs
+
+
+def test_incomplete_offline_plan_is_an_error(tmp_path, monkeypatch):
+    from importlib.metadata import EntryPoint
+
+    import hiddenprops.planning as planning
+
+    eps = [EntryPoint("half", "tests.test_bad_input:HalfPlanner", planning.GROUP)]
+    monkeypatch.setattr("importlib.metadata.entry_points", lambda group=None: eps if group == planning.GROUP else [])
+    obs = _obs(tmp_path)
+    before = snapshot(tmp_path)
+    r = run_cli("plan", obs, "-p", "weight", "--planner", "half")
+    assert_clean_error(r, "box2", "leaves box2 off the stack", tmp_path)
+    assert snapshot(tmp_path) == before
+
+
+@pytest.mark.parametrize("option,value", [("--model", "smollm2"), ("--adapter", "adapter/"),
+                                          ("--device", "cpu"), ("--unconstrained", None)])
+def test_llm_option_with_the_rule_based_planner(tmp_path, option, value):
+    args = ["plan", _obs(tmp_path), "-p", "weight", option] + ([value] if value else [])
+    r = run_cli(*args)
+    line = assert_clean_error(r, ["rule-based", option], "takes no --", tmp_path)
+    assert "fine-tuned" in line  # names the planners that take it
+
+
+def test_free_text_with_the_rule_based_planner(tmp_path):
+    r = run_cli("plan", _obs(tmp_path), "-p", "the sturdiest box should carry the others")
+    assert_clean_error(r, "sturdiest", "cannot read preference", tmp_path)
+
+
+def test_missing_values_for_a_free_text_name_the_file(tmp_path):
+    """A text the parser cannot read needs every key: a box without a size is refused offline."""
+    obs = _obs(tmp_path)
+    r = run_cli("plan", obs, "-p", "sturdy ones low", "--planner", "prompt-tuned")
+    assert r.exit_code == 2 and "obs.json" in r.stderr and "box1 (size)" in r.stderr
+    assert "Traceback" not in r.output
