@@ -610,3 +610,17 @@ def test_missing_values_for_a_free_text_name_the_file(tmp_path):
     r = run_cli("plan", obs, "-p", "sturdy ones low", "--planner", "prompt-tuned")
     assert r.exit_code == 2 and "obs.json" in r.stderr and "box1 (size)" in r.stderr
     assert "Traceback" not in r.output
+
+
+def test_evaluate_with_a_bad_device_writes_nothing(tmp_path):
+    """The planner is made before the output folder: a failed start leaves nothing that would
+    block the corrected rerun."""
+    out = tmp_path / "eval"
+    r = run_cli("evaluate", "--planner", "prompt-tuned", "--device", "tpu", "--scenes", "1",
+                "--boxes", "3", "--out", out)
+    assert_clean_error(r, "tpu", "not a device", tmp_path)
+    assert not out.exists()
+    r = run_cli("evaluate", "--planner", "rule-based", "--model", "x", "--scenes", "1", "--boxes", "3",
+                "--out", out)
+    assert_clean_error(r, "rule-based", "takes no --model", tmp_path)
+    assert not out.exists()

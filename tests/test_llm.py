@@ -211,8 +211,8 @@ def test_online_loop_asks_after_each_reveal(planner, monkeypatch):
     steps = plan_online(planner, BOXES, parse_preference("heaviest at the bottom"))
     assert [s["revealed"] for s in steps] == ["box1", "box2", "box3"]
     assert steps[-1]["final_stack"] == ["box2", "box3", "box1"]
-    # the compact table: unknown values as ?, then the measured weight 4.20 kg and stability 1.00
-    assert "box2    ?    ? 30.0 12.00" in prompts[0] and "box2 4.20 1.00 30.0 12.00" in prompts[1]
+    # the compact table: unknown values as ?, then the measured weight 4.20 kg and stability 100 %
+    assert "box2    ?  ? 30.0 1200" in prompts[0] and "box2 4.20 100 30.0 1200" in prompts[1]
     assert "Stack (bottom to top): box2, box1" in prompts[2]
 
 
@@ -223,3 +223,27 @@ def test_paper_prompt_format_is_kept(tiny):
     assert "- box1: weight 0.35 kg, stability 0.22, size 0.25 x 0.20 x 0.15 m" in chat[-1]["content"]
     with pytest.raises(PlannerError, match="unknown prompt format"):
         PromptTunedPlanner(model=str(tiny), device="cpu", prompt_format="haiku")
+
+
+def test_fine_tuned_planner_uses_the_prompt_format_it_was_trained_on(tiny, tmp_path):
+    from peft import LoraConfig, get_peft_model
+    from transformers import AutoModelForCausalLM
+
+    from planners.finetuned import FineTunedPlanner
+
+    lora = get_peft_model(AutoModelForCausalLM.from_pretrained(tiny),
+                          LoraConfig(r=4, target_modules=["q_proj", "v_proj"]))
+    lora.save_pretrained(tmp_path / "old")
+    lora.save_pretrained(tmp_path / "new")
+    (tmp_path / "new" / "training.json").write_text(json.dumps({"model": str(tiny),
+                                                                "prompt_format": "compact"}))
+    old = FineTunedPlanner(adapter=str(tmp_path / "old"), model=str(tiny), device="cpu")
+    new = FineTunedPlanner(adapter=str(tmp_path / "new"), model=str(tiny), device="cpu")
+    assert old.prompt_format == "paper" and new.prompt_format == "compact"  # no record: the paper's
+    req = PlanRequest(BOXES, [], parse_preference("weight"))
+    assert "- box1: weight 0.35 kg" in old.chat(req)[-1]["content"]
+    assert "box weight_kg" in new.chat(req)[-1]["content"]
+    with pytest.raises(PlannerError, match="trained on the 'compact' prompt format"):
+        FineTunedPlanner(adapter=str(tmp_path / "new"), model=str(tiny), device="cpu", prompt_format="paper")
+    plan = new.plan(req)  # constrained: legal and complete whatever the adapter learned
+    assert sorted(plan.final_stack) == ["box1", "box2", "box3"]

@@ -334,10 +334,6 @@ def evaluate(planner_name: str, out: str | Path, scenes: int, boxes: list[int], 
     options = options or {}
     config = {"planner": planner_name, "options": {k: str(v) for k, v in options.items()},
               "scenes": scenes, "boxes": boxes, "seed": seed}
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise EvaluationError(f"{out}: cannot create the output folder ({exc.strerror or exc})") from None
     cfg_path = out / "config.json"
     if cfg_path.is_file():
         try:
@@ -348,10 +344,17 @@ def evaluate(planner_name: str, out: str | Path, scenes: int, boxes: list[int], 
                 {k: config[k] for k in ("planner", "options", "boxes", "seed")}:
             raise EvaluationError(f"{out}: holds an evaluation with other settings ({cfg_path}); "
                                   "use another --out")
-    atomic_write_text(cfg_path, json.dumps(config, indent=1) + "\n")
     ep_path = out / EPISODES_FILE
-    done = {e["episode"]: e for e in read_episodes(ep_path)}
+    done = {e["episode"]: e for e in read_episodes(ep_path)} if ep_path.is_file() else {}
     specs = [s for s in episode_specs(scenes, boxes, seed) if s.index not in done]
+    # the planner is made (and its options, model and device checked) before anything is written,
+    # so a failed start leaves no folder that a corrected rerun would refuse
+    planner = get_planner(planner_name, **options) if specs else None
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise EvaluationError(f"{out}: cannot create the output folder ({exc.strerror or exc})") from None
+    atomic_write_text(cfg_path, json.dumps(config, indent=1) + "\n")
     bar = None
     if progress:
         from tqdm import tqdm
@@ -370,7 +373,6 @@ def evaluate(planner_name: str, out: str | Path, scenes: int, boxes: list[int], 
                     bar.set_postfix(success=f"{np.mean([e['success'] for e in done.values()]):.2f}")
 
             if jobs <= 1 or len(specs) <= 1:
-                planner = get_planner(planner_name, **options) if specs else None
                 for s in specs:
                     record(run_episode(planner, s))
             else:
@@ -378,7 +380,7 @@ def evaluate(planner_name: str, out: str | Path, scenes: int, boxes: list[int], 
 
                 from .orders import pool_context
 
-                get_planner(planner_name, **options)  # fail here, not in every worker
+                del planner  # each worker makes its own
                 with ProcessPoolExecutor(jobs, mp_context=pool_context(), initializer=_init_worker,
                                          initargs=(planner_name, options)) as pool:
                     for fut in as_completed([pool.submit(_worker_episode, s) for s in specs]):
