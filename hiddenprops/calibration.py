@@ -84,6 +84,8 @@ def load_calibration(path: str | Path | None) -> Calibration:
     if path is None:
         return Calibration()
     path = Path(path)
+    if path.is_dir():
+        raise CalibrationError(f"{path}: is a folder, not a calibration file (give the .toml file)")
     if not path.is_file():
         raise CalibrationError(f"{path}: calibration file not found")
     try:
@@ -142,6 +144,22 @@ def _section_dict(cal: Calibration, name: str) -> dict:
             "noise_psd": [float(f"{p:.5g}") for p in a.noise_psd]}
 
 
+def check_writable(path: str | Path) -> Path:
+    """``path`` if a file can be written there (its folder exists and is writable, and it is not a
+    folder itself); :class:`CalibrationError` otherwise.  Called before any work is done."""
+    path = Path(path)
+    if path.is_dir():
+        raise CalibrationError(f"{path}: is a folder; give a file name such as {path / 'calibration.toml'}")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise CalibrationError(f"{path}: folder {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise CalibrationError(f"{path}: folder {parent} is not writable")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise CalibrationError(f"{path}: is not writable")
+    return path
+
+
 def save_section(path: str | Path, cal: Calibration, name: str, force: bool = False) -> None:
     """Write section ``name`` ("ft", "ati", "audio") of ``cal`` into the TOML file at ``path``.
 
@@ -163,7 +181,10 @@ def save_section(path: str | Path, cal: Calibration, name: str, force: bool = Fa
         raise CalibrationError(f"{path}: folder {path.parent} does not exist")
     data[name] = _section_dict(cal, name)
     text = tomli_w.dumps(data)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise CalibrationError(f"{path}: cannot write ({exc.strerror or exc})") from None
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)

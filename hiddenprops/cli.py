@@ -7,6 +7,7 @@ exit with status 1; usage errors exit with click's status 2.
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -92,11 +93,12 @@ def calibrate():
 @click.option("--force", is_flag=True, help="Replace an existing [ft] section.")
 def calibrate_ft(refs, out, force):
     """Fit weight = scale * |dF|/g + offset from lifts of known masses (least squares)."""
-    from .calibration import fit_ft, load_calibration, save_section
+    from .calibration import check_writable, fit_ft, load_calibration, save_section
     from .io import read_wrench
     from .recording import load_recording
     from .weight import estimate_weight
 
+    check_writable(out)  # before any recording is read
     base = load_calibration(out) if out.exists() else load_calibration(None)
     raw, known = [], []
     for path, mass in refs:
@@ -126,11 +128,12 @@ def calibrate_ft(refs, out, force):
 @click.option("--force", is_flag=True, help="Replace an existing [audio] section.")
 def calibrate_audio(rigid, loose, band, out, force):
     """Fit the stability normalisation and the motor-noise spectrum from reference tilts."""
-    from .calibration import fit_audio, load_calibration, save_section
+    from .calibration import check_writable, fit_audio, load_calibration, save_section
     from .io import read_audio
     from .recording import load_recording
     from .stability import AudioCalibration, excess_energy
 
+    check_writable(out)  # before any recording is read
     base = load_calibration(out) if out.exists() else load_calibration(None)
     try:
         probe = AudioCalibration(band_hz=(band[0], band[1]))
@@ -198,8 +201,21 @@ def plan(inputs, preference, planner_name, stack, online, model, adapter, device
 
     cls = planner_class(planner_name)
     pref = read_preference(preference, cls)
-    if len(inputs) == 1 and inputs[0].is_file():
+    if len(inputs) == 1 and str(inputs[0]) == "-":
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as tmp:  # `measure --json | plan -`
+            stdin = Path(tmp) / "stdin.json"
+            stdin.write_text(sys.stdin.read(), encoding="utf-8")
+            try:
+                boxes = load_observations(stdin)
+            except HiddenPropsError as exc:
+                raise HiddenPropsError(str(exc).replace(str(stdin), "<stdin>")) from None
+    elif len(inputs) == 1 and inputs[0].is_file():
         boxes = load_observations(inputs[0])
+    elif len(inputs) == 1 and not inputs[0].exists():
+        raise HiddenPropsError(f"{inputs[0]}: not found (give a `measure --json` file, recording "
+                               "folders, or - for standard input)")
     else:
         from .calibration import load_calibration
         from .recording import measure as measure_all
@@ -215,9 +231,19 @@ def plan(inputs, preference, planner_name, stack, online, model, adapter, device
     keys = [k for k in needed_keys(pref) if not online or k not in HIDDEN_KEYS]
     missing = [f"{b.box} ({k})" for b in boxes for k in keys if not is_known(b, k)]
     if missing:
-        why = "the preference needs" if pref is not None else "the text could not be read, so every key is needed:"
-        raise click.BadParameter(f"{why} values that are missing in {inputs[0]}: {', '.join(missing[:4])}",
-                                 param_hint="--preference")
+        why = ("the preference needs" if pref is not None else
+               "the preference text could not be read, so every key is needed, and")
+        where = "<stdin>" if str(inputs[0]) == "-" else ", ".join(str(i) for i in inputs)
+        raise HiddenPropsError(f"{where}: {why} values that are missing: {', '.join(missing[:4])}"
+                               + (" ..." if len(missing) > 4 else ""))
+    if online and current:
+        first = boxes[0].box
+        later = [b for b in current if b != first]
+        if later:
+            raise click.BadParameter(
+                f"online, the stack may only hold boxes revealed so far: the first reveal is {first}, "
+                f"and {', '.join(later)} {'is' if len(later) == 1 else 'are'} revealed later "
+                "(list stacked boxes first in the input, or plan --offline)", param_hint="--stack")
     options = llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained)
     reading = (f"read as: {pref.describe()}" if pref is not None else
                "read as: (not a phrasing the rule parser knows) passed to the model as written")
@@ -245,6 +271,10 @@ def plan(inputs, preference, planner_name, stack, online, model, adapter, device
         click.echo(f"final stack (bottom to top): {', '.join(result.final_stack) or '(empty)'}", err=True)
 
 
+#: CAN log formats `record` writes and `measure` reads back (python-can's Logger and LogReader)
+RECORD_SUFFIXES = (".log", ".asc", ".blf", ".csv", ".trc")
+
+
 # --- record --------------------------------------------------------------------------------------
 
 @main.command()
@@ -270,6 +300,16 @@ def record(interface, channel, bitrate, base_id, duration, rate, timeout, out, s
         raise click.BadParameter("base id must be 0-127", param_hint="--base-id")
     if not (duration > 0 and rate > 0 and timeout > 0):
         raise click.BadParameter("--duration, --rate and --timeout must be positive")
+    if simulate is not None and not (simulate >= 0 and simulate < 1000):
+        raise click.BadParameter(f"{simulate} kg: a simulated mass must be between 0 and 1000 kg",
+                                 param_hint="--simulate")
+    if out.suffix.lower() not in RECORD_SUFFIXES:
+        raise HiddenPropsError(f"{out}: cannot record to a {out.suffix or 'suffix-less'} file; use one "
+                               f"that `measure` reads: {', '.join(RECORD_SUFFIXES)}")
+    if out.exists():
+        raise HiddenPropsError(f"{out}: already exists; not overwriting it")
+    if not out.parent.is_dir() or not os.access(out.parent, os.W_OK):
+        raise HiddenPropsError(f"{out}: folder {out.parent} does not exist or is not writable")
     sensor = None
     if simulate is not None:
         import can

@@ -35,8 +35,9 @@ def llm_option_values(model, adapter, device, dtype, prompt_format, unconstraine
 
 def read_preference(text: str, planner_cls):
     """The parsed preference, or None when the text is for a planner that reads free text."""
-    from .preferences import PreferenceError, parse_preference
+    from .preferences import PreferenceError, check_text, parse_preference
 
+    check_text(text)  # empty, over 500 characters, binary or another script: refused for every planner
     try:
         return parse_preference(text)
     except PreferenceError:

@@ -7,7 +7,6 @@ P, ``phi(a, P)`` is the mean over its keys; the preference score is ``1 - phi(a,
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
@@ -72,6 +71,21 @@ class JointPreference:
 
 _END_WORDS = {"weight": ("heaviest", "lightest"), "stability": ("most stable", "least stable"),
               "size": ("largest", "smallest"), "footprint": ("widest footprint", "narrowest footprint")}
+
+
+def from_canonical(name: str) -> JointPreference:
+    """The preference a canonical name stands for: keys joined by `` & ``, each optionally followed
+    by `` ascending`` (``weight & stability``, ``weight ascending``).  PreferenceError otherwise."""
+    if not isinstance(name, str) or not name.strip():
+        raise PreferenceError("empty preference name")
+    parts = []
+    for p in name.split("&"):
+        words = p.split()
+        if not words or words[0] not in KEYS or words[1:] not in ([], ["ascending"]):
+            raise PreferenceError(f"not a canonical preference name: {name!r} (keys {', '.join(KEYS)} "
+                                  "joined by ' & ', each optionally followed by 'ascending')")
+        parts.append(Preference(words[0], not words[1:]))
+    return JointPreference(tuple(parts), name.strip())
 
 
 # --- values --------------------------------------------------------------------------------------
@@ -142,107 +156,37 @@ def preference_score(stack: Sequence[str], pref: JointPreference | Preference,
     return 1.0 - phi(stack, pref, boxes)
 
 
-# --- parsing everyday phrasings ------------------------------------------------------------------
+# --- parsing everyday phrasings (the grammar: hiddenprops.preference_parser) ----------------------
 
-# words naming a key, with the sign of the magnitude they mean (+1 large, -1 small, 0 neutral)
-_WORDS: dict[str, tuple[str, int]] = {}
-for _key, _words in {
-    "weight": {"heavy": 1, "heavier": 1, "heaviest": 1, "heavily": 1, "light": -1, "lighter": -1,
-               "lightest": -1, "weight": 0, "weights": 0, "weighs": 0, "weigh": 0, "mass": 0,
-               "massive": 1, "weighty": 1},
-    "stability": {"stable": 1, "stabler": 1, "stablest": 1, "stability": 0, "steady": 1,
-                  "steadier": 1, "steadiest": 1, "solid": 1, "rigid": 1, "firm": 1, "unstable": -1,
-                  "wobbly": -1, "rattling": -1, "rattly": -1, "rattle": -1, "rattles": -1,
-                  "loose": -1, "looser": -1, "loosest": -1, "shaky": -1, "instability": 0},
-    "size": {"big": 1, "bigger": 1, "biggest": 1, "large": 1, "larger": 1, "largest": 1,
-             "small": -1, "smaller": -1, "smallest": -1, "size": 0, "sizes": 0, "volume": 0,
-             "bulky": 1, "bulkier": 1, "bulkiest": 1, "tiny": -1, "little": -1},
-    "footprint": {"footprint": 0, "footprints": 0, "wide": 1, "wider": 1, "widest": 1,
-                  "narrow": -1, "narrower": -1, "narrowest": -1, "area": 0, "broad": 1,
-                  "broader": 1, "broadest": 1},
-}.items():
-    for _w, _s in _words.items():
-        _WORDS[_w] = (_key, _s)
+def check_text(text) -> str:
+    """The preference text if it is one a planner can be given: not empty, at most 500
+    characters, plain printable English characters.  PreferenceError otherwise (any planner)."""
+    from .preference_parser import ReadError, check_text as _check
 
-_BOTTOM = ("at the bottom", "on the bottom", "to the bottom", "at the base", "underneath", "below",
-           "beneath", "under", "lowest", "first", "bottom", "down", "lower", "ground", "floor")
-_TOP = ("on top", "at the top", "on the top", "to the top", "above", "last", "top", "upper",
-        "highest", "up")
-_NEGATE = ("least", "less", "fewest", "fewer")
-_SPLIT = re.compile(r"\s*(?:,|;|&|\+|\bthen\b|\band\b|\bfollowed by\b|\bafter that\b|\bplus\b)\s*")
-
-
-def _clause(text: str, full: str) -> tuple[str, int, int, bool] | None:
-    """(key, sign, position, ranged) of one clause: sign +1 = large values named, -1 = small, 0 =
-    neutral ("by weight"); position +1 = bottom, -1 = top, 0 = not said; ``ranged`` = "heavy to
-    light", which fixes the direction by itself."""
-    words = re.findall(r"[a-z]+", text)
-    found = [(i, _WORDS[w]) for i, w in enumerate(words) if w in _WORDS]
-    if not found:
-        return None
-    keys = {k for _, (k, _) in found}
-    if len(keys) > 1:
-        # "large base area", "largest footprint" -> footprint; "wide and heavy" is split earlier
-        if "footprint" in keys and (words.count("base") + words.count("area") > 0
-                                    or keys == {"footprint", "size"}):
-            keys = {"footprint"}
-        else:
-            raise PreferenceError(f"cannot read preference {full!r}: {text!r} names "
-                                  f"{' and '.join(sorted(keys))} at once")
-    key = keys.pop()
-    i0, (_, sign) = next((i, ks) for i, ks in found if ks[0] == key and ks[1] != 0) \
-        if any(ks[0] == key and ks[1] != 0 for _, ks in found) else found[0]
-    if any(w in _NEGATE for w in words[max(0, i0 - 2):i0]):
-        sign = -sign
-    padded = f" {' '.join(words)} "
-    # "heaviest to lightest", "from light to heavy": the first adjective goes at the bottom
-    signs = [s for _, (k, s) in found if k == key and s != 0]
-    if re.search(r"\bto\b", padded) and len(signs) >= 2 and signs[0] != signs[-1]:
-        return key, signs[0], 1, True
-    bottom = any(f" {p} " in padded for p in _BOTTOM)
-    top = any(f" {p} " in padded for p in _TOP)
-    if "base" in words and key != "footprint":
-        bottom = True
-    if bottom and top:
-        raise PreferenceError(f"cannot read preference {full!r}: {text!r} says both top and bottom")
-    return key, sign, 1 if bottom else -1 if top else 0, False
+    try:
+        return _check(text)
+    except ReadError as exc:
+        raise PreferenceError(str(exc)) from None
 
 
 def parse_preference(text: str) -> JointPreference:
-    """Read a preference such as "heaviest at the bottom", "lightest on top", "put the bigger boxes
-    underneath" or "most stable first, then by weight".  Canonical names ("weight & stability",
-    "footprint") work too.  Raises :class:`PreferenceError` for text it cannot read.
+    """Read a preference such as "heaviest at the bottom", "don't put heavy boxes on top", "the
+    more a box weighs, the lower it goes" or "most stable first, then by weight".  Canonical names
+    ("weight & stability", "weight ascending") work too.  Raises :class:`PreferenceError` for text
+    it cannot read for sure: an unknown word, a negation or comparison outside the constructions it
+    knows, or cues that disagree (:mod:`hiddenprops.preference_parser`); it never guesses.
     """
-    if not isinstance(text, str) or not text.strip():
-        raise PreferenceError("empty preference")
-    t = text.lower().strip().rstrip(".!")
-    raw = []
-    for clause in filter(None, (c.strip() for c in _SPLIT.split(t))):
-        c = _clause(clause, text)
-        if c is None:
-            if re.fullmatch(r"(sort|stack|order|it|them|the boxes|boxes|by|please|\s)+", clause):
-                continue
-            raise PreferenceError(f"cannot read preference {text!r}: no property in {clause!r} "
-                                  f"(name {', '.join(KEYS)})")
-        raw.append(c)
-    parts: list[Preference] = []
-    for i, (key, sign, position, ranged) in enumerate(raw):
-        if ranged:
-            p = Preference(key, sign > 0)
-        elif sign == 0:
-            p = Preference(key, position >= 0)  # "by weight": largest at the bottom
-        else:
-            if position == 0:
-                # "light and small boxes on top": a clause without a position takes the next
-                # clause's; "heavy ones" alone means the named end goes down first
-                position = next((q[2] for q in raw[i + 1:] if q[2] != 0 and q[1] != 0), 1)
-            p = Preference(key, sign * position > 0)
-        same = [q for q in parts if q.key == p.key]
-        if same and same[0].descending != p.descending:
-            raise PreferenceError(f"cannot read preference {text!r}: it asks for {p.key} both ways")
-        if not same:  # "heavy ones down, light ones up" says the same thing twice
-            parts.append(p)
-    if not parts:
-        raise PreferenceError(f"cannot read preference {text!r}: it names no property "
-                              f"({', '.join(KEYS)})")
-    return JointPreference(tuple(parts), text)
+    from .preference_parser import ReadError, read_preference
+
+    if isinstance(text, str) and text.strip():
+        try:
+            return JointPreference(from_canonical(" ".join(text.split())).parts, text)
+        except PreferenceError:
+            pass
+    try:
+        readings = read_preference(text)
+    except ReadError as exc:
+        msg = str(exc)
+        raise PreferenceError(msg if msg.startswith(("cannot read preference", "empty", "preference is"))
+                              else f"cannot read preference {text!r}: {msg}") from None
+    return JointPreference(tuple(Preference(r.key, r.descending) for r in readings), text)

@@ -2,6 +2,10 @@
 
 Fine-tuned models learned the answer format from the dataset, so the worked example is left out of
 the prompt by default (``example=True`` puts it back).
+
+Without ``adapter`` the planner uses the adapter shipped in the package,
+``planners/adapters/smollm2-stacking`` (LoRA on SmolLM2-135M-Instruct; its README.md says how it
+was made and how to reproduce it).
 """
 
 from __future__ import annotations
@@ -12,12 +16,15 @@ from hiddenprops.errors import PlannerError
 
 from .llm import PromptTunedPlanner, load_model
 
+#: the adapter shipped in the package (used when no adapter is given)
+DEFAULT_ADAPTER = Path(__file__).resolve().parent / "adapters" / "smollm2-stacking"
+
 
 class FineTunedPlanner(PromptTunedPlanner):
     """A base model with a LoRA adapter (peft), e.g. from `hiddenprops finetune`."""
 
     name = "fine-tuned"
-    description = "base causal LM + LoRA adapter directory (peft)"
+    description = "base causal LM + LoRA adapter (peft); default: the shipped SmolLM2 stacking adapter"
     requires = ("torch", "transformers", "peft")
     extra = "llm"
 
@@ -25,7 +32,13 @@ class FineTunedPlanner(PromptTunedPlanner):
                  max_new_tokens: int = 64, example: bool = False, retries: int = 1,
                  constrained: bool = True, prompt_format: str | None = None, dtype: str | None = "auto"):
         if adapter is None:
-            raise PlannerError("the fine-tuned planner needs an adapter directory (--adapter DIR)")
+            if not (DEFAULT_ADAPTER / "adapter_config.json").is_file():
+                raise PlannerError("the fine-tuned planner needs an adapter directory (--adapter DIR): "
+                                   f"the shipped one is missing from {DEFAULT_ADAPTER}")
+            if model is not None and str(model).lower() not in ("smollm2", "smollm2-135m-instruct"):
+                raise PlannerError(f"the shipped adapter is for SmolLM2, not {model!r}: give --adapter "
+                                   "DIR for another base model")
+            adapter = DEFAULT_ADAPTER
         self.adapter = Path(adapter)
         if not (self.adapter / "adapter_config.json").is_file():
             raise PlannerError(f"{self.adapter}: not a LoRA adapter directory (no adapter_config.json)")

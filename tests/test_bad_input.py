@@ -600,16 +600,57 @@ def test_llm_option_with_the_rule_based_planner(tmp_path, option, value):
 
 
 def test_free_text_with_the_rule_based_planner(tmp_path):
-    r = run_cli("plan", _obs(tmp_path), "-p", "the sturdiest box should carry the others")
-    assert_clean_error(r, "sturdiest", "cannot read preference", tmp_path)
+    r = run_cli("plan", _obs(tmp_path), "-p", "boxes that clink when shaken go near the top")
+    assert_clean_error(r, "clink", "cannot read preference", tmp_path)
+
+
+@pytest.mark.parametrize("text,problem", [("", "empty"), ("x" * 501, "at most 500"),
+                                          ("\x00\x01 heavy", "plain English"),
+                                          ("最重的在下面", "plain English")])
+@pytest.mark.parametrize("planner", ["rule-based", "prompt-tuned"])
+def test_unusable_preference_text_for_every_planner(tmp_path, text, problem, planner):
+    """Empty, over-long, binary or non-English text is refused before any model loads."""
+    r = run_cli("plan", _obs(tmp_path), "-p", text, "--planner", planner, "--model", tmp_path / "none") \
+        if planner != "rule-based" else run_cli("plan", _obs(tmp_path), "-p", text)
+    assert_clean_error(r, [], problem, tmp_path)
 
 
 def test_missing_values_for_a_free_text_name_the_file(tmp_path):
     """A text the parser cannot read needs every key: a box without a size is refused offline."""
     obs = _obs(tmp_path)
-    r = run_cli("plan", obs, "-p", "sturdy ones low", "--planner", "prompt-tuned")
-    assert r.exit_code == 2 and "obs.json" in r.stderr and "box1 (size)" in r.stderr
-    assert "Traceback" not in r.output
+    r = run_cli("plan", obs, "-p", "whatever clinks goes low", "--planner", "prompt-tuned")
+    assert_clean_error(r, ["obs.json", "box1 (size)"], "every key is needed", tmp_path)
+
+
+def test_missing_weight_names_the_file(tmp_path):
+    obs = tmp_path / "obs.json"
+    obs.write_text(json.dumps([{"box": "box1", "weight_kg": 1.0}, {"box": "box2", "stability": 0.5}]))
+    r = run_cli("plan", obs, "-p", "heaviest at the bottom")
+    assert_clean_error(r, ["obs.json", "box2 (weight)"], "needs values that are missing", tmp_path)
+
+
+def test_plan_input_not_found_and_stdin(tmp_path):
+    r = run_cli("plan", tmp_path / "nothere.json", "-p", "weight")
+    assert_clean_error(r, "nothere.json", "not found", tmp_path)
+    obs = _obs(tmp_path)
+    r = CliRunner().invoke(main, ["plan", "-", "-p", "weight", "--json"], input=obs.read_text())
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["final_stack"] == ["box2", "box1"]
+    r = CliRunner().invoke(main, ["plan", "-", "-p", "weight"], input="not json")
+    assert_clean_error(r, "<stdin>", "not valid JSON", tmp_path)
+
+
+def test_calibration_that_is_a_folder(tmp_path):
+    r = run_cli("measure", SAMPLES / "box1", "-c", tmp_path)
+    assert_clean_error(r, str(tmp_path), "is a folder, not a calibration file", tmp_path)
+
+
+def test_online_stack_of_boxes_not_revealed_yet(tmp_path):
+    obs = tmp_path / "obs.json"
+    obs.write_text(json.dumps([{"box": f"box{i}", "weight_kg": float(i), "stability": 0.5} for i in range(1, 5)]))
+    r = run_cli("plan", obs, "-p", "weight", "--online", "--stack", "box1,box4")
+    assert r.exit_code == 2 and "Traceback" not in r.output
+    assert "may only hold boxes revealed so far" in r.stderr and "box4" in r.stderr
 
 
 def test_evaluate_with_a_bad_device_writes_nothing(tmp_path):
@@ -624,3 +665,35 @@ def test_evaluate_with_a_bad_device_writes_nothing(tmp_path):
                 "--out", out)
     assert_clean_error(r, "rule-based", "takes no --model", tmp_path)
     assert not out.exists()
+
+
+@pytest.mark.parametrize("where", ["missing/cal.toml", "afile/cal.toml", "."])
+@pytest.mark.parametrize("command", ["ft", "audio"])
+def test_calibrate_output_checked_before_any_work(tmp_path, where, command):
+    (tmp_path / "afile").write_text("a file, not a folder")
+    out = tmp_path / where
+    if command == "ft":
+        args = ["calibrate", "ft", "--ref", REFERENCES / "mass_1kg", "1.0", "--ref", REFERENCES / "mass_2kg", "2.0"]
+    else:
+        args = ["calibrate", "audio", "--rigid", REFERENCES / "rigid_1", "--loose", REFERENCES / "loose_1"]
+    before = snapshot(tmp_path)
+    r = run_cli(*args, "-o", out)
+    assert_clean_error(r, [], "does not exist|is a folder", tmp_path)
+    assert snapshot(tmp_path) == before
+
+
+@pytest.mark.parametrize("args,problem", [
+    (["-o", "{tmp}/x.txt"], "cannot record to a .txt file"),
+    (["-o", "{tmp}/x"], "suffix-less"),
+    (["-o", "{tmp}/missing/x.log"], "does not exist"),
+])
+def test_record_refuses_unusable_outputs_up_front(tmp_path, args, problem):
+    args = [a.replace("{tmp}", str(tmp_path)) for a in args]
+    r = run_cli("record", "-i", "virtual", "--simulate", "1.0", "--duration", "0.2", *args)
+    assert_clean_error(r, [], problem, tmp_path)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_record_refuses_a_negative_mass(tmp_path):
+    r = run_cli("record", "-i", "virtual", "--simulate", "-5", "-o", tmp_path / "x.log")
+    assert r.exit_code == 2 and "between 0 and 1000 kg" in r.stderr and list(tmp_path.iterdir()) == []

@@ -93,16 +93,20 @@ def test_visible_preferences_are_planned_at_the_first_reveal():
     assert [s[2] for s in steps[1:]] == [["wait"], ["wait"]]
 
 
-def test_every_paraphrase_reads_back_as_its_preference():
+def test_every_hand_written_paraphrase_reads_back_as_its_preference():
+    """The hand-written paraphrases are the rule parser's test set."""
     for name, texts in TEMPLATES.items():
         assert len(texts) > HELD_OUT
         for t in texts:
             assert parse_preference(t).name == name, t
+    for name in TEMPLATES:
         train, held = paraphrases(name, "train"), paraphrases(name, "heldout")
-        assert not set(train) & set(held) and len(held) == HELD_OUT
+        assert not set(train) & set(held) and held and train  # from the generator now
     assert canonical("weight and size") == "weight & size"
-    with pytest.raises(Exception, match="no paraphrases"):
-        canonical("lightest at the bottom")
+    assert canonical("weight ascending") == "weight ascending"
+    assert canonical("lightest at the bottom") == "weight ascending"
+    with pytest.raises(Exception, match="cannot|not a preference"):
+        canonical("purple")
 
 
 @pytest.fixture(scope="module")
@@ -201,8 +205,7 @@ def test_cli_build_end_to_end_and_resume(tmp_path):
 
 
 @pytest.mark.parametrize("args, names, problem", [
-    (["-p", "colour"], ["colour"], "no paraphrases"),
-    (["-p", "lightest at the bottom"], ["lightest at the bottom"], "no paraphrases"),
+    (["-p", "colour"], ["colour"], "not a preference the dataset builder can phrase"),
     (["--out", "{tmp}/missing/d.jsonl"], ["missing"], "does not exist"),
     (["--out", "{tmp}/file/d.jsonl"], ["file"], "does not exist"),
 ])
@@ -215,3 +218,64 @@ def test_cli_build_bad_input(tmp_path, args, names, problem):
     r = run_cli("dataset", "build", "--scenes", 1, "--boxes", 3, *args)
     assert_clean_error(r, names, problem, tmp_path)
     assert snapshot(tmp_path) == before
+
+
+# --- best first (no all-orders simulation) ---------------------------------------------------------
+
+PREFS = ["weight", "size ascending", "weight & stability"]
+
+
+def test_best_first_equals_the_exhaustive_build(tmp_path, scenes_and_orders):
+    """Simulating orders best first until one stands gives the very samples that simulating all
+    K! orders gives (same placement noise per partial stack), with fewer placements."""
+    from hiddenprops.sim.dataset import build_dataset_best_first
+
+    scenes, results = scenes_and_orders
+    build_dataset(scenes, results, PREFS, tmp_path / "all.jsonl", episodes=2, seed=4)
+    build_dataset_best_first(scenes, PREFS, tmp_path / "bf.jsonl", episodes=2, seed=4, jobs=1,
+                             progress=False)
+    assert (tmp_path / "all.jsonl").read_bytes() == (tmp_path / "bf.jsonl").read_bytes()
+    assert (tmp_path / "all.card.md").read_text().replace("all.jsonl", "x") == \
+        (tmp_path / "bf.card.md").read_text().replace("bf.jsonl", "x")
+
+
+def test_best_first_build_resumes_from_its_cache(tmp_path, monkeypatch):
+    from hiddenprops.sim.dataset import build_dataset_best_first
+
+    scenes = [sample_scene(3, s) for s in (5, 6, 7)]
+    ref = build_dataset_best_first(scenes, PREFS, tmp_path / "ref.jsonl", jobs=1, progress=False)
+    real = dataset_mod._scene_job
+    calls = []
+
+    def flaky(args):
+        calls.append(args[0])
+        if args[0] == 2 and len(calls) == 3:
+            raise KeyboardInterrupt  # the build is interrupted at the third scene
+        return real(args)
+
+    monkeypatch.setattr(dataset_mod, "_scene_job", flaky)
+    out = tmp_path / "d.jsonl"
+    with pytest.raises(KeyboardInterrupt):
+        build_dataset_best_first(scenes, PREFS, out, jobs=1, cache_dir=tmp_path / "cache", progress=False)
+    assert not out.exists() and len(list((tmp_path / "cache").glob("samples-*.json"))) == 2
+    calls.clear()
+    card = build_dataset_best_first(scenes, PREFS, out, jobs=1, cache_dir=tmp_path / "cache", progress=False)
+    assert calls == [2]  # only the missing scene was simulated
+    assert out.read_bytes() == (tmp_path / "ref.jsonl").read_bytes() and card.samples == ref.samples
+
+
+def test_wait_only_where_fewer_than_two_are_known_or_nothing_changes(tmp_path, scenes_and_orders):
+    from hiddenprops.sim.dataset import build_dataset_best_first
+
+    scenes, _ = scenes_and_orders
+    card = build_dataset_best_first(scenes, PREFS, tmp_path / "d.jsonl", jobs=1, progress=False)
+    rows = [json.loads(line) for line in (tmp_path / "d.jsonl").read_text().splitlines()]
+    for r in rows:
+        m = r["meta"]
+        if m["mode"] != "online":
+            continue
+        assert (r["messages"][-1]["content"] == "wait") == m["answer"].startswith("wait")
+        if m["answer"] == "wait: fewer than two boxes known":
+            assert m["step"] < m["boxes"] - 1
+    assert sum(card.per_reveal.values()) == sum(1 for r in rows if r["meta"]["mode"] == "online")
+    assert "Online answers per reveal" in (tmp_path / "d.card.md").read_text()

@@ -82,9 +82,48 @@ def test_end_to_end_with_the_rule_based_planner(tmp_path):
             pref = parse_preference(e["preference"])
             score = preference_score(e["final_stack"], pref, sample_scene(3, e["scene_seed"]).observations())
             assert e["relative_score"] == pytest.approx(score / e["best_score"], abs=1e-5)
-    # the rule-based planner knows every value in the end and these scenes have stable best stacks
-    assert sum(e["success"] for e in eps) >= 8
     assert "| weight & stability | rule-based |" in r.stdout
+    # held-out generated phrasings: the rule parser refuses many (an invalid decision, nothing
+    # moves); where it reads the text right the rule-based planner plans exactly
+    refused = 0
+    for e in eps:
+        try:
+            read = parse_preference(e["preference_text"]).name
+        except Exception:
+            read = None
+        if read is None:  # every decision refused: nothing moved
+            refused += 1
+            assert e["invalid_answers"] == e["decisions"] and not e["success"] and e["actions"] == 0
+        elif read == e["preference"] and e["success"]:
+            assert e["relative_score"] == 1.0
+    assert refused < len(eps)
+
+
+def test_phrasings_file(tmp_path):
+    """--phrasings: episode i uses entry i mod N, scored on the entry's canonical preference."""
+    entries = [{"text": "heaviest at the bottom", "preference": "weight"},
+               {"text": "biggest boxes at the bottom", "preference": "size"},
+               {"text": "lightest at the bottom", "preference": "weight ascending"}]
+    f = tmp_path / "p.json"
+    f.write_text(json.dumps(entries))
+    r = run_cli("evaluate", "--planner", "rule-based", "--scenes", 9, "--boxes", 3, "--seed", 1,
+                "--out", tmp_path / "run", "-j", 1, "--phrasings", f)
+    assert r.exit_code == 0, r.output
+    eps = [json.loads(line) for line in (tmp_path / "run" / "episodes.jsonl").read_text().splitlines()]
+    for e in eps:
+        assert e["preference_text"] == entries[e["episode"] % 3]["text"]
+        assert e["preference"] == entries[e["episode"] % 3]["preference"]
+    # the rule-based planner reads these texts and knows every value in the end
+    assert sum(e["success"] for e in eps) >= 7
+    assert all(e["relative_score"] == 1.0 for e in eps if e["success"])
+    # a file with an unknown preference or an empty text names the entry; nothing is written
+    for bad, problem in (([{"text": "x", "preference": "colour"}], "entry 0: unknown preference"),
+                         ([entries[0], {"text": " ", "preference": "weight"}], "entry 1 has an empty")):
+        f.write_text(json.dumps(bad))
+        r = run_cli("evaluate", "--planner", "rule-based", "--scenes", 1, "--out", tmp_path / "new",
+                    "--phrasings", f)
+        assert r.exit_code == 1 and problem in r.stderr and r.stderr.count("\n") == 1, r.output
+        assert not (tmp_path / "new").exists()
 
 
 def test_rerun_resumes_without_redoing_episodes(tmp_path, monkeypatch):

@@ -63,7 +63,9 @@ def squash(text):
     return "".join(text.split())
 
 
-FAST = dict(batch_size=2, rank=4, alpha=8, dropout=0.05, device="cpu", max_length=512, progress=False)
+# float32 unless a test asks for bf16: several tests compare weights and logits exactly
+FAST = dict(batch_size=2, rank=4, alpha=8, dropout=0.05, device="cpu", max_length=512, progress=False,
+            precision="float32")
 
 
 # --- data and masking -----------------------------------------------------------------------------
@@ -289,3 +291,17 @@ def test_finetune_help_loads_no_torch():
             "if m in sys.modules))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert "HEAVY []" in out and "--save-every" in out
+
+
+def test_bf16_autocast_training_with_top_layers_only(tiny, data, tmp_path):
+    """precision="bf16": frozen base weights in bfloat16, LoRA weights and optimizer in float32;
+    layers=[1]: only the top layer is adapted.  The loss falls over a few steps."""
+    out = tmp_path / "bf16"
+    opts = {**FAST, "precision": "bf16"}
+    res = finetune(data, out, model=str(tiny), steps=12, lr=2e-2, save_every=12, layers=[1], **opts)
+    info = json.loads((out / "training.json").read_text())
+    assert info["precision"] == "bf16 autocast" and info["hyperparameters"]["layers"] == [1]
+    lora = {n: p for n, p in res.model.named_parameters() if "lora_" in n}
+    assert lora and all(p.dtype == torch.float32 for p in lora.values())
+    assert all(".layers.1." in n for n in lora)  # nothing adapted in layer 0
+    assert res.loss < res.first_loss

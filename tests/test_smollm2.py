@@ -20,9 +20,9 @@ from hiddenprops.stacking import new_state
 ROOT = Path(__file__).resolve().parent.parent
 README = ["heaviest at the bottom", "most stable first, then by weight", "weight & size"]
 PAPER = ["weight", "size", "footprint", "weight & size", "weight & stability"]
-FREE = ["the sturdiest box should carry the others",
-        "boxes that take up the most floor space at the bottom",
-        "the more a box weighs, the lower it goes",
+FREE = ["whatever clinks when shaken goes near the top",
+        "I'd like the chunky stuff underneath",
+        "rattlers up top, bricks below",
         "boxes that clink when shaken go near the top"]
 
 
@@ -101,3 +101,6 @@ def test_cli_free_text_goes_to_the_model(tmp_path, sample_boxes):
     # the rule-based planner needs a text its parser reads: one line, exit 1
     r = CliRunner().invoke(main, ["plan", str(obs), "-p", FREE[0]])
     assert r.exit_code == 1 and r.stderr.count("\n") == 1 and "cannot read preference" in r.stderr
+    # a phrasing the rule parser does read is shown as read
+    r = CliRunner().invoke(main, ["plan", str(obs), "-p", "the sturdiest box should carry the others"])
+    assert r.exit_code == 0 and "read as: stability (most stable at the bottom)" in r.stderr

@@ -147,10 +147,13 @@ def dataset() -> None:
 @click.option("--prompt-format", type=click.Choice(["compact", "paper"]), default="compact",
               show_default=True, help="Prompt format of the samples (the fine-tuned planner uses the "
                                       "one its adapter was trained on).")
+@click.option("--exhaustive", is_flag=True,
+              help="Simulate all K! orders of every scene first (the old way; slow at 6 boxes) "
+                   "instead of simulating best first until a stack stands.")
 def build_cmd(n_scenes, boxes, seed, preferences, split, episodes, offline, out, jobs, executor,
-              cache, force, prompt_format):
+              cache, force, prompt_format, exhaustive):
     """Simulate scenes and write chat samples (JSONL) plus a dataset card."""
-    from .dataset import build_dataset, card_path, scene_seeds
+    from .dataset import build_dataset, build_dataset_best_first, card_path, scene_seeds
     from .orders import simulate_scenes
     from .paraphrases import canonical, known_preferences
     from .scene import SceneError, check_output, sample_scene
@@ -166,10 +169,19 @@ def build_cmd(n_scenes, boxes, seed, preferences, split, episodes, offline, out,
         raise SceneError(f"{cache}: cannot create the cache folder ({exc.strerror or exc})") from None
     boxes = boxes or [3, 4, 5, 6]
     scenes = [sample_scene(boxes[i % len(boxes)], s) for i, s in enumerate(scene_seeds(n_scenes, seed))]
-    results = simulate_scenes(scenes, jobs=jobs, executor=executor, cache_dir=cache)
-    card = build_dataset(scenes, results, prefs, out, split=split, seed=seed, episodes=episodes,
-                         offline=offline, overwrite=force, prompt_format=prompt_format)
-    click.echo(f"wrote {card.samples} samples from {card.scenes} scenes to {out} "
+    if exhaustive:
+        results = simulate_scenes(scenes, jobs=jobs, executor=executor, cache_dir=cache)
+        card = build_dataset(scenes, results, prefs, out, split=split, seed=seed, episodes=episodes,
+                             offline=offline, overwrite=force, prompt_format=prompt_format)
+    else:
+        if executor != "process":
+            raise click.BadParameter("best-first builds run in local processes; use --exhaustive "
+                                     "for --executor ray", param_hint="--executor")
+        card = build_dataset_best_first(scenes, prefs, out, split=split, seed=seed, episodes=episodes,
+                                        offline=offline, overwrite=force, prompt_format=prompt_format,
+                                        jobs=jobs, cache_dir=cache)
+    took = f" in {card.wall_s:.0f} s" if card.wall_s else ""
+    click.echo(f"wrote {card.samples} samples from {card.scenes} scenes to {out}{took} "
                f"(card: {card_path(out)})")
 
 
@@ -185,19 +197,24 @@ def build_cmd(n_scenes, boxes, seed, preferences, split, episodes, offline, out,
               help="Folder for episodes.jsonl, summary.json, table.md/csv and the plot; reruns resume.")
 @click.option("--jobs", "-j", type=click.IntRange(min=1), default=None,
               help="Worker processes (default: one per CPU core for rule-based, 1 for LLMs).")
+@click.option("--phrasings", type=click.Path(path_type=Path), default=None,
+              help='JSON list of {"text": ..., "preference": "<canonical name>"}: episode i uses '
+                   "entry i mod N (default: the generator's held-out phrasings of the paper's five).")
 @llm_options
-def evaluate_cmd(planner_name, scenes, boxes, seed, out, jobs, model, adapter, device, dtype,
+def evaluate_cmd(planner_name, scenes, boxes, seed, out, jobs, phrasings, model, adapter, device, dtype,
                  prompt_format, unconstrained):
     """Run online stacking episodes in PyBullet and report the paper's metrics per preference and
     box count."""
     import os
 
-    from .evaluate import evaluate, markdown_table
+    from .evaluate import evaluate, load_phrasings, markdown_table
 
     options = llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained)
     if jobs is None:
         jobs = (os.cpu_count() or 1) if planner_name == "rule-based" else 1
     boxes = boxes or [3, 4, 5, 6]
-    summary = evaluate(planner_name, out, scenes, boxes, seed=seed, options=options, jobs=jobs)
+    entries = load_phrasings(phrasings) if phrasings is not None else None
+    summary = evaluate(planner_name, out, scenes, boxes, seed=seed, options=options, jobs=jobs,
+                       phrasings=entries)
     click.echo(markdown_table({planner_name: summary}, boxes))
     click.echo(f"wrote {out}/episodes.jsonl, summary.json, table.md, table.csv, preferences.png", err=True)

@@ -34,7 +34,7 @@ from typing import Iterable
 
 import numpy as np
 
-from ..preferences import JointPreference, known_boxes, parse_preference, phi
+from ..preferences import JointPreference, from_canonical, known_boxes, parse_preference, phi
 from ..prompt import messages
 from ..records import BoxObservation
 from ..stacking import moves
@@ -54,30 +54,67 @@ class Sample:
         return json.dumps({"messages": self.messages, "meta": self.meta}, ensure_ascii=False)
 
 
-def best_stable(orders: OrdersResult, pref: JointPreference, boxes: dict[str, BoxObservation]
+class Recorded:
+    """``stands(stack)`` from a finished all-orders simulation (:class:`OrdersResult`): a partial
+    stack stands when some simulated order reached it and it stood."""
+
+    def __init__(self, orders: OrdersResult):
+        self.stood = set(orders.stood)
+
+    def stands(self, stack) -> bool:
+        return not stack or tuple(stack) in self.stood
+
+
+def _physics(orders):
+    """An object with ``stands(stack)``: an :class:`~hiddenprops.sim.orders.Oracle` (simulating
+    lazily) as it is, an :class:`OrdersResult` through :class:`Recorded`."""
+    return Recorded(orders) if isinstance(orders, OrdersResult) else orders
+
+
+def best_first(names, pref: JointPreference, boxes: dict[str, BoxObservation], physics,
+               current: list[str] | None = None) -> tuple[tuple[str, ...], float] | None:
+    """The best-scoring arrangement of ``names`` that stands, and its score: every order ranked by
+    (phi under ``pref``, moves from ``current``, the order itself) and simulated best first until
+    one stands.  Only what is needed is simulated, and an :class:`Oracle` shares every placement
+    between the calls of a scene."""
+    import itertools
+
+    physics = _physics(physics)
+    current = list(current or [])
+    ranked = sorted(itertools.permutations(sorted(names)),
+                    key=lambda o: (round(phi(o, pref, boxes), 9), len(moves(current, o)), o))
+    for order in ranked:
+        if physics.stands(order):
+            return order, 1.0 - phi(order, pref, boxes)
+    return None
+
+
+def best_stable(orders, pref: JointPreference, boxes: dict[str, BoxObservation]
                 ) -> tuple[tuple[str, ...], float] | None:
     """The stable complete stack with the best score under ``pref``, and that score (None when no
-    order stood)."""
-    best = None
-    for order in sorted(orders.stable_orders):
-        s = 1.0 - phi(order, pref, boxes)
-        if best is None or s > best[1] + 1e-12:
-            best = (order, s)
-    return best
+    order stands); ties go to the first in lexicographic order."""
+    return best_first(list(boxes), pref, boxes, orders)
 
 
-def _choose(candidates: Iterable[tuple[str, ...]], pref, boxes, current: list[str]):
-    key = lambda s: (round(phi(s, pref, boxes), 9), len(moves(current, s)), s)  # noqa: E731
-    return min(candidates, key=key, default=None)
+def reading(text: str) -> JointPreference | None:
+    """How a planner reads ``text``: the rule parser's reading, or None when it cannot read it
+    (then every key counts as needed, :func:`hiddenprops.preferences.known_boxes`)."""
+    from ..preferences import PreferenceError
+
+    try:
+        return parse_preference(text)
+    except PreferenceError:
+        return None
 
 
-def online_episode(orders: OrdersResult, pref: JointPreference, boxes: dict[str, BoxObservation],
-                   reveal: list[str]) -> list[tuple[list[BoxObservation], list[str], list[str]]]:
+def online_episode(orders, pref: JointPreference, boxes: dict[str, BoxObservation],
+                   reveal: list[str], text: str | None = None, reasons: list | None = None
+                   ) -> list[tuple[list[BoxObservation], list[str], list[str]]]:
     """The decisions of one online episode: per reveal (observations as the robot knows them,
-    current stack, answer actions as text).  See the module docstring for the rule."""
-    by_set: dict[frozenset, list[tuple[str, ...]]] = {}
-    for s in orders.stood:
-        by_set.setdefault(frozenset(s), []).append(s)
+    current stack, answer actions as text).  See the module docstring for the rule.  "Known" is
+    what a planner reading ``text`` would count (:func:`reading`; default: ``pref``'s keys)."""
+    physics = _physics(orders)
+    read = pref if text is None else reading(text)
     order_names = list(boxes)
     current: list[str] = []
     revealed: set[str] = set()
@@ -86,15 +123,20 @@ def online_episode(orders: OrdersResult, pref: JointPreference, boxes: dict[str,
         revealed.add(name)
         obs = [boxes[b] if b in revealed else BoxObservation(b, None, None, None, boxes[b].size_m)
                for b in order_names]
-        known = known_boxes(obs, pref)
+        known = known_boxes(obs, read)
         pending = j < len(reveal) - 1
         before = list(current)
         actions = ["wait"]
+        why = "wait: fewer than two boxes known"
         if not (pending and len(known) < 2):
-            best = _choose(by_set.get(frozenset(known) | frozenset(current), []), pref, boxes, current)
-            if best is not None and list(best) != current:
-                actions = [str(a) for a in moves(current, list(best))]
-                current = list(best)
+            best = best_first(set(known) | set(current), pref, boxes, physics, current)
+            why = "wait: no stable arrangement" if best is None else "wait: nothing to change"
+            if best is not None and list(best[0]) != current:
+                actions = [str(a) for a in moves(current, list(best[0]))]
+                current = list(best[0])
+                why = "restack" if any(a.startswith("unstack") for a in actions) else "stack"
+        if reasons is not None:
+            reasons.append(why)
         steps.append((obs, before, actions))
     return steps
 
@@ -104,11 +146,12 @@ def scene_samples(scene: Scene, orders: OrdersResult, preferences: list[str], sp
                   prompt_format: str = "compact") -> tuple[list[Sample], Counter]:
     """Samples of one scene for every preference; also counts of skipped pairs."""
     truth = scene.observations()
+    physics = _physics(orders)
     samples: list[Sample] = []
     skipped: Counter = Counter()
     for name in preferences:
-        pref = parse_preference(name)
-        best = best_stable(orders, pref, truth)
+        pref = from_canonical(canonical(name))
+        best = best_stable(physics, pref, truth)
         if best is None:
             skipped["no stable stack"] += 1
             continue
@@ -129,10 +172,12 @@ def scene_samples(scene: Scene, orders: OrdersResult, preferences: list[str], sp
         for e in range(episodes):
             reveal = [scene.names[i] for i in rng.permutation(len(scene.names))]
             text = texts[int(rng.integers(len(texts)))]
-            for j, (obs, current, actions) in enumerate(online_episode(orders, pref, truth, reveal)):
+            reasons: list[str] = []
+            steps = online_episode(physics, pref, truth, reveal, text, reasons)
+            for j, ((obs, current, actions), why) in enumerate(zip(steps, reasons)):
                 samples.append(Sample(messages(obs, current, text, online=True, example=False, fmt=prompt_format)
                                       + [{"role": "assistant", "content": ", ".join(actions)}],
-                                      {**meta, "mode": "online", "episode": e, "step": j,
+                                      {**meta, "mode": "online", "episode": e, "step": j, "answer": why,
                                        "revealed": reveal[:j + 1], "stack": current,
                                        "preference_text": text}))
     return samples, skipped
@@ -146,6 +191,8 @@ class DatasetCard:
     samples: int = 0
     split: str = "train"
     prompt_format: str = "compact"
+    wall_s: float = 0.0
+    per_reveal: Counter = field(default_factory=Counter)
     per_preference: Counter = field(default_factory=Counter)
     per_boxes: Counter = field(default_factory=Counter)
     per_mode: Counter = field(default_factory=Counter)
@@ -156,6 +203,8 @@ class DatasetCard:
     def add(self, sample: Sample) -> None:
         m = sample.meta
         self.samples += 1
+        if m.get("mode") == "online" and "answer" in m:
+            self.per_reveal[(int(m["step"]) + 1, m["answer"])] += 1
         self.per_preference[m["preference"]] += 1
         self.per_boxes[str(m["boxes"])] += 1
         self.per_mode[m["mode"]] += 1
@@ -167,6 +216,8 @@ class DatasetCard:
     def to_dict(self) -> dict:
         return {"scenes": self.scenes, "samples": self.samples, "split": self.split,
                 "prompt_format": self.prompt_format,
+                "per_reveal": {f"{j}": {k: v for (jj, k), v in sorted(self.per_reveal.items()) if jj == j}
+                               for j in sorted({j for j, _ in self.per_reveal})},
                 **{k: dict(sorted(getattr(self, k).items())) for k in
                    ("per_preference", "per_boxes", "per_mode", "actions", "answers", "skipped")}}
 
@@ -187,6 +238,17 @@ class DatasetCard:
         lines += table("Samples per box count", self.per_boxes)
         lines += table("Samples per mode", self.per_mode)
         lines += table("Answers (an answer with an unstack is a restack)", self.answers)
+        if self.per_reveal:
+            kinds = ["stack", "restack", "wait: fewer than two boxes known", "wait: nothing to change",
+                     "wait: no stable arrangement"]
+            lines += ["### Online answers per reveal", "",
+                      "`wait` is the answer where fewer than two boxes are known (the paper's policy "
+                      "waits there), and where the best stable stack of the known boxes is the "
+                      "current one (nothing to change) or none stands.", "",
+                      "| reveal | " + " | ".join(kinds) + " |", "|---" * (len(kinds) + 1) + "|"]
+            for j in sorted({j for j, _ in self.per_reveal}):
+                lines.append(f"| {j} | " + " | ".join(str(self.per_reveal.get((j, k), 0)) for k in kinds) + " |")
+            lines.append("")
         lines += table("Actions in answers", self.actions)
         if self.skipped:
             lines += table("Scene-preference pairs skipped", self.skipped)
@@ -246,6 +308,105 @@ def build_dataset(scenes: list[Scene], results: list[OrdersResult], preferences:
                                              prompt_format)
             card.skipped.update(skipped)
             yield samples
+
+    return write_dataset(gen(), out, card, overwrite)
+
+
+# --- best first, scene by scene, in parallel, resumable ---------------------------------------------
+
+SAMPLES_VERSION = 1
+
+
+def _scene_job(args) -> tuple[int, list[dict], dict, int]:
+    """One scene's samples with a lazy :class:`Oracle` (worker process)."""
+    from .orders import Oracle
+
+    i, scene, prefs, split, seed, episodes, offline, fmt = args
+    oracle = Oracle(scene)
+    rng = np.random.default_rng([int(seed) & 0xFFFFFFFF, i, 104729])
+    samples, skipped = scene_samples(scene, oracle, prefs, split, rng, episodes, offline, fmt)
+    return i, [{"messages": x.messages, "meta": x.meta} for x in samples], dict(skipped), oracle.placements
+
+
+def _sample_cache(cache_dir: Path, scene: Scene, i: int, key: str) -> Path:
+    from .physics import PHYSICS_VERSION
+
+    return cache_dir / f"samples-{i}-{scene.key()}-{key}-p{PHYSICS_VERSION}-v{SAMPLES_VERSION}.json"
+
+
+def build_dataset_best_first(scenes: list[Scene], preferences: list[str], out, split: str = "train",
+                             seed: int = 0, episodes: int = 2, offline: bool = True,
+                             overwrite: bool = False, prompt_format: str = "compact",
+                             jobs: int | None = None, cache_dir=None, progress: bool = True
+                             ) -> DatasetCard:
+    """:func:`build_dataset` without simulating all K! orders: each target is found by simulating
+    orders best first until one stands (:func:`best_first`), placements shared through a
+    per-scene :class:`~hiddenprops.sim.orders.Oracle`.  Scenes run in ``jobs`` worker processes;
+    each finished scene's samples are kept in ``cache_dir``, so an interrupted build resumes."""
+    import hashlib
+    import time
+    from concurrent.futures import ProcessPoolExecutor
+
+    from .orders import pool_context
+
+    prefs = [canonical(p) for p in preferences]
+    paraphrases(prefs[0], split)  # checks the split name before any work
+    out = check_output(out, overwrite)
+    key = hashlib.sha256(json.dumps([prefs, split, int(seed), episodes, offline, prompt_format]).encode()
+                         ).hexdigest()[:12]
+    cache = Path(cache_dir) if cache_dir is not None else None
+    if cache is not None:
+        try:
+            cache.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise SceneError(f"{cache}: cannot create the cache folder ({exc.strerror or exc})") from None
+    results: dict[int, tuple[list[dict], dict]] = {}
+    for i, sc in enumerate(scenes):
+        path = _sample_cache(cache, sc, i, key) if cache is not None else None
+        if path is not None and path.is_file():
+            try:
+                d = json.loads(path.read_text(encoding="utf-8"))
+                results[i] = (d["samples"], d["skipped"])
+            except (ValueError, KeyError, TypeError):
+                pass  # a damaged entry is recomputed
+    todo = [(i, sc, prefs, split, seed, episodes, offline, prompt_format)
+            for i, sc in enumerate(scenes) if i not in results]
+    card = DatasetCard(scenes=len(scenes), split=split, prompt_format=prompt_format)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(scenes), initial=len(scenes) - len(todo), unit="scene", desc="scenes",
+                   disable=None)
+    t0 = time.perf_counter()
+
+    def done(i, samples, skipped, placements):
+        results[i] = (samples, skipped)
+        if cache is not None:
+            atomic_write_text(_sample_cache(cache, scenes[i], i, key),
+                              json.dumps({"samples": samples, "skipped": skipped}))
+        if bar:
+            bar.update(1)
+
+    try:
+        jobs = jobs or os.cpu_count() or 1
+        if jobs <= 1 or len(todo) <= 1:
+            for t in todo:
+                done(*_scene_job(t))
+        else:
+            with ProcessPoolExecutor(jobs, mp_context=pool_context()) as pool:
+                for r in pool.map(_scene_job, todo, chunksize=1):
+                    done(*r)
+    finally:
+        if bar:
+            bar.close()
+    card.wall_s = time.perf_counter() - t0
+
+    def gen():
+        for i in range(len(scenes)):
+            samples, skipped = results[i]
+            card.skipped.update(skipped)
+            yield [Sample(x["messages"], x["meta"]) for x in samples]
 
     return write_dataset(gen(), out, card, overwrite)
 

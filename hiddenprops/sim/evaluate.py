@@ -37,13 +37,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import HiddenPropsError, PlannerOutputError
-from ..preferences import parse_preference, preference_score
+from ..errors import HiddenPropsError, PlannerError
+from ..preferences import from_canonical, parse_preference, preference_score
 from ..records import BoxObservation, PlanRequest
 from ..stacking import apply, new_state
-from .paraphrases import PAPER_PREFERENCES, paraphrases
+from .paraphrases import PAPER_PREFERENCES, canonical, paraphrases
 from .scene import Scene, atomic_write_text, sample_scene
-from .dataset import MIN_BEST_SCORE
+from .dataset import MIN_BEST_SCORE, best_first, reading
+from .orders import Oracle
 
 EVAL_SEED_BASE = 1_000_000_000
 
@@ -62,48 +63,9 @@ class EvaluationError(HiddenPropsError):
     """An evaluation folder or setting that cannot be used."""
 
 
-class Oracle:
-    """The physical outcome of stacks in one scene.  Each partial stack is simulated once (its
-    resting state is kept), with the placement noise of data generation."""
-
-    def __init__(self, scene: Scene):
-        from .physics import StackSnapshot
-
-        self.scene = scene
-        self.boxes = {b.name: b for b in scene.boxes}
-        self.snapshots: dict[tuple, object] = {(): StackSnapshot()}
-        self.fell: set[tuple] = set()
-        self.placements = 0
-
-    def stands(self, stack: tuple[str, ...]) -> bool:
-        """Whether ``stack`` (bottom first), built box by box, stands."""
-        from .orders import _world, place_partial
-
-        stack = tuple(stack)
-        if stack in self.snapshots:
-            return True
-        if stack in self.fell or (stack and not self.stands(stack[:-1])):
-            return False
-        r = place_partial(_world(), self.scene, self.boxes, self.snapshots[stack[:-1]], stack[-1])
-        self.placements += 1
-        if r.fell:
-            self.fell.add(stack)
-            return False
-        self.snapshots[stack] = r.snapshot
-        return True
-
-
 def best_achievable(scene: Scene, pref, oracle: Oracle) -> tuple[tuple[str, ...], float] | None:
     """The best-scoring order that stands, and its score (None when no order stands)."""
-    import itertools
-
-    truth = scene.observations()
-    ranked = sorted(itertools.permutations(scene.names),
-                    key=lambda o: (-round(preference_score(o, pref, truth), 9), o))
-    for order in ranked:
-        if oracle.stands(order):
-            return order, preference_score(order, pref, truth)
-    return None
+    return best_first(scene.names, pref, scene.observations(), oracle)
 
 
 @dataclass
@@ -112,17 +74,55 @@ class EpisodeSpec:
     preference: str
     boxes: int
     seed: int  # run seed
+    text: str | None = None  # the phrasing (None: a held-out generated one, drawn per episode)
 
 
-def episode_specs(n: int, boxes: list[int], seed: int, preferences=PAPER_PREFERENCES) -> list[EpisodeSpec]:
-    return [EpisodeSpec(i, preferences[i % len(preferences)], boxes[(i // len(preferences)) % len(boxes)],
-                        seed) for i in range(n)]
+def episode_specs(n: int, boxes: list[int], seed: int, preferences=PAPER_PREFERENCES,
+                  phrasings: list[dict] | None = None) -> list[EpisodeSpec]:
+    """Episode i: preference ``preferences[i % 5]`` and a held-out phrasing; with ``phrasings``
+    (see :func:`load_phrasings`) entry ``i mod N`` gives both.  Box counts cycle every
+    ``len(preferences)`` episodes either way."""
+    p = len(preferences)
+    if phrasings:
+        return [EpisodeSpec(i, phrasings[i % len(phrasings)]["preference"], boxes[(i // p) % len(boxes)],
+                            seed, phrasings[i % len(phrasings)]["text"]) for i in range(n)]
+    return [EpisodeSpec(i, preferences[i % p], boxes[(i // p) % len(boxes)], seed) for i in range(n)]
+
+
+def load_phrasings(path) -> list[dict]:
+    """A ``--phrasings`` file: a JSON list of ``{"text": ..., "preference": <canonical name>}``.
+    Errors name the file and the entry."""
+    path = Path(path)
+    if not path.is_file():
+        raise EvaluationError(f"{path}: phrasings file not found")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise EvaluationError(f"{path}: not valid JSON ({exc})") from None
+    if not isinstance(data, list) or not data:
+        raise EvaluationError(f"{path}: expected a non-empty JSON list of {{\"text\", \"preference\"}}")
+    out = []
+    for i, e in enumerate(data):
+        if not isinstance(e, dict):
+            raise EvaluationError(f"{path}: entry {i} is not an object")
+        text, name = e.get("text"), e.get("preference")
+        if not isinstance(text, str) or not text.strip():
+            raise EvaluationError(f"{path}: entry {i} has an empty or missing 'text'")
+        if len(text) > 500:
+            raise EvaluationError(f"{path}: entry {i}: 'text' is over 500 characters")
+        try:
+            name = from_canonical(name if isinstance(name, str) else "").name
+        except HiddenPropsError:
+            raise EvaluationError(f"{path}: entry {i}: unknown preference {e.get('preference')!r} (a "
+                                  "canonical name such as 'weight & stability' or 'weight ascending')") from None
+        out.append({"text": " ".join(text.split()), "preference": name})
+    return out
 
 
 def pick_scene(spec: EpisodeSpec) -> tuple[Scene, Oracle, tuple[str, ...], float, int]:
     """The episode's scene (resampled while its best score is < 0.4), its oracle, best order and
     score, and the attempt number."""
-    pref = parse_preference(spec.preference)
+    pref = from_canonical(canonical(spec.preference))
     for attempt in range(MAX_ATTEMPTS):
         scene = sample_scene(spec.boxes, EVAL_SEED_BASE + spec.seed * 1_000_000 + spec.index * 100 + attempt)
         oracle = Oracle(scene)
@@ -139,7 +139,10 @@ def run_episode(planner, spec: EpisodeSpec) -> dict:
     rng = np.random.default_rng([spec.seed & 0xFFFFFFFF, spec.index, 15485863])
     texts = paraphrases(spec.preference, "heldout")
     text = texts[int(rng.integers(len(texts)))]
-    pref = parse_preference(text)
+    if spec.text is not None:
+        text = spec.text
+    pref = from_canonical(canonical(spec.preference))  # what the episode is scored on
+    read = reading(text)  # what a planner is given: the rule parser's reading, or None
     truth = scene.observations()
     reveal = [scene.names[i] for i in rng.permutation(len(scene.names))]
     k = len(scene.names)
@@ -157,7 +160,7 @@ def run_episode(planner, spec: EpisodeSpec) -> dict:
         elif len(state.stack) == k:
             end = "complete"
             break
-        request = PlanRequest([view[n] for n in scene.names], list(state.stack), pref, online=True,
+        request = PlanRequest([view[n] for n in scene.names], list(state.stack), read, online=True,
                               preference_text=text)
         t0 = time.perf_counter()
         try:
@@ -166,7 +169,7 @@ def run_episode(planner, spec: EpisodeSpec) -> dict:
             s = state
             for a in moves_:
                 s = apply(s, a)  # validate the whole answer before anything moves
-        except PlannerOutputError as exc:
+        except PlannerError as exc:  # an illegal answer, or a refusal to read the text
             latencies.append(time.perf_counter() - t0)
             invalid += 1
             log.append({"revealed": q, "invalid": str(exc)[:200]})
@@ -325,7 +328,8 @@ def _worker_episode(spec: EpisodeSpec) -> dict:
 
 
 def evaluate(planner_name: str, out: str | Path, scenes: int, boxes: list[int], seed: int = 0,
-             options: dict | None = None, jobs: int = 1, progress: bool = True) -> dict:
+             options: dict | None = None, jobs: int = 1, progress: bool = True,
+             phrasings: list[dict] | None = None) -> dict:
     """Run (or resume) an evaluation into ``out``; returns the summary.  Writes
     ``episodes.jsonl``, ``summary.json``, ``table.md``, ``table.csv`` and ``preferences.png``."""
     from ..planning import get_planner
@@ -334,19 +338,23 @@ def evaluate(planner_name: str, out: str | Path, scenes: int, boxes: list[int], 
     options = options or {}
     config = {"planner": planner_name, "options": {k: str(v) for k, v in options.items()},
               "scenes": scenes, "boxes": boxes, "seed": seed}
+    if phrasings:
+        import hashlib
+
+        config["phrasings_sha256"] = hashlib.sha256(json.dumps(phrasings).encode()).hexdigest()
     cfg_path = out / "config.json"
     if cfg_path.is_file():
         try:
             old = json.loads(cfg_path.read_text())
         except json.JSONDecodeError:
             raise EvaluationError(f"{cfg_path}: not valid JSON") from None
-        if {k: old.get(k) for k in ("planner", "options", "boxes", "seed")} != \
-                {k: config[k] for k in ("planner", "options", "boxes", "seed")}:
+        same = ("planner", "options", "boxes", "seed", "phrasings_sha256")
+        if {k: old.get(k) for k in same} != {k: config.get(k) for k in same}:
             raise EvaluationError(f"{out}: holds an evaluation with other settings ({cfg_path}); "
                                   "use another --out")
     ep_path = out / EPISODES_FILE
     done = {e["episode"]: e for e in read_episodes(ep_path)} if ep_path.is_file() else {}
-    specs = [s for s in episode_specs(scenes, boxes, seed) if s.index not in done]
+    specs = [s for s in episode_specs(scenes, boxes, seed, phrasings=phrasings) if s.index not in done]
     # the planner is made (and its options, model and device checked) before anything is written,
     # so a failed start leaves no folder that a corrected rerun would refuse
     planner = get_planner(planner_name, **options) if specs else None

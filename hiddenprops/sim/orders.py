@@ -321,3 +321,34 @@ def simulate_scenes(scenes: list[Scene], naive: bool = False, jobs: int | None =
         if bar:
             bar.close()
     return results  # type: ignore[return-value]
+
+
+# --- lazily, best first: the outcome of the stacks a caller asks about -----------------------------
+
+class Oracle:
+    """The physical outcome of stacks in one scene.  Each partial stack is simulated once (its
+    resting state is kept), with the placement noise of data generation."""
+
+    def __init__(self, scene: Scene):
+        from .physics import StackSnapshot
+
+        self.scene = scene
+        self.boxes = {b.name: b for b in scene.boxes}
+        self.snapshots: dict[tuple, object] = {(): StackSnapshot()}
+        self.fell: set[tuple] = set()
+        self.placements = 0
+
+    def stands(self, stack: tuple[str, ...]) -> bool:
+        """Whether ``stack`` (bottom first), built box by box, stands."""
+        stack = tuple(stack)
+        if stack in self.snapshots:
+            return True
+        if stack in self.fell or (stack and not self.stands(stack[:-1])):
+            return False
+        r = place_partial(_world(), self.scene, self.boxes, self.snapshots[stack[:-1]], stack[-1])
+        self.placements += 1
+        if r.fell:
+            self.fell.add(stack)
+            return False
+        self.snapshots[stack] = r.snapshot
+        return True

@@ -114,26 +114,37 @@ PAPER_PREFERENCES = ("footprint", "size", "weight", "weight & size", "weight & s
 
 
 def known_preferences() -> list[str]:
-    return list(TEMPLATES)
+    """The preferences the dataset covers by default (:data:`phrasings.DATASET_PREFERENCES`)."""
+    from .phrasings import DATASET_PREFERENCES
+
+    return list(DATASET_PREFERENCES)
 
 
 def canonical(name: str) -> str:
-    """The canonical name of a preference the builder knows ("weight and size" -> "weight & size").
+    """The canonical name of a preference ("weight and size" -> "weight & size", "weight
+    ascending" stays).  Raises :class:`PreferenceError` for text that names no preference."""
+    from ..preferences import from_canonical
 
-    Raises :class:`PreferenceError` for preferences without templates."""
     try:
-        key = parse_preference(name).name
+        return from_canonical(name).name
     except PreferenceError:
-        key = None
-    if key not in TEMPLATES:
-        raise PreferenceError(f"the dataset builder has no paraphrases for preference {name!r} "
-                              f"(known: {'; '.join(TEMPLATES)})")
-    return key
+        pass
+    try:
+        return parse_preference(name).name
+    except PreferenceError:
+        raise PreferenceError(f"not a preference the dataset builder can phrase: {name!r} (use a "
+                              "canonical name such as 'weight & stability' or 'size ascending')") from None
 
 
 def paraphrases(name: str, split: str = "train") -> list[str]:
-    """Paraphrases of preference ``name`` in ``split`` (train, heldout or all)."""
+    """Phrasings of preference ``name`` in ``split`` (train, heldout or all), from the generator
+    :mod:`hiddenprops.sim.phrasings` (the hand-written :data:`TEMPLATES` above are kept as the
+    rule parser's test set)."""
+    from .phrasings import phrasings
+
     if split not in SPLITS:
         raise PreferenceError(f"unknown paraphrase split {split!r} (use {', '.join(SPLITS)})")
-    texts = TEMPLATES[canonical(name)]
-    return texts[:-HELD_OUT] if split == "train" else texts[-HELD_OUT:] if split == "heldout" else texts
+    texts = list(phrasings(canonical(name), split))
+    if not texts:
+        raise PreferenceError(f"no {split} phrasings for preference {name!r}")
+    return texts

@@ -43,9 +43,17 @@ import click
 @click.option("--gradient-checkpointing", is_flag=True, help="Recompute activations (less GPU memory).")
 @click.option("--force", is_flag=True,
               help="Replace the outputs of another run (or an adapter) already in --out.")
+@click.option("--precision", default="auto", show_default=True,
+              type=click.Choice(["auto", "float32", "bf16"]),
+              help="auto: bfloat16 autocast where the CPU (AMX/AVX512-BF16) or GPU has bf16.")
+@click.option("--layers", default=None,
+              help="Adapt only these layers, e.g. 15-29 or 0,5,10 (default: every layer); the "
+                   "backward pass stops at the lowest one.")
+@click.option("--epochs", default=None, type=click.FloatRange(min=0, min_open=True),
+              help="Train this many passes over the data (sets --steps from the sample count).")
 def finetune(data, out, model, steps, batch_size, grad_accum, lr, warmup_steps, rank, alpha, dropout,
              target_modules, save_every, keep_checkpoints, resume, device, max_length, seed,
-             gradient_checkpointing, force) -> None:
+             gradient_checkpointing, force, precision, layers, epochs) -> None:
     """LoRA fine-tuning of a base LM on DATA (JSONL from `hiddenprops dataset build`).
 
     The loss is on the assistant answers only.  The adapter in --out loads with
@@ -55,11 +63,26 @@ def finetune(data, out, model, steps, batch_size, grad_accum, lr, warmup_steps, 
     from .lora import finetune as run
 
     modules = [m.strip() for m in target_modules.split(",") if m.strip()] if target_modules else None
+    layer_ids = None
+    if layers:
+        try:
+            layer_ids = sorted({i for part in layers.split(",") for i in (
+                range(int(part.split("-")[0]), int(part.split("-")[1]) + 1) if "-" in part else [int(part)])})
+        except ValueError:
+            raise click.BadParameter(f"{layers!r}: expected layer numbers like 15-29 or 0,5,10",
+                                     param_hint="--layers") from None
+    if epochs is not None:
+        import math
+
+        from .data import read_jsonl
+
+        steps = max(1, math.ceil(epochs * len(read_jsonl(data)) / (batch_size * grad_accum)))
     res = run(data, out, model=model, steps=steps, batch_size=batch_size, lr=lr, rank=rank, alpha=alpha,
               dropout=dropout, target_modules=modules, save_every=save_every, resume=resume,
               device=device, seed=seed, max_length=max_length, grad_accum=grad_accum,
               warmup_steps=warmup_steps, keep_checkpoints=keep_checkpoints,
-              gradient_checkpointing=gradient_checkpointing, force=force, progress=True)
+              gradient_checkpointing=gradient_checkpointing, force=force, progress=True,
+              precision=precision, layers=layer_ids)
     import os
 
     if int(os.environ.get("RANK", "0")) != 0:

@@ -306,8 +306,17 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
              device: str = "auto", seed: int = 0, max_length: int = 1024, grad_accum: int = 1,
              warmup_steps: int | None = None, weight_decay: float = 0.0, max_grad_norm: float = 1.0,
              keep_checkpoints: int = 3, gradient_checkpointing: bool = False, force: bool = False,
-             progress: bool = True, callback: Callable[[dict], None] | None = None) -> TrainResult:
+             progress: bool = True, callback: Callable[[dict], None] | None = None,
+             precision: str = "auto", layers: list[int] | None = None) -> TrainResult:
     """Train a LoRA adapter for ``model`` on the chat JSONL ``data_path``; outputs in ``out_dir``.
+
+    ``precision``: "auto" runs forward and backward under bfloat16 autocast where the hardware has
+    bf16 (a GPU, or a CPU with AMX/AVX512-BF16: :func:`planners.runtime.cpu_supports_bf16`), with
+    float32 master weights and optimizer; "float32" never autocasts; "bf16" always does.  On the CPU
+    under bf16 the frozen base weights are held in bfloat16 (autocast would cast them on every
+    step); the LoRA weights and the optimizer stay float32.  ``layers``: adapt only these layer
+    indices (peft ``layers_to_transform``; None = every layer); the backward pass then stops at the
+    lowest adapted layer.
 
     ``warmup_steps`` defaults to 10% of ``steps`` (at most 100).  ``target_modules`` None adapts
     every attention and MLP projection found (:func:`auto_target_modules`).  ``callback(row)`` is
@@ -341,7 +350,9 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
               "rank": rank, "alpha": alpha, "dropout": dropout,
               "target_modules": list(target_modules) if target_modules else None, "seed": seed,
               "max_length": max_length, "warmup_steps": warmup_steps, "weight_decay": weight_decay,
-              "max_grad_norm": max_grad_norm}
+              "max_grad_norm": max_grad_norm, "precision": precision, "layers": layers}
+    if precision not in ("auto", "float32", "bf16"):
+        raise ParameterError(f"precision {precision!r}: expected auto, float32 or bf16")
 
     accelerator = _make_accelerator(device)
     main_proc = accelerator.is_main_process
@@ -366,8 +377,13 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
         if main_proc and created and out_dir.is_dir() and not any(out_dir.iterdir()):
             out_dir.rmdir()  # leave no empty output folder behind a model that did not load
         raise
-    if accelerator.device.type == "cpu" and lm.dtype != torch.float32:
-        lm = lm.float()
+    from planners.runtime import cpu_supports_bf16
+
+    dev_type = accelerator.device.type
+    use_bf16 = precision == "bf16" or (precision == "auto" and (
+        cpu_supports_bf16() if dev_type == "cpu" else dev_type == "cuda" and torch.cuda.is_bf16_supported()))
+    if dev_type == "cpu":
+        lm = lm.to(torch.bfloat16 if use_bf16 else torch.float32)
     lm.config.use_cache = False
     if gradient_checkpointing:
         lm.gradient_checkpointing_enable(gradient_checkpointing_kwargs={"use_reentrant": False})
@@ -383,7 +399,7 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
     try:
         peft_model = get_peft_model(lm, LoraConfig(r=rank, lora_alpha=alpha, lora_dropout=dropout,
                                                    target_modules=targets, task_type="CAUSAL_LM",
-                                                   bias="none"))
+                                                   bias="none", layers_to_transform=layers))
     except ValueError as exc:
         raise ParameterError(f"target modules {targets}: {str(exc).splitlines()[0][:200]}") from None
     params = [p for p in peft_model.parameters() if p.requires_grad]
@@ -451,6 +467,10 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
     import inspect
 
     keep_arg = "logits_to_keep" in inspect.signature(lm.forward).parameters
+    autocast = (lambda: torch.autocast(device_type=dev_type, dtype=torch.bfloat16)) if use_bf16 else _null
+    if main_proc:
+        info["precision"] = "bf16 autocast" if use_bf16 else "float32"
+        _atomic_write(out_dir / "training.json", json.dumps(info, indent=1) + "\n")
     from tqdm.auto import tqdm
 
     bar = tqdm(total=steps, initial=start_step, desc="finetune", unit="step", file=sys.stderr,
@@ -476,7 +496,7 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
             for k, b in enumerate(micro):
                 b = {key: v.to(accelerator.device) for key, v in b.items()}
                 ctx = accelerator.no_sync(wrapped) if k < len(micro) - 1 else _null()
-                with ctx:
+                with ctx, autocast():
                     labels = b["labels"][:, 1:]
                     if keep_arg:  # logits only where some sample of the batch has an answer token
                         where = (labels != -100).any(0).nonzero().squeeze(1)
@@ -543,7 +563,7 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
                 "hyperparameters": {**config, "target_modules": targets,
                                     "processes": procs, "device": str(accelerator.device)},
                 "samples": len(encoded), "resumed_from_step": start_step, "final": final,
-                "loss_png": plotted}
+                "loss_png": plotted, "precision": "bf16 autocast" if use_bf16 else "float32"}
         _atomic_write(out_dir / "training.json", json.dumps(info, indent=1) + "\n")
     accelerator.wait_for_everyone()
     return TrainResult(out_dir=out_dir, steps=steps, start_step=start_step, samples=len(encoded),

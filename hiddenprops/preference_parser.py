@@ -1,0 +1,381 @@
+"""Reading a preference said in everyday language, and refusing whatever cannot be read for sure.
+
+The grammar is closed: every word must be one the parser knows (a key word, a position, a
+connective, a negation in one of the constructions below, or a word that cannot change the meaning
+such as "the", "boxes", "put").  An unknown word, a negation outside the known constructions, or
+cues that disagree make the parser refuse, naming the words, so a misread is impossible by
+construction: a word it has not placed can only cause a refusal.
+
+What it reads, clause by clause (clauses are split at ``,`` ``;`` ``&`` ``+`` and at "then",
+"and then", "after that", "followed by", "finally"; "and" joins clauses that share a position:
+"light and small boxes on top"):
+
+- an end of a key and a position: "heaviest at the bottom", "lightest on top", "wobbly boxes up
+  high", "most stable first" (first = bottom, last = top), "boxes that weigh the most underneath";
+- ranges: "heaviest to lightest", "from light to heavy", "from bottom to top: big to small",
+  "top to bottom, smallest first and biggest last";
+- relations: "heavy boxes under light ones", "no heavy box on a light one", "never put a heavy box
+  on top of a light one" (a negation flips the relation);
+- negated positions: "don't put heavy boxes on top", "avoid wobbly boxes at the bottom", "keep
+  the light boxes away from the bottom";
+- comparatives: "the more a box weighs, the lower it goes", "the lighter the box, the higher it
+  goes";
+- "the sturdiest box should carry / support / hold up the others";
+- sort orders: "sort by weight", "by size, biggest first", canonical names ("weight & stability",
+  "weight ascending").
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+KEYS = ("weight", "stability", "size", "footprint")
+
+# --- the lexicon -----------------------------------------------------------------------------------
+
+#: word -> (key, sign): +1 names the large-value end, -1 the small-value end
+ADJECTIVES: dict[str, tuple[str, int]] = {}
+for _key, _hi, _lo in (
+    ("weight",
+     "heavy heavier heaviest hefty heftier heftiest weighty weightier weightiest massive heavily",
+     "light lighter lightest lightweight feather-light featherlight featherweight"),
+    ("stability",
+     "stable stabler stablest steady steadier steadiest sturdy sturdier sturdiest solid rigid firm "
+     "firmer firmest secure",
+     "unstable wobbly wobblier wobbliest rattling rattly rattlier rattliest rattle rattles loose "
+     "looser loosest shaky shakier shakiest flimsy flimsier flimsiest unsteady"),
+    ("size",
+     "big bigger biggest large larger largest bulky bulkier bulkiest chunky chunkier chunkiest "
+     "huge roomy roomier roomiest",
+     "small smaller smallest tiny tinier tiniest little compact"),
+    ("footprint",
+     "wide wider widest broad broader broadest",
+     "narrow narrower narrowest"),
+):
+    for _w in _hi.split():
+        ADJECTIVES[_w] = (_key, 1)
+    for _w in _lo.split():
+        ADJECTIVES[_w] = (_key, -1)
+
+NOUNS = {"weight": "weight", "weights": "weight", "mass": "weight", "stability": "stability",
+         "steadiness": "stability", "size": "size", "sizes": "size", "volume": "size",
+         "footprint": "footprint", "footprints": "footprint", "basearea": "footprint",
+         "floorspace": "footprint"}
+
+BOTTOM = {"bottom", "underneath", "beneath", "below", "under", "low", "lower", "lowest", "down",
+          "first", "base", "floor", "ground", "foundation", "bottommost"}
+TOP = {"top", "above", "over", "up", "high", "higher", "highest", "last", "upper", "uppermost",
+       "topmost"}
+#: comparatives of degree: "most stable", "least stable"
+DEGREE = {"most": 1, "more": 1, "least": -1, "less": -1, "fewest": -1}
+#: words that cannot change the meaning
+NEUTRAL = set("""
+the a an box boxes one ones it its them they their those these that this which who i we you me us
+is are be being been should must shall will would can could may might please want wants like
+need needs go goes going gone put puts place placed stack stacked stacking stacks sort sorted order
+ordered ordering arrange arranged set sit sits lie lies end ends up_ let keep kept have has with
+of in at on to from by as so all every each any rest others other remaining pile stay stays
+always make sure get gets come comes belong belongs position positioned contents content too also
+takes take has have want wanted then
+""".split())
+CARRY = {"carry", "carries", "support", "supports", "bear", "bears", "hold", "holds"}
+NEGATION = {"no", "not", "never", "don't", "dont", "avoid", "without", "nothing", "none", "nor",
+            "cannot", "can't", "shouldn't", "mustn't", "isn't", "aren't", "away"}
+CONNECTIVES = ("and then", "after that", "followed by", "and finally", "finally", "then", "next")
+
+EXAMPLES = '"heaviest at the bottom" or "most stable first, then by weight"'
+
+
+class ReadError(ValueError):
+    """The text cannot be read for sure (the message says why)."""
+
+
+@dataclass(frozen=True)
+class Reading:
+    """One key read from one clause: the key and whether its large values go at the bottom."""
+
+    key: str
+    descending: bool
+
+
+# --- multi-word expressions, rewritten before the words are read -----------------------------------
+
+_PHRASES = [
+    # noun phrases for the two ends of each key
+    (r"\b(?:that|which) weighs? the most\b|\bwith the most mass\b", "heaviest"),
+    (r"\b(?:that|which) weighs? the least\b|\bwith the least mass\b", "lightest"),
+    (r"\bwhose contents (?:do not|don't|never) move\b|\bwith (?:the )?(?:steadiest|fixed|still) contents\b",
+     "steadiest"),
+    (r"\bwhose contents (?:rattle|move|shift|slide)\b|\bwith (?:loose|rattling|moving) contents\b",
+     "loosest"),
+    (r"\b(?:with|having) the (?:most|largest|biggest) (?:volume|space)\b|\b(?:that|which) takes? up the most (?:room|space)\b",
+     "biggest"),
+    (r"\b(?:with|having) the (?:least|smallest) (?:volume|space)\b|\b(?:that|which) takes? up the least (?:room|space)\b",
+     "smallest"),
+    (r"\b(?:with|having) (?:the |a )?(?:largest|biggest|widest|broadest|most) (?:base area|footprint|base)\b"
+     r"|\b(?:that|which) takes? up the most floor space\b|\b(?:largest|biggest|widest|broadest) (?:base area|footprint)\b",
+     "widest"),
+    (r"\b(?:with|having) (?:the |a )?(?:smallest|narrowest|least) (?:base area|footprint|base)\b"
+     r"|\b(?:that|which) takes? up the least floor space\b|\b(?:smallest|narrowest) (?:base area|footprint)\b",
+     "narrowest"),
+    (r"\bbase area\b", "basearea"), (r"\bfloor space\b", "floorspace"),
+    (r"\bon top of\b", "onto"), (r"\bon to\b", "onto"),
+    (r"\bdo not\b", "don't"), (r"\bdon t\b", "don't"), (r"\bnever ever\b", "never"),
+    (r"\bat the very\b", "at the"), (r"\bas (?:low|high) as possible\b", lambda m: m.group(0).split()[1]),
+    (r"\bup high\b", "high"), (r"\bdown low\b", "low"), (r"\bon the floor\b", "floor"),
+    (r"\bon the ground\b", "ground"), (r"\bat the base\b", "base"), (r"\bhigher up\b", "higher"),
+    (r"\blower down\b", "lower"), (r"\bfurther down\b", "lower"), (r"\bfurther up\b", "higher"),
+    (r"\bthe others\b|\bthe rest\b|\bthe other boxes\b|\bthe remaining boxes\b", "others"),
+]
+
+_CMP_MORE = {"weighs": ("weight", 1), "weigh": ("weight", 1), "mass": ("weight", 1),
+             "rattles": ("stability", -1), "rattle": ("stability", -1), "moves": ("stability", -1),
+             "volume": ("size", 1), "room": ("size", 1), "space": ("size", 1),
+             "floorspace": ("footprint", 1)}
+
+
+def _comparative(text: str) -> tuple[str, list[Reading]]:
+    """Rewrite "the more X ..., the lower/higher ..." into a placeholder and its reading."""
+    found: list[Reading] = []
+    pat = re.compile(r"\bthe (more|less|[a-z-]+er|most|least)\b([^,;]*?)[,;]?\s*\bthe (lower|higher|"
+                     r"closer to the bottom|closer to the top|nearer the bottom|nearer the top)\b"
+                     r"(?: (?:it|they) (?:goes|go|sits|sit|stands|stand|belongs|belong|should go|must go)"
+                     r"(?: in the stack)?)?")
+
+    def sub(m):
+        a, mid, b = m.group(1), m.group(2), m.group(3)
+        words = re.findall(r"[a-z'-]+", mid)
+        if a in ("more", "less", "most", "least"):
+            sign = 1 if a in ("more", "most") else -1
+            hits = [ADJECTIVES[w] for w in words if w in ADJECTIVES] + [_CMP_MORE[w] for w in words if w in _CMP_MORE]
+            hits += [(NOUNS[w], 1) for w in words if w in NOUNS]
+            if len({k for k, _ in hits}) != 1 or len({s for _, s in hits}) != 1:
+                raise ReadError(f"cannot tell what {m.group(0)!r} compares")
+            key, s = hits[0]
+            sign *= s
+        elif a in ADJECTIVES:
+            key, sign = ADJECTIVES[a]
+        else:
+            raise ReadError(f"cannot read the comparison {m.group(0)!r}: unknown word {a!r}")
+        rest = [w for w in words if w not in ADJECTIVES and w not in _CMP_MORE and w not in NOUNS]
+        unknown = [w for w in rest if w not in NEUTRAL and w not in ("is", "box", "a", "the", "gets")]
+        if unknown or any(w in NEGATION for w in words):
+            raise ReadError(f"cannot read the comparison {m.group(0)!r} (words: {', '.join(unknown) or 'not'})")
+        pos = 1 if ("lower" in b or "bottom" in b) else -1
+        found.append(Reading(key, sign * pos > 0))
+        return f" §{len(found) - 1} "
+
+    return pat.sub(sub, text), found
+
+
+# --- clauses -----------------------------------------------------------------------------------------
+
+def _split(text: str) -> list[tuple[int, str]]:
+    """(group, clause) pairs: groups are separated by the connectives ("then", "after that"),
+    clauses within a group by , ; & + and "and"."""
+    t = text
+    for c in CONNECTIVES:
+        t = re.sub(rf"\b{c}\b", " | ", t)
+    t = re.sub(r"^\s*first\b(?=\s+\S)(?!\s*(?:,|$))(?=.*\|)", " ", t)  # "first A, then B"
+    out = []
+    for g, group in enumerate(t.split("|")):
+        for p in re.split(r"\s*(?:[,;&+]|\band\b)\s*", group):
+            if p.strip():
+                out.append((g, p.strip()))
+    return out
+
+
+def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple[str, int]], int, str]:
+    """(adjectives [(key, sign)], position +1 bottom / -1 top / 0 none, kind) of one clause; a
+    placeholder clause returns kind "reading"."""
+    words = re.findall(r"§\d+|[a-z][a-z'-]*", clause)
+    if len(words) == 1 and words[0].startswith("§"):
+        return [], 0, words[0]
+    m = re.fullmatch(r"(?:from |stack |order |read |listed )?(top to bottom|bottom to top)", clause)
+    if m:
+        return [], 1 if m.group(1) == "bottom to top" else -1, "orient"
+    if any(w.startswith("§") for w in words):
+        raise ReadError(f"cannot read preference {full!r}: a comparison shares its clause with other words")
+    unknown = [w for w in words if w not in ADJECTIVES and w not in NOUNS and w not in BOTTOM
+               and w not in TOP and w not in DEGREE and w not in NEUTRAL and w not in CARRY
+               and w not in NEGATION and w not in ("onto", "others", "ascending", "descending",
+                                                    "from", "to", "by", "reverse", "reversed")]
+    if unknown:
+        raise ReadError(f"cannot read preference {full!r}: unknown word{'s' if len(unknown) > 1 else ''} "
+                        f"{', '.join(repr(w) for w in dict.fromkeys(unknown))} (try {EXAMPLES})")
+    # adjectives with their degree ("least stable" flips the sign)
+    adjs: list[tuple[str, int, int]] = []
+    for i, w in enumerate(words):
+        if w in ADJECTIVES:
+            key, sign = ADJECTIVES[w]
+            if i > 0 and words[i - 1] in DEGREE:
+                sign *= DEGREE[words[i - 1]]
+            adjs.append((key, sign, i))
+    dangling = [w for i, w in enumerate(words) if w in DEGREE and not (i + 1 < len(words) and words[i + 1] in ADJECTIVES)]
+    if dangling:
+        raise ReadError(f"cannot read preference {full!r}: {dangling[0]!r} without an adjective after it")
+    nouns = [(NOUNS[w], i) for i, w in enumerate(words) if w in NOUNS]
+    neg = [w for w in words if w in NEGATION]
+    ws = set(words)
+
+    # canonical: "weight", "by weight", "weight ascending", "sort by size"
+    if not adjs and nouns:
+        if len({k for k, _ in nouns}) > 1 or neg or ws & (BOTTOM | TOP | CARRY | {"onto", "others"}):
+            raise ReadError(f"cannot read preference {full!r}: {clause!r}")
+        desc = "ascending" not in ws and "reverse" not in ws and "reversed" not in ws
+        return [(nouns[0][0], 1 if desc else -1)], 1, "noun"
+    if not adjs:
+        if not (ws - NEUTRAL - {"by"}):
+            return [], 0, "empty"
+        raise ReadError(f"cannot read preference {full!r}: no property in {clause!r}")
+    if "ascending" in ws or "descending" in ws:
+        raise ReadError(f"cannot read preference {full!r}: 'ascending' goes with a key name (weight ascending)")
+    keys = {k for k, _, _ in adjs}
+
+    # ranges: "heaviest to lightest", "from light to heavy", "top to bottom: small to big"
+    if "to" in ws and len(adjs) == 2 and len(keys) == 1 and adjs[0][1] != adjs[1][1]:
+        i_to = words.index("to")
+        if not adjs[0][2] < i_to < adjs[1][2] or neg:
+            raise ReadError(f"cannot read preference {full!r}: {clause!r}")
+        flip = -1 if re.search(r"\btop to bottom\b", clause) else 1
+        if re.search(r"\b(?:bottom to top|top to bottom)\b", clause) is None and ws & (BOTTOM | TOP) - {"first", "last"}:
+            raise ReadError(f"cannot read preference {full!r}: a range and a position in {clause!r}")
+        return [(adjs[0][0], adjs[0][1] * flip)], 1, "range"
+    if re.search(r"\b(?:bottom to top|top to bottom)\b", clause):
+        raise ReadError(f"cannot read preference {full!r}: {clause!r}")
+
+    if len(keys) > 1:
+        # "heavy stable boxes at the bottom": several keys share the position
+        pass
+    # relations: "heavy boxes under light ones", "no heavy box on a light one"
+    rel = [w for w in words if w in ("onto", "on", "above", "over", "under", "below", "beneath", "underneath")]
+    if len(adjs) == 2 and len(keys) == 1 and adjs[0][1] != adjs[1][1] and rel:
+        between = words[adjs[0][2] + 1:adjs[1][2]]
+        r = [w for w in between if w in ("onto", "on", "above", "over", "under", "below", "beneath", "underneath")]
+        if len(r) != 1 or ws & ({"top", "bottom", "first", "last", "high", "low", "up", "down"} - set(between)):
+            raise ReadError(f"cannot read preference {full!r}: {clause!r}")
+        pos = -1 if r[0] in ("onto", "on", "above", "over") else 1  # position of the first adjective
+        if neg:
+            if not (words[0] in ("no", "never", "don't", "dont", "avoid") and len(neg) == 1):
+                raise ReadError(f"cannot read preference {full!r}: the negation in {clause!r}")
+            pos = -pos
+        return [(adjs[0][0], adjs[0][1])], pos, "relation"
+
+    # carry / support / hold up the others
+    if ws & CARRY:
+        verb = next(i for i, w in enumerate(words) if w in CARRY)
+        # "<the X box> carries <the others>": the named box first, the others after the verb
+        if (neg or "others" not in ws or len(adjs) != 1 or ws & (BOTTOM | TOP) - {"up"}
+                or not adjs[0][2] < verb < words.index("others")):
+            raise ReadError(f"cannot read preference {full!r}: {clause!r}")
+        return [(adjs[0][0], adjs[0][1])], 1, "carry"
+    if "others" in ws:
+        raise ReadError(f"cannot read preference {full!r}: {clause!r}")
+
+    # a position (or none: it takes the next clause's)
+    bottom = [w for w in words if w in BOTTOM]
+    top = [w for w in words if w in TOP]
+    if bottom and top:
+        raise ReadError(f"cannot read preference {full!r}: {clause!r} says both top and bottom")
+    pos = 1 if bottom else -1 if top else 0
+    ordinal = bool(bottom or top) and set(bottom + top) <= {"first", "last"}
+    if len(adjs) > 1 and len(keys) == 1 and len({s for _, s, _ in adjs}) > 1:
+        raise ReadError(f"cannot read preference {full!r}: {clause!r} names both ends of {adjs[0][0]}")
+    if neg:
+        # "don't put heavy boxes on top", "avoid wobbly boxes at the bottom",
+        # "keep the light boxes away from the bottom"
+        ok = pos != 0 and len(neg) == 1 and (
+            (words[0] in ("don't", "dont", "never", "avoid") and neg[0] == words[0])
+            or (words[0] == "keep" and neg == ["away"] and "from" in ws))
+        if not ok:
+            raise ReadError(f"cannot read preference {full!r}: the negation in {clause!r}")
+        pos = -pos
+    return [(k, s) for k, s, _ in adjs], pos, "ordinal" if ordinal else "position"
+
+
+def check_text(text) -> str:
+    """``text`` if it can be a preference at all: not empty, at most 500 characters, printable
+    plain English characters (no control bytes, no other scripts).  ReadError otherwise."""
+    if not isinstance(text, str) or not text.strip():
+        raise ReadError("empty preference")
+    if len(text) > 500:
+        raise ReadError(f"preference is {len(text)} characters long (at most 500)")
+    if re.search(r"[^\x20-\x7e\u2019\u2018\t]", text):
+        raise ReadError(f"cannot read preference {text[:40]!r}: it has characters other than plain "
+                        f"English text (try {EXAMPLES})")
+    return text
+
+
+def read_preference(text: str) -> list[Reading]:
+    """The keys and directions ``text`` asks for, in order; :class:`ReadError` otherwise."""
+    check_text(text)
+    t = text.lower().replace("\u2019", "'").replace("\u2018", "'").strip().rstrip(".!")
+    t = re.sub(r"[()\"]", " ", t)
+    t = re.sub(r":", ",", t)
+    t = re.sub(r"\s+", " ", t)
+    for pat, rep in _PHRASES:
+        t = re.sub(pat, rep, t)
+    t, placeholders = _comparative(t)
+    if re.search(r"[^a-z0-9 ,;&+|§'\-]", t):
+        bad = sorted(set(re.findall(r"[^a-z0-9 ,;&+|§'\-]", t)))
+        raise ReadError(f"cannot read preference {text!r}: unexpected {' '.join(bad)!r}")
+    clauses = [(g, c, _clause(c, placeholders, text)) for g, c in _split(t)]
+    out: list[Reading] = []
+    weak: set[int] = set()  # indices in out of bare key names ("sort by weight")
+    pending: list[tuple[str, int]] = []
+    orient = 0  # +1 after "bottom to top", -1 after "top to bottom": first/last follow it
+    group, group_start = -1, 0
+    for g, c, (adjs, pos, kind) in clauses:
+        if g != group:  # an orientation holds until the next "then"
+            group, orient, group_start = g, 0, len(out)
+        if kind == "empty":
+            continue
+        if kind == "orient":
+            if orient or len(out) > group_start or pending:
+                raise ReadError(f"cannot read preference {text!r}: 'top to bottom' / 'bottom to top' must come first")
+            orient = pos
+            continue
+        if kind in ("ordinal", "range") and orient:
+            pos *= orient
+        elif orient and kind not in ("noun",) and not kind.startswith("§"):
+            raise ReadError(f"cannot read preference {text!r}: after {'top to bottom' if orient < 0 else 'bottom to top'} "
+                            "say the order with first/last or a range")
+        if kind == "noun":
+            weak.add(len(out))
+        if kind.startswith("§"):
+            if pending:
+                raise ReadError(f"cannot read preference {text!r}: no position for {pending[0][0]}")
+            out.append(placeholders[int(kind[1:])])
+            continue
+        if pos == 0:
+            pending.extend(adjs)
+            continue
+        for key, sign in pending + adjs:
+            out.append(Reading(key, sign * pos > 0))
+        pending = []
+    if pending:
+        raise ReadError(f"cannot read preference {text!r}: it does not say where the "
+                        f"{' and '.join(dict.fromkeys(k for k, _ in pending))} boxes go (try {EXAMPLES})")
+    if not out:
+        raise ReadError(f"cannot read preference {text!r}: it names no property ({', '.join(KEYS)}; "
+                        f"try {EXAMPLES})")
+    merged: list[Reading] = []
+    strong: set[str] = set()
+    for i, r in enumerate(out):
+        j = next((n for n, m in enumerate(merged) if m.key == r.key), None)
+        if j is None:
+            merged.append(r)
+        elif merged[j].descending != r.descending:
+            # a bare key name ("sort by weight") gives way to the direction a clause states
+            # ("sort by weight, lightest first"); two stated directions that disagree refuse
+            if i in weak:
+                continue
+            if r.key in strong:
+                raise ReadError(f"cannot read preference {text!r}: it asks for {r.key} both ways")
+            merged[j] = r
+        if i not in weak:
+            strong.add(r.key)
+    if len(merged) > 3:
+        raise ReadError(f"cannot read preference {text!r}: more than three keys")
+    return merged

@@ -1,0 +1,157 @@
+"""The rule parser on phrasings written by hand, apart from the generator that shares its
+vocabulary: each is read right or refused, never read wrong.  ``None`` marks texts that must be
+refused (they are ambiguous, or their words are outside the grammar)."""
+
+from collections import Counter
+
+import pytest
+
+from hiddenprops.preferences import PreferenceError, parse_preference
+
+W, WA, S, SA, Z, ZA, F, FA = ("weight", "weight ascending", "stability", "stability ascending",
+                              "size", "size ascending", "footprint", "footprint ascending")
+
+CASES = {
+    "synonyms": [
+        ("hefty boxes at the bottom", W), ("feather-light boxes on top", W),
+        ("the flimsiest box on top", S), ("chunky ones underneath", Z), ("tiny boxes at the top", Z),
+        ("sturdy boxes at the base", S), ("wobbly ones on top", S), ("shaky boxes up high", S),
+        ("broad boxes below", F), ("narrow boxes at the bottom", FA), ("massive boxes down low", W),
+        ("lightweight boxes at the bottom", WA), ("bulky boxes at the top", ZA),
+        ("the roomiest box at the bottom", Z), ("compact boxes underneath", ZA),
+        ("solid boxes at the bottom", S), ("loose boxes at the bottom", SA),
+        ("rigid boxes on top", SA), ("the steadiest box goes on the floor", S),
+        ("rattly boxes higher up", S), ("the widest box on the ground", F),
+        ("unsteady boxes at the top", S), ("large boxes lower down", Z), ("little boxes on top", Z),
+    ],
+    "superlatives and degree": [
+        ("heaviest at the bottom", W), ("lightest at the bottom", WA), ("most stable on top", SA),
+        ("least stable on top", S), ("the most massive box at the bottom", W),
+        ("the least stable boxes at the bottom", SA), ("more stable boxes lower", S),
+        ("less stable boxes lower", SA), ("the biggest box on top", ZA), ("smallest at the bottom", ZA),
+    ],
+    "noun phrases": [
+        ("boxes that weigh the most at the bottom", W), ("boxes that weigh the least underneath", WA),
+        ("the boxes with the largest base area at the bottom", F),
+        ("boxes that take up the most floor space at the bottom", F),
+        ("boxes that take up the least floor space on top", F),
+        ("boxes whose contents rattle on top", S), ("boxes whose contents don't move at the bottom", S),
+        ("boxes with loose contents at the bottom", SA), ("the box with the smallest footprint on top", F),
+        ("boxes with the most volume underneath", Z), ("largest base area first", F),
+        ("biggest footprint at the bottom", F),
+    ],
+    "negation": [
+        ("don't put heavy boxes on top", W), ("do not put light boxes at the bottom", W),
+        ("never put wobbly boxes at the bottom", S), ("avoid big boxes on top", Z),
+        ("avoid narrow boxes at the bottom", F), ("no heavy box on a light one", W),
+        ("no light box under a heavy one", W), ("no big box above a small one", Z),
+        ("never put a heavy box on top of a light one", W),
+        ("never put a stable box on top of a wobbly one", S),
+        ("keep the light boxes away from the bottom", W), ("keep the wobbly boxes away from the bottom", S),
+        ("keep the heavy boxes away from the top", W), ("don't put the lightest box at the bottom", W),
+        ("no small box under a big one", Z), ("never put the wide boxes on top", F),
+        # negations outside the known constructions refuse
+        ("not heaviest at the bottom", None), ("heavy boxes not on top", None),
+        ("nothing heavy on top", None), ("don't put heavy boxes on top of nothing", None),
+        ("not the heaviest at the bottom but the lightest", None), ("never heavy", None),
+        ("no boxes on top", None), ("heavy boxes at the bottom, not light ones", None),
+        ("avoid putting heavy boxes on top", None), ("it is not true that heavy boxes go on top", None),
+    ],
+    "comparatives": [
+        ("the more a box weighs, the lower it goes", W), ("the more a box weighs, the higher it goes", WA),
+        ("the less a box weighs, the lower it goes", WA), ("the heavier the box, the lower it goes", W),
+        ("the lighter the box, the higher it goes", W), ("the heavier a box is the lower it goes", W),
+        ("the steadier a box is, the lower it goes", S), ("the more stable a box is, the lower it goes", S),
+        ("the less stable a box is, the higher it goes", S), ("the more a box rattles, the higher it goes", S),
+        ("the bigger a box is, the lower it goes", Z), ("the smaller the box, the higher it goes", Z),
+        ("the wider a box is, the lower it goes", F), ("the narrower the box, the lower it goes", FA),
+        ("the more volume a box has, the lower it goes", Z),
+        ("the more floor space a box takes, the lower it goes", F),
+        ("the heavier the box, the higher it should go", WA),
+        ("the more a box weighs, the less it should be on top", None),
+        ("the heavier, the better", None), ("the more the merrier", None),
+    ],
+    "first and last": [
+        ("heaviest first", W), ("lightest first", WA), ("heaviest last", WA), ("lightest last", W),
+        ("most stable first, least stable last", S), ("biggest first and smallest last", Z),
+        ("widest first", F), ("narrowest last", F), ("first the heaviest, then the most stable", None),
+        ("the sturdy ones first", S),
+    ],
+    "carry": [
+        ("the sturdiest box should carry the others", S), ("the heaviest box carries the rest", W),
+        ("the biggest boxes support the others", Z), ("let the widest box hold up the others", F),
+        ("the lightest box should bear the others", WA), ("heavy boxes carry light ones", None),
+        ("the others carry the heaviest", None), ("the heaviest box should not carry the others", None),
+    ],
+    "ranges": [
+        ("heaviest to lightest", W), ("from lightest to heaviest", WA), ("stack them big to small", Z),
+        ("order from wide to narrow", F), ("from bottom to top: heavy to light", W),
+        ("from top to bottom, light to heavy", W), ("top to bottom: heaviest to lightest", WA),
+        ("bottom to top, smallest first and biggest last", ZA), ("top to bottom, smallest first", Z),
+        ("from stable to wobbly", S), ("from heavy to heavy", None), ("heavy to light at the top", None),
+        ("from heavy to big", None),
+    ],
+    "mixed": [
+        ("heaviest at the bottom, then most stable at the bottom", "weight & stability"),
+        ("most stable first, then by weight", "stability & weight"),
+        ("sort by weight, then by size", "weight & size"),
+        ("light and small boxes on top", "weight & size"),
+        ("heavy and stable boxes at the bottom", "weight & stability"),
+        ("first the heaviest at the bottom, then the biggest at the bottom, then the steadiest at the bottom",
+         "weight & size & stability"),
+        ("lightest on top; after that, widest at the bottom", "weight & footprint"),
+        ("don't put heavy boxes on top, then keep wobbly boxes away from the bottom", "weight & stability"),
+        ("the more a box weighs, the lower it goes, then biggest at the bottom", "weight & size"),
+        ("sort by size, smallest first, then by weight", "size ascending & weight"),
+        ("heaviest at the bottom and lightest at the bottom", None),
+        ("heavy boxes on top and at the bottom", None),
+        ("heaviest at the bottom, then lightest at the bottom", None),
+    ],
+    "canonical": [
+        ("weight", W), ("weight ascending", WA), ("weight & stability", "weight & stability"),
+        ("size & stability", "size & stability"), ("footprint ascending", FA), ("by weight", W),
+        ("stack by size", Z), ("sort by footprint", F), ("Weight & Size", "weight & size"),
+        ("stability ascending & weight", "stability ascending & weight"),
+    ],
+    "unknown words": [
+        ("make it pretty", None), ("blue boxes first", None), ("heavy-ish boxes at the bottom", None),
+        ("put the boxes with bottles at the bottom", None), ("fragile boxes on top", None),
+        ("cold boxes at the bottom", None), ("the boxes I like best at the bottom", None),
+        ("heaviest at the bottom unless it is fragile", None), ("maybe heavy boxes at the bottom", None),
+        ("heavy boxes at the bottom, except box3", None), ("sort by colour", None),
+        ("expensive boxes on top", None), ("the boxes that clink when shaken go near the top", None),
+        ("glass at the bottom", None), ("heaviest in the middle", None),
+    ],
+    "bad text": [
+        ("", None), ("   ", None), ("x" * 501, None), ("\x00\x01\x02 binary", None),
+        ("最重的箱子放在下面", None), ("les plus lourds en bas", None), ("schwerste Kisten unten", None),
+    ],
+}
+
+ALL = [(phenomenon, text, want) for phenomenon, cases in CASES.items() for text, want in cases]
+
+
+def read(text):
+    try:
+        return parse_preference(text).name
+    except PreferenceError:
+        return None
+
+
+def test_at_least_150_phrasings():
+    assert len(ALL) >= 150
+
+
+@pytest.mark.parametrize("phenomenon,text,want", ALL, ids=[f"{p}:{t[:40]}" for p, t, _ in ALL])
+def test_right_or_refused_never_wrong(phenomenon, text, want):
+    got = read(text)
+    if want is None:
+        assert got is None, f"read {text!r} as {got!r}: it must be refused"
+    else:
+        assert got in (want, None), f"MISREAD {text!r}: {got!r}, not {want!r}"
+
+
+def test_most_readable_phrasings_are_read():
+    readable = [(t, w) for _, t, w in ALL if w is not None]
+    got = Counter(read(t) == w for t, w in readable)
+    assert got[True] >= 0.95 * len(readable), [t for t, w in readable if read(t) != w]

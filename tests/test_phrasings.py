@@ -1,0 +1,67 @@
+"""The phrasing generator: wide coverage, meaning known by construction, held-out templates and
+words kept out of training."""
+
+import itertools
+
+import pytest
+
+from hiddenprops.preferences import from_canonical
+from hiddenprops.sim.phrasings import (DATASET_PREFERENCES, HELDOUT_TEMPLATES, HELDOUT_WORDS, LEXICON,
+                                       TEMPLATES, _ends, count_distinct, phrasings)
+
+
+def test_at_least_2000_distinct_phrasings_in_training():
+    assert count_distinct(split="train") >= 2000
+    for p in DATASET_PREFERENCES:
+        assert phrasings(p, "train") and phrasings(p, "heldout"), p
+        from_canonical(p)  # every dataset preference is a canonical name
+
+
+def test_no_text_means_two_different_things():
+    seen = {}
+    for p in DATASET_PREFERENCES:
+        for t in phrasings(p, "all"):
+            assert seen.setdefault(t, p) == p, (t, seen[t], p)
+
+
+def test_held_out_words_and_templates_never_reach_training():
+    for p in DATASET_PREFERENCES:
+        train = phrasings(p, "train")
+        for t in train:
+            words = set(t.replace(",", " ").replace(";", " ").replace(":", " ").split())
+            assert not words & HELDOUT_WORDS, t
+        held_template_texts = set()
+        for key, desc in [(k, d) for k, d in ((q.split()[0], "ascending" not in q) for q in [p]) if "&" not in p]:
+            hi, lo, k = _ends(key, desc)
+            for tid in HELDOUT_TEMPLATES:
+                held_template_texts.update(TEMPLATES[tid](hi, lo, k))
+        assert not held_template_texts & set(train)
+        assert not set(train) & set(phrasings(p, "heldout"))
+
+
+@pytest.mark.parametrize("text,name,split", [
+    ("the more a box weighs, the lower it goes", "weight", "train"),
+    ("no heavy box on a light one", "weight", "train"),
+    ("don't put heavy boxes on top", "weight", "train"),
+    ("the lightest box should carry the others", "weight ascending", "train"),
+    ("keep the light boxes away from the bottom", "weight", "heldout"),
+    ("never put a heavy box on top of a light one", "weight", "heldout"),
+    ("boxes that take up the most floor space at the bottom", "footprint", "train"),
+    ("the sturdiest box should carry the others", "stability", "train"),
+    ("flimsiest on top", "stability", "train"),
+    ("feather-light boxes up high, hefty boxes down low", "weight", "train"),
+    ("from bottom to top: chunkiest to smallest", "size", "train"),
+    ("top to bottom, smallest first and biggest last", "size", "heldout"),
+    ("the roomiest box should carry the others", "size", "heldout"),
+    ("sort by base area, widest first", "footprint", "train"),
+])
+def test_known_meanings(text, name, split):
+    assert text in phrasings(name, split)
+    opposite = name.replace(" ascending", "") if "ascending" in name else name + " ascending"
+    assert text not in phrasings(opposite, "all")
+
+
+def test_joint_preferences_name_their_keys_in_order():
+    for t in phrasings("weight & stability", "train"):
+        assert any(j in t for j in (", then ", "; after that ", ", and then ")), t  # two clauses
+    assert len(LEXICON) == 4 and set(itertools.chain(*[(p.split()[0],) for p in DATASET_PREFERENCES])) == set(LEXICON)
