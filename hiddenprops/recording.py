@@ -52,6 +52,17 @@ def _type_error(where: str, key: str, want: str, value) -> RecordingError:
     return RecordingError(f"{where}: '{key}' must be {want}, got {type(value).__name__} {value!r}")
 
 
+def _known_keys(where: str, table: dict, known: set[str], prefix: str) -> None:
+    """Unknown keys are errors, not ignored: a misspelt ``tilt_sec`` would silently be lost."""
+    import difflib
+
+    for key in table:
+        if key not in known:
+            near = difflib.get_close_matches(key, sorted(known), n=1, cutoff=0.5)
+            hint = f" (did you mean '{prefix}{near[0]}'?)" if near else f" (known: {', '.join(sorted(known))})"
+            raise RecordingError(f"{where}: unknown key '{prefix}{key}'{hint}")
+
+
 def load_recording(folder: str | Path) -> Recording:
     """Parse ``folder/recording.toml``; errors name the file and the key."""
     folder = Path(folder)
@@ -65,6 +76,11 @@ def load_recording(folder: str | Path) -> Recording:
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise RecordingError(f"{toml_path}: not valid TOML ({exc})") from None
     w = str(toml_path)
+    _known_keys(w, data, {"box", "size_m", "ft", "audio"}, "")
+    if isinstance(data.get("ft"), dict):
+        _known_keys(w, data["ft"], {"file", "decoder", "base_id"}, "ft.")
+    if isinstance(data.get("audio"), dict):
+        _known_keys(w, data["audio"], {"file", "tilt_s"}, "audio.")
     box = data.get("box", folder.name)
     if not isinstance(box, str) or not box.strip():
         raise _type_error(w, "box", "a non-empty string", box)

@@ -2,7 +2,10 @@
 """Copy a finished `hiddenprops finetune` run into the package as the shipped adapter, with a card.
 
     python scripts/ship_adapter.py RUN_DIR DATASET.jsonl [--dest planners/adapters/smollm2-stacking]
-        [--note "..."]
+        [--checkpoint N] [--note "..."]
+
+With ``--checkpoint N`` the adapter is RUN_DIR/checkpoint-N of a run that was stopped before its
+last step (training.json then says "partial", with the steps done and planned).
 
 Copies the adapter (adapter_config.json, adapter_model.safetensors), training.json, loss.png,
 train_log.csv and the dataset card, and writes README.md: what the adapter is, the exact commands
@@ -23,6 +26,13 @@ ROOT = Path(__file__).resolve().parent.parent
 FILES = ("adapter_config.json", "adapter_model.safetensors", "training.json", "loss.png", "train_log.csv")
 
 
+def _read_log(path: Path) -> list[dict]:
+    import csv
+
+    with open(path, encoding="utf-8") as f:
+        return list(csv.DictReader(f))
+
+
 def sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
@@ -34,17 +44,41 @@ def main() -> int:
     ap.add_argument("--dest", type=Path, default=ROOT / "planners" / "adapters" / "smollm2-stacking")
     ap.add_argument("--build-command", default="", help="the dataset build command, for the card")
     ap.add_argument("--note", default="", help="a paragraph for the card (what was left out and why)")
+    ap.add_argument("--checkpoint", type=int, default=None, help="ship RUN_DIR/checkpoint-N")
     args = ap.parse_args()
     info = json.loads((args.run / "training.json").read_text())
-    if info.get("status") != "complete":
-        print(f"{args.run}: training.json says {info.get('status')!r}, not complete", file=sys.stderr)
+    source = args.run
+    if args.checkpoint is not None:
+        source = args.run / f"checkpoint-{args.checkpoint}"
+        state = json.loads((source / "trainer_state.json").read_text())
+        planned = info["hyperparameters"]["steps"]
+        info["status"] = "complete" if state["step"] == planned else "partial"
+        info["steps_done"], info["steps_planned"] = state["step"], planned
+        rows = [r for r in _read_log(args.run / "train_log.csv") if int(r["step"]) <= state["step"]]
+        info["final"] = {"first_loss": float(rows[0]["loss"]), "loss": float(rows[-1]["loss"]),
+                         "token_accuracy": float(rows[-1]["token_accuracy"]),
+                         "elapsed_s": float(rows[-1]["elapsed_s"]), "steps": state["step"]}
+    elif info.get("status") != "complete":
+        print(f"{args.run}: training.json says {info.get('status')!r}, not complete "
+              "(ship a checkpoint with --checkpoint N)", file=sys.stderr)
         return 1
     card = args.dataset.with_name(args.dataset.stem + ".card.md")
     card_json = json.loads(args.dataset.with_name(args.dataset.stem + ".card.json").read_text())
     args.dest.mkdir(parents=True, exist_ok=True)
     for name in FILES:
-        if (args.run / name).is_file():
-            shutil.copy2(args.run / name, args.dest / name)
+        src = source / name if (source / name).is_file() else args.run / name
+        if src.is_file() and name != "train_log.csv":
+            shutil.copy2(src, args.dest / name)
+    done = info.get("steps_done", info["hyperparameters"]["steps"])
+    rows = [r for r in _read_log(args.run / "train_log.csv") if int(r["step"]) <= done]
+    with open(args.dest / "train_log.csv", "w", encoding="utf-8") as f:
+        f.write(",".join(rows[0].keys()) + "\n")
+        for r in rows:
+            f.write(",".join(r.values()) + "\n")
+    sys.path.insert(0, str(ROOT))
+    from hiddenprops.training.lora import plot_log
+
+    plot_log(args.dest / "train_log.csv", args.dest / "loss.png")
     shutil.copy2(card, args.dest / "dataset.card.md")
     # training.json: keep what reproduces the run, without this machine's paths
     info["data"] = args.dataset.name
@@ -52,6 +86,10 @@ def main() -> int:
     (args.dest / "training.json").write_text(json.dumps(info, indent=1) + "\n")
     hp = info["hyperparameters"]
     final = info.get("final", {})
+    done = info.get("steps_done", hp["steps"])
+    partial = (f"\n**Stopped early:** {done} of the {hp['steps']} planned steps were run (the session's "
+               f"time ran out); `hiddenprops finetune` on the same run folder resumes from "
+               f"checkpoint-{done}.\n" if done != hp["steps"] else "")
     weights = args.dest / "adapter_model.safetensors"
     size_mb = weights.stat().st_size / 1e6
     layers = hp.get("layers")
@@ -71,7 +109,7 @@ no `--adapter` is given; decoding is constrained to legal answers as for every L
 ```sh
 {args.build_command or f"hiddenprops dataset build ...  # see {args.dataset.name}'s card"}
 {cmd}
-python scripts/ship_adapter.py ft {args.dataset.name}
+python scripts/ship_adapter.py ft {args.dataset.name}{f" --checkpoint {done}" if done != hp["steps"] else ""}
 ```
 
 - dataset: {card_json['samples']} samples from {card_json['scenes']} scenes
@@ -80,12 +118,13 @@ python scripts/ship_adapter.py ft {args.dataset.name}
   `dataset.card.md`;
 - base model `{info['model']}`, LoRA r={hp['rank']}, alpha {hp['alpha']:g}, dropout {hp['dropout']:g},
   on {', '.join(hp['target_modules'])}{f' of layers {layers[0]}-{layers[-1]}' if layers else ''};
-  {hp['steps']} steps of batch {hp['batch_size']} ({hp['steps'] * hp['batch_size'] / card_json['samples']:.2f} epochs),
+  {done} steps of batch {hp['batch_size']} ({done * hp['batch_size'] / card_json['samples']:.2f} epochs),
   lr {hp['lr']} with {hp['warmup_steps']} warm-up steps, seed {hp['seed']}, {info.get('precision', 'float32')};
 - training: loss {final.get('first_loss', 0):.3f} -> {final.get('loss', 0):.3f}, token accuracy
   {final.get('token_accuracy', 0):.3f} at the last step, {(final.get('elapsed_s') or 0) / 60:.0f} min on
   {hp.get('device', 'cpu')} (`train_log.csv`, `loss.png`).
 
+{partial}
 {args.note}
 
 ## Files

@@ -697,3 +697,32 @@ def test_record_refuses_unusable_outputs_up_front(tmp_path, args, problem):
 def test_record_refuses_a_negative_mass(tmp_path):
     r = run_cli("record", "-i", "virtual", "--simulate", "-5", "-o", tmp_path / "x.log")
     assert r.exit_code == 2 and "between 0 and 1000 kg" in r.stderr and list(tmp_path.iterdir()) == []
+
+
+def test_garbage_line_in_a_candump_log_names_the_line(tmp_path):
+    rec = tmp_path / "rec"
+    shutil.copytree(SAMPLES / "box2", rec)
+    toml = tomllib.loads((rec / "recording.toml").read_text())
+    log = rec / toml["ft"]["file"]
+    if log.suffix != ".log":
+        pytest.fail(f"box2's F/T file is {log.name}, expected a candump .log")
+    lines = log.read_text().splitlines()
+    lines.insert(5, "this is not a frame at all")
+    log.write_text("\n".join(lines) + "\n")
+    measure_fails(tmp_path, [rec], [log.name, "line 6"], "not a candump frame")
+
+
+@pytest.mark.parametrize("old,new,problem", [
+    ('tilt_s = ', 'tilt_sec = ', r"unknown key 'audio.tilt_sec' \(did you mean 'audio.tilt_s'\?\)"),
+    ('file = "ft', 'fiel = "ft', r"unknown key 'ft.fiel' \(did you mean 'ft.file'\?\)"),
+    ('box = ', 'bxo = ', r"unknown key 'bxo'"),
+])
+def test_misspelt_keys_in_recording_toml(tmp_path, old, new, problem):
+    rec = tmp_path / "rec"
+    shutil.copytree(SAMPLES / "box1", rec)
+    text = (rec / "recording.toml").read_text()
+    if old not in text:
+        text = text.replace("[audio]\n", "[audio]\ntilt_s = [1.0, 4.0]\n") if "tilt_s" in old else text
+    assert old in text
+    (rec / "recording.toml").write_text(text.replace(old, new, 1))
+    measure_fails(tmp_path, [rec], "recording.toml", problem)

@@ -188,3 +188,46 @@ def test_a_damaged_episode_file_is_reported_with_its_line(tmp_path):
     (out / "episodes.jsonl").write_text("\n".join(lines) + "\n")
     r = run_cli("evaluate", "--scenes", 3, "--boxes", 3, "--out", out, "-j", 1)
     assert_clean_error(r, ["episodes.jsonl", "line 2"], "not a JSON episode", tmp_path)
+
+
+def test_force_starts_over_and_a_file_is_refused(tmp_path):
+    out = tmp_path / "run"
+    r = run_cli("evaluate", "--planner", "rule-based", "--scenes", 2, "--boxes", 3, "--seed", 1,
+                "--out", out, "-j", 1)
+    assert r.exit_code == 0, r.output
+    r = run_cli("evaluate", "--planner", "rule-based", "--scenes", 2, "--boxes", 3, "--seed", 2,
+                "--out", out, "-j", 1)
+    assert r.exit_code == 1 and "--force to start over" in r.stderr
+    r = run_cli("evaluate", "--planner", "rule-based", "--scenes", 2, "--boxes", 3, "--seed", 2,
+                "--out", out, "-j", 1, "--force")
+    assert r.exit_code == 0, r.output
+    assert json.loads((out / "config.json").read_text())["seed"] == 2
+    eps = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert [e["episode"] for e in eps] == [0, 1] and all(e["scene_seed"] >= 1_002_000_000 for e in eps)
+    (tmp_path / "f").write_text("x")
+    r = run_cli("evaluate", "--planner", "rule-based", "--scenes", 1, "--out", tmp_path / "f")
+    assert r.exit_code == 1 and "is a file" in r.stderr and (tmp_path / "f").read_text() == "x"
+
+
+def test_dataset_force_onto_a_folder_leaves_nothing(tmp_path):
+    (tmp_path / "d").mkdir()
+    r = run_cli("dataset", "build", "--scenes", 1, "--boxes", 3, "--out", tmp_path / "d", "--force")
+    assert r.exit_code == 1 and "is a folder" in r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d"]
+
+
+def test_progress_lines_when_stderr_is_not_a_terminal():
+    import io
+
+    from hiddenprops.progress import Progress
+
+    log = io.StringIO()  # not a terminal: plain lines, at most one per interval, and the last
+    with Progress(5, "evaluate", "episodes", interval=3600, stream=log) as p:
+        for _ in range(5):
+            p.update(1)
+    lines = log.getvalue().splitlines()
+    assert lines == [lines[0]] and lines[0].startswith("evaluate: 5/5 episodes")
+    log = io.StringIO()
+    with Progress(3, "dataset build", "scenes", interval=0, stream=log) as p:
+        p.update(1)
+    assert log.getvalue().startswith("dataset build: 1/3 scenes,") and "left" in log.getvalue()

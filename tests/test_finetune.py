@@ -12,7 +12,7 @@ from test_bad_input import assert_clean_error
 from test_llm import BOXES, make_tiny_model
 
 from hiddenprops.cli import main
-from hiddenprops.errors import ParameterError
+from hiddenprops.errors import HiddenPropsError, ParameterError
 from hiddenprops.prompt import messages
 from hiddenprops.training.data import DatasetError, encode, read_jsonl, segments
 from hiddenprops.training.lora import checkpoints, finetune, read_log
@@ -305,3 +305,11 @@ def test_bf16_autocast_training_with_top_layers_only(tiny, data, tmp_path):
     assert lora and all(p.dtype == torch.float32 for p in lora.values())
     assert all(".layers.1." in n for n in lora)  # nothing adapted in layer 0
     assert res.loss < res.first_loss
+
+
+def test_a_failed_setup_leaves_no_output_folder(tiny, data, tmp_path):
+    """A bad target module (found only once the model is loaded) leaves nothing behind."""
+    out = tmp_path / "out"
+    with pytest.raises(HiddenPropsError, match="target modules"):
+        finetune(data, out, model=str(tiny), steps=1, target_modules=["no_such_proj"], **FAST)
+    assert not out.exists()

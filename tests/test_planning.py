@@ -146,4 +146,4 @@ def test_plan_needs_values_offline(tmp_path):
     path = tmp_path / "obs.json"
     path.write_text('[{"box": "a", "weight_kg": 1.0}, {"box": "b", "weight_kg": null}]')
     r = CliRunner().invoke(main, ["plan", str(path), "-p", "weight"])
-    assert r.exit_code == 2 and "b (weight)" in r.stderr
+    assert r.exit_code == 1 and "b (weight)" in r.stderr and "obs.json" in r.stderr

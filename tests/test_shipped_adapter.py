@@ -22,7 +22,11 @@ def test_the_adapter_is_the_one_its_card_describes():
     assert hashlib.sha256(weights.read_bytes()).hexdigest() == listed
     assert weights.stat().st_size <= 25e6
     info = json.loads((DEFAULT_ADAPTER / "training.json").read_text())
-    assert info["status"] == "complete" and info["prompt_format"] == "compact"
+    assert info["prompt_format"] == "compact"
+    # a run stopped early ships a checkpoint, and says so
+    assert info["status"] == "complete" or (info["status"] == "partial" and
+                                            0 < info["steps_done"] < info["steps_planned"]
+                                            and f"{info['steps_done']} of the" in card)
     assert info["model"] in ("smollm2", None)
     for name in ("adapter_config.json", "dataset.card.md", "loss.png", "train_log.csv"):
         assert (DEFAULT_ADAPTER / name).is_file(), name

@@ -17,6 +17,30 @@ from .decoders import (DEFAULT_BASE_ID, OP_COUNTS, OP_MATRIX, OP_SG0, OP_SG1, At
 CAN_LOG_SUFFIXES = (".log", ".asc", ".blf", ".csv", ".trc", ".mf4")
 
 
+_CANDUMP = None
+
+
+def _bad_candump_line(path: Path) -> tuple[int, str] | None:
+    """(line number, text) of the first line of a candump log that is not a frame, if any."""
+    import re
+
+    global _CANDUMP
+    if _CANDUMP is None:
+        _CANDUMP = re.compile(r"^\(\d+(?:\.\d+)?\)\s+\S+\s+[0-9A-Fa-f]{1,8}#(?:#[0-9A-Fa-f])?"
+                              r"[0-9A-Fa-fR.]*(?:\s+[RT])?\s*$")
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            lines = f.read().split("\n")
+    except OSError:
+        return None
+    for n, line in enumerate(lines, 1):
+        if line.strip() and not _CANDUMP.match(line):
+            if n == len(lines):  # no newline after it: the file stops inside this frame
+                return n, "truncated: the file ends inside a frame"
+            return n, f"not a candump frame: {line[:60]!r}"
+    return None
+
+
 def read_can_log(path: str | Path) -> list:
     """Read every frame of a CAN log with python-can's :class:`can.LogReader`.
 
@@ -34,9 +58,15 @@ def read_can_log(path: str | Path) -> list:
         if "unknown file type" in str(exc).lower() or "no write support" in str(exc).lower():
             raise RecordingError(f"{path}: not a CAN log format python-can reads "
                                  f"({', '.join(CAN_LOG_SUFFIXES)})") from None
+        bad = _bad_candump_line(path) if path.suffix.lower() == ".log" else None
+        if bad is not None:
+            raise RecordingError(f"{path} line {bad[0]}: {bad[1]}") from None
         raise RecordingError(f"{path}: cannot parse CAN log (truncated or damaged?): "
                              f"{_one_line(exc)}") from None
     except Exception as exc:  # python-can's readers raise struct.error, IndexError, BLFParseException...
+        bad = _bad_candump_line(path) if path.suffix.lower() == ".log" else None
+        if bad is not None:
+            raise RecordingError(f"{path} line {bad[0]}: {bad[1]}") from None
         raise RecordingError(f"{path}: cannot parse CAN log (truncated or damaged?): "
                              f"{_one_line(exc)}") from None
     size = path.stat().st_size

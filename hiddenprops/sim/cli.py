@@ -58,8 +58,10 @@ def scenes_cmd(boxes, seed, out, force):
     save_scene(scene, out, overwrite=force)
     for b in scene.boxes:
         w, d, h = b.size_m
-        click.echo(f"{b.name}: {w:.2f} x {d:.2f} x {h:.2f} m {b.material}, {len(b.objects)} objects, "
-                   f"{b.weight_kg:.2f} kg, stability score {b.stability_score:.2f}")
+        n = len(b.objects)
+        click.echo(f"{b.name}: {w:.2f} x {d:.2f} x {h:.2f} m {b.material}, {n} object{'s' if n != 1 else ''}, "
+                   f"{b.weight_kg:.2f} kg, geometric stability score {b.stability_score:.2f} (the "
+                   f"paper's min(w,d)/h, unbounded), prompt stability {b.stability:.2f} (0-1)")
     click.echo(f"wrote {out}")
 
 
@@ -91,6 +93,10 @@ def orders_cmd(scene_file, naive, as_json, jobs, executor, cache):
     for o in res.orders:
         if o.stood:
             click.echo("  stood: " + " ".join(o.order))
+        else:
+            at = o.fell_at
+            click.echo(f"  fell:  {' '.join(o.order)}  (at placement {at + 1}: "
+                       f"{o.order[at]} on {' '.join(o.order[:at]) or 'the table'})")
 
 
 @sim.command("record")
@@ -200,9 +206,11 @@ def build_cmd(n_scenes, boxes, seed, preferences, split, episodes, offline, out,
 @click.option("--phrasings", type=click.Path(path_type=Path), default=None,
               help='JSON list of {"text": ..., "preference": "<canonical name>"}: episode i uses '
                    "entry i mod N (default: the generator's held-out phrasings of the paper's five).")
+@click.option("--force", is_flag=True,
+              help="Start over in --out (removes the earlier run's episodes, summary and tables).")
 @llm_options
-def evaluate_cmd(planner_name, scenes, boxes, seed, out, jobs, phrasings, model, adapter, device, dtype,
-                 prompt_format, unconstrained):
+def evaluate_cmd(planner_name, scenes, boxes, seed, out, jobs, phrasings, force, model, adapter, device,
+                 dtype, prompt_format, unconstrained):
     """Run online stacking episodes in PyBullet and report the paper's metrics per preference and
     box count."""
     import os
@@ -215,6 +223,13 @@ def evaluate_cmd(planner_name, scenes, boxes, seed, out, jobs, phrasings, model,
     boxes = boxes or [3, 4, 5, 6]
     entries = load_phrasings(phrasings) if phrasings is not None else None
     summary = evaluate(planner_name, out, scenes, boxes, seed=seed, options=options, jobs=jobs,
-                       phrasings=entries)
+                       phrasings=entries, force=force)
     click.echo(markdown_table({planner_name: summary}, boxes))
+    from .paraphrases import PAPER_PREFERENCES
+
+    if entries is None and scenes < len(PAPER_PREFERENCES) * len(boxes):
+        covered = sorted({PAPER_PREFERENCES[i % 5] for i in range(scenes)})
+        click.echo(f"note: {scenes} episodes cover {len(covered)} of the {len(PAPER_PREFERENCES)} preferences "
+                   f"({', '.join(covered)}) and not every box count; use --scenes "
+                   f"{len(PAPER_PREFERENCES) * len(boxes)} or more for every cell", err=True)
     click.echo(f"wrote {out}/episodes.jsonl, summary.json, table.md, table.csv, preferences.png", err=True)

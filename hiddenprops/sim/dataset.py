@@ -372,12 +372,10 @@ def build_dataset_best_first(scenes: list[Scene], preferences: list[str], out, s
     todo = [(i, sc, prefs, split, seed, episodes, offline, prompt_format)
             for i, sc in enumerate(scenes) if i not in results]
     card = DatasetCard(scenes=len(scenes), split=split, prompt_format=prompt_format)
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    from ..progress import Progress
 
-        bar = tqdm(total=len(scenes), initial=len(scenes) - len(todo), unit="scene", desc="scenes",
-                   disable=None)
+    bar = Progress(len(scenes), "dataset build", "scenes", initial=len(scenes) - len(todo),
+                   enabled=progress)
     t0 = time.perf_counter()
 
     def done(i, samples, skipped, placements):
@@ -385,8 +383,7 @@ def build_dataset_best_first(scenes: list[Scene], preferences: list[str], out, s
         if cache is not None:
             atomic_write_text(_sample_cache(cache, scenes[i], i, key),
                               json.dumps({"samples": samples, "skipped": skipped}))
-        if bar:
-            bar.update(1)
+        bar.update(1)
 
     try:
         jobs = jobs or os.cpu_count() or 1
@@ -398,8 +395,7 @@ def build_dataset_best_first(scenes: list[Scene], preferences: list[str], out, s
                 for r in pool.map(_scene_job, todo, chunksize=1):
                     done(*r)
     finally:
-        if bar:
-            bar.close()
+        bar.close()
     card.wall_s = time.perf_counter() - t0
 
     def gen():

@@ -239,7 +239,10 @@ def markdown_table(summaries: dict[str, dict], boxes: list[int]) -> str:
     """A table laid out like the paper's: rows preference x planner, columns box counts, cells
     ``success rate / preference score / success-scaled score``."""
     cols = [str(k) for k in boxes]
-    lines = ["| Preference | Planner | " + " | ".join(cols) + " | all |",
+    lines = ["Each cell: success rate / preference score (relative to the scene's best stable stack, "
+             "over successful episodes) / success-scaled score (their product); \"-\": no episode "
+             "succeeded. Columns: boxes per scene.", "",
+             "| Preference | Planner | " + " | ".join(cols) + " | all |",
              "|---|---|" + "---|" * (len(cols) + 1)]
     prefs = [p for p in PAPER_PREFERENCES if any(p in s for s in summaries.values())]
     prefs += sorted({p for s in summaries.values() for p in s} - set(prefs))
@@ -329,7 +332,7 @@ def _worker_episode(spec: EpisodeSpec) -> dict:
 
 def evaluate(planner_name: str, out: str | Path, scenes: int, boxes: list[int], seed: int = 0,
              options: dict | None = None, jobs: int = 1, progress: bool = True,
-             phrasings: list[dict] | None = None) -> dict:
+             phrasings: list[dict] | None = None, force: bool = False) -> dict:
     """Run (or resume) an evaluation into ``out``; returns the summary.  Writes
     ``episodes.jsonl``, ``summary.json``, ``table.md``, ``table.csv`` and ``preferences.png``."""
     from ..planning import get_planner
@@ -343,7 +346,9 @@ def evaluate(planner_name: str, out: str | Path, scenes: int, boxes: list[int], 
 
         config["phrasings_sha256"] = hashlib.sha256(json.dumps(phrasings).encode()).hexdigest()
     cfg_path = out / "config.json"
-    if cfg_path.is_file():
+    if out.exists() and not out.is_dir():
+        raise EvaluationError(f"{out}: is a file, not a folder")
+    if cfg_path.is_file() and not force:
         try:
             old = json.loads(cfg_path.read_text())
         except json.JSONDecodeError:
@@ -351,24 +356,26 @@ def evaluate(planner_name: str, out: str | Path, scenes: int, boxes: list[int], 
         same = ("planner", "options", "boxes", "seed", "phrasings_sha256")
         if {k: old.get(k) for k in same} != {k: config.get(k) for k in same}:
             raise EvaluationError(f"{out}: holds an evaluation with other settings ({cfg_path}); "
-                                  "use another --out")
+                                  "use another --out, or --force to start over")
     ep_path = out / EPISODES_FILE
     done = {e["episode"]: e for e in read_episodes(ep_path)} if ep_path.is_file() else {}
     specs = [s for s in episode_specs(scenes, boxes, seed, phrasings=phrasings) if s.index not in done]
     # the planner is made (and its options, model and device checked) before anything is written,
     # so a failed start leaves no folder that a corrected rerun would refuse
+    if force:  # start over: only the files an evaluation writes are removed
+        done, specs = {}, episode_specs(scenes, boxes, seed, phrasings=phrasings)
     planner = get_planner(planner_name, **options) if specs else None
+    if force:
+        for name in (EPISODES_FILE, "config.json", "summary.json", "table.md", "table.csv", "preferences.png"):
+            (out / name).unlink(missing_ok=True)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise EvaluationError(f"{out}: cannot create the output folder ({exc.strerror or exc})") from None
     atomic_write_text(cfg_path, json.dumps(config, indent=1) + "\n")
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    from ..progress import Progress
 
-        bar = tqdm(total=scenes, initial=scenes - len(specs), unit="episode", desc="evaluate",
-                   disable=None)
+    bar = Progress(scenes, "evaluate", "episodes", initial=scenes - len(specs), enabled=progress)
     try:
         with open(ep_path, "a", encoding="utf-8") as f:
             def record(ep):
@@ -376,9 +383,8 @@ def evaluate(planner_name: str, out: str | Path, scenes: int, boxes: list[int], 
                 f.write(json.dumps(ep) + "\n")
                 f.flush()
                 os.fsync(f.fileno())
-                if bar:
-                    bar.update(1)
-                    bar.set_postfix(success=f"{np.mean([e['success'] for e in done.values()]):.2f}")
+                bar.set_postfix(f"success {np.mean([e['success'] for e in done.values()]):.2f}")
+                bar.update(1)
 
             if jobs <= 1 or len(specs) <= 1:
                 for s in specs:
@@ -396,8 +402,7 @@ def evaluate(planner_name: str, out: str | Path, scenes: int, boxes: list[int], 
     except OSError as exc:
         raise EvaluationError(f"{ep_path}: cannot write ({exc.strerror or exc})") from None
     finally:
-        if bar:
-            bar.close()
+        bar.close()
     episodes = [done[i] for i in sorted(done) if i < scenes]
     summary = summarize(episodes)
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1) + "\n")

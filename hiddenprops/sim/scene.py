@@ -379,6 +379,8 @@ def check_output(path: str | Path, overwrite: bool = False) -> Path:
     """``path`` as a Path, if a file may be written there: it must not exist (unless
     ``overwrite``) and its folder must.  Raises :class:`SceneError` naming the path."""
     path = Path(path)
+    if path.is_dir():
+        raise SceneError(f"{path}: is a folder; give a file name (--force replaces files, not folders)")
     if path.exists() and not overwrite:
         raise SceneError(f"{path}: exists (choose another --out or pass --force)")
     if not path.parent.is_dir():

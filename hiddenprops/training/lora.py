@@ -369,39 +369,39 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
 
     from planners.llm import load_model
 
-    try:
+    try:  # setup: a failure here leaves no empty output folder behind
         # master weights in float32 on the CPU (bf16 inference casts the weights themselves)
         lm, tokenizer, _ = load_model(model, str(accelerator.device),
                                       "float32" if accelerator.device.type == "cpu" else "auto")
+        from planners.runtime import cpu_supports_bf16
+
+        dev_type = accelerator.device.type
+        use_bf16 = precision == "bf16" or (precision == "auto" and (
+            cpu_supports_bf16() if dev_type == "cpu" else dev_type == "cuda" and torch.cuda.is_bf16_supported()))
+        if dev_type == "cpu":
+            lm = lm.to(torch.bfloat16 if use_bf16 else torch.float32)
+        lm.config.use_cache = False
+        if gradient_checkpointing:
+            lm.gradient_checkpointing_enable(gradient_checkpointing_kwargs={"use_reentrant": False})
+            lm.enable_input_require_grads()
+        targets = list(target_modules) if target_modules else auto_target_modules(lm)
+        if not targets:
+            raise ParameterError(f"model {identity['model']!r}: no attention or MLP projection layer "
+                                 "found to adapt; name them with target_modules")
+        encoded = encode_dataset(tokenizer, examples, max_length, data_path)
+
+        torch.manual_seed(seed)
+        random.seed(seed)
+        try:
+            peft_model = get_peft_model(lm, LoraConfig(r=rank, lora_alpha=alpha, lora_dropout=dropout,
+                                                       target_modules=targets, task_type="CAUSAL_LM",
+                                                       bias="none", layers_to_transform=layers))
+        except ValueError as exc:
+            raise ParameterError(f"target modules {targets}: {str(exc).splitlines()[0][:200]}") from None
     except BaseException:
         if main_proc and created and out_dir.is_dir() and not any(out_dir.iterdir()):
-            out_dir.rmdir()  # leave no empty output folder behind a model that did not load
+            out_dir.rmdir()
         raise
-    from planners.runtime import cpu_supports_bf16
-
-    dev_type = accelerator.device.type
-    use_bf16 = precision == "bf16" or (precision == "auto" and (
-        cpu_supports_bf16() if dev_type == "cpu" else dev_type == "cuda" and torch.cuda.is_bf16_supported()))
-    if dev_type == "cpu":
-        lm = lm.to(torch.bfloat16 if use_bf16 else torch.float32)
-    lm.config.use_cache = False
-    if gradient_checkpointing:
-        lm.gradient_checkpointing_enable(gradient_checkpointing_kwargs={"use_reentrant": False})
-        lm.enable_input_require_grads()
-    targets = list(target_modules) if target_modules else auto_target_modules(lm)
-    if not targets:
-        raise ParameterError(f"model {identity['model']!r}: no attention or MLP projection layer "
-                             "found to adapt; name them with target_modules")
-    encoded = encode_dataset(tokenizer, examples, max_length, data_path)
-
-    torch.manual_seed(seed)
-    random.seed(seed)
-    try:
-        peft_model = get_peft_model(lm, LoraConfig(r=rank, lora_alpha=alpha, lora_dropout=dropout,
-                                                   target_modules=targets, task_type="CAUSAL_LM",
-                                                   bias="none", layers_to_transform=layers))
-    except ValueError as exc:
-        raise ParameterError(f"target modules {targets}: {str(exc).splitlines()[0][:200]}") from None
     params = [p for p in peft_model.parameters() if p.requires_grad]
     optimizer = torch.optim.AdamW(params, lr=lr, weight_decay=weight_decay)
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, _schedule(warmup_steps, steps))
@@ -471,10 +471,9 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
     if main_proc:
         info["precision"] = "bf16 autocast" if use_bf16 else "float32"
         _atomic_write(out_dir / "training.json", json.dumps(info, indent=1) + "\n")
-    from tqdm.auto import tqdm
+    from hiddenprops.progress import Progress
 
-    bar = tqdm(total=steps, initial=start_step, desc="finetune", unit="step", file=sys.stderr,
-               disable=(None if progress else True) if main_proc else True)
+    bar = Progress(steps, "finetune", "steps", initial=start_step, enabled=progress and main_proc)
     t_start = time.perf_counter()
     run_tokens = 0
     row = None
@@ -531,8 +530,8 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
                 with open(log, "a", encoding="utf-8") as f:
                     f.write(f"{step},{row['loss']:.6f},{row['token_accuracy']:.6f},{lr_now:.6g},"
                             f"{row['tokens']},{elapsed:.3f}\n")
+                bar.set_postfix(f"loss {row['loss']:.3f}, accuracy {row['token_accuracy']:.2f}")
                 bar.update(1)
-                bar.set_postfix(loss=f"{row['loss']:.3f}", acc=f"{row['token_accuracy']:.2f}")
             if step % save_every == 0 or step == steps:
                 save_checkpoint(step, elapsed)
             if callback is not None:
