@@ -46,7 +46,8 @@ class Progress:
         rate = done / elapsed if elapsed > 0 else 0.0
         left = f", about {_fmt_left((self.total - self.n) / rate)} left" if rate > 0 and self.n < self.total else ""
         extra = f", {self.postfix}" if self.postfix else ""
-        return f"{self.desc}: {self.n}/{self.total} {self.unit}, {rate:.2f}/s{left}{extra}"
+        n = f"{self.n:.0f}" if abs(self.n - round(self.n)) < 1e-9 else f"{self.n:.1f}"
+        return f"{self.desc}: {n}/{self.total} {self.unit}, {rate:.2f}/s{left}{extra}"
 
     def update(self, n: int = 1) -> None:
         self.n += n
@@ -56,7 +57,7 @@ class Progress:
             self.bar.update(n)
             return
         now = time.monotonic()
-        if now - self._last >= self.interval or self.n >= self.total:
+        if now - self._last >= self.interval or self.n >= self.total - 1e-9:
             self._last = now
             print(self.line(), file=self.stream, flush=True)
 

@@ -231,3 +231,25 @@ def test_progress_lines_when_stderr_is_not_a_terminal():
     with Progress(3, "dataset build", "scenes", interval=0, stream=log) as p:
         p.update(1)
     assert log.getvalue().startswith("dataset build: 1/3 scenes,") and "left" in log.getvalue()
+
+
+def test_table_legend_and_coverage_note(tmp_path):
+    r = run_cli("evaluate", "--planner", "rule-based", "--scenes", 2, "--boxes", "3-4", "--out",
+                tmp_path / "run", "-j", 1)
+    assert r.exit_code == 0, r.output
+    assert "Each cell: success rate / preference score" in (tmp_path / "run" / "table.md").read_text()
+    assert "note: 2 episodes cover 2 of the 5 preferences (footprint, size)" in r.stderr
+
+
+def test_sim_scenes_and_orders_say_what_they_print(tmp_path):
+    scene = tmp_path / "s.json"
+    r = run_cli("sim", "scenes", "--boxes", 3, "--seed", 7, "--out", scene)
+    assert r.exit_code == 0, r.output
+    assert "geometric stability score" in r.stdout and "prompt stability" in r.stdout
+    assert " 1 objects" not in r.stdout
+    r = run_cli("sim", "orders", scene)
+    assert r.exit_code == 0, r.output
+    lines = [ln for ln in r.stdout.splitlines() if ln.startswith("  ")]
+    assert len(lines) == 6  # every one of the 3! orders, stood or fell
+    for ln in lines:
+        assert ln.startswith("  stood: ") or ("  fell:  " in ln and "at placement" in ln)

@@ -297,18 +297,15 @@ def simulate_scenes(scenes: list[Scene], naive: bool = False, jobs: int | None =
             owner.append(i)
     parts: dict[int, list] = {i: [] for i in todo}
     started = {i: time.perf_counter() for i in todo}
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    from ..progress import Progress
 
-        bar = tqdm(total=len(scenes), initial=len(scenes) - len(todo), unit="scene", desc="scenes", disable=None,
-                   bar_format="{l_bar}{bar}| {n:.1f}/{total} [{elapsed}<{remaining}]")
+    bar = Progress(len(scenes), "simulate", "scenes", initial=len(scenes) - len(todo), enabled=progress)
 
     def on_done(t, part):
         i = owner[t]
         parts[i].append(part)
-        if bar:  # a scene is K tasks (one per bottom box): the bar moves by 1/K per task
-            bar.update(1 / len(scenes[i].names))
+        # a scene is K tasks (one per bottom box): the bar moves by 1/K per task
+        bar.update(1 / len(scenes[i].names))
         if len(parts[i]) == len(scenes[i].names):
             res = _merge(scenes[i], naive, parts[i], time.perf_counter() - started[i])
             results[i] = res
@@ -318,8 +315,7 @@ def simulate_scenes(scenes: list[Scene], naive: bool = False, jobs: int | None =
     try:
         _run_tasks(tasks, jobs, executor, on_done)
     finally:
-        if bar:
-            bar.close()
+        bar.close()
     return results  # type: ignore[return-value]
 
 
