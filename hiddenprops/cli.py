@@ -271,10 +271,6 @@ def plan(inputs, preference, planner_name, stack, online, model, adapter, device
         click.echo(f"final stack (bottom to top): {', '.join(result.final_stack) or '(empty)'}", err=True)
 
 
-#: CAN log formats `record` writes and `measure` reads back (python-can's Logger and LogReader)
-RECORD_SUFFIXES = (".log", ".asc", ".blf", ".csv", ".trc")
-
-
 # --- record --------------------------------------------------------------------------------------
 
 @main.command()
@@ -293,7 +289,7 @@ RECORD_SUFFIXES = (".log", ".asc", ".blf", ".csv", ".trc")
               help="Answer on the bus with a simulated ATI sensor lifting MASS_KG (virtual bus demo).")
 def record(interface, channel, bitrate, base_id, duration, rate, timeout, out, simulate):
     """Poll a live ATI F/T sensor over CAN and write a log that `measure` reads."""
-    from .io.can import record_ati
+    from .io.can import RECORD_SUFFIXES, record_ati
 
     bid = _parse_int(base_id)
     if not 0 <= bid < 128:

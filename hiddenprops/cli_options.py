@@ -35,12 +35,9 @@ def llm_option_values(model, adapter, device, dtype, prompt_format, unconstraine
 
 def read_preference(text: str, planner_cls):
     """The parsed preference, or None when the text is for a planner that reads free text."""
-    from .preferences import PreferenceError, check_text, parse_preference
+    from .preferences import check_text, parse_preference, reading
 
     check_text(text)  # empty, over 500 characters, binary or another script: refused for every planner
-    try:
-        return parse_preference(text)
-    except PreferenceError:
-        if getattr(planner_cls, "reads_text", False) and text.strip():
-            return None
-        raise
+    if getattr(planner_cls, "reads_text", False):
+        return reading(text)
+    return parse_preference(text)  # refuses with the parser's one-line reason

@@ -239,12 +239,9 @@ def _checked(plan: Plan, state):
 def _split_preference(preference):
     """(parsed preference or None, text) from a JointPreference or a text."""
     if isinstance(preference, str):
-        from .preferences import PreferenceError, parse_preference
+        from .preferences import reading
 
-        try:
-            return parse_preference(preference), preference
-        except PreferenceError:
-            return None, preference
+        return reading(preference), preference
     return preference, getattr(preference, "text", "") or getattr(preference, "name", "")
 
 

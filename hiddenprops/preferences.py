@@ -169,6 +169,15 @@ def check_text(text) -> str:
         raise PreferenceError(str(exc)) from None
 
 
+def reading(text: str) -> JointPreference | None:
+    """How a planner is given ``text``: the rule parser's reading, or None when it cannot read it
+    (an LLM planner then reads the text itself, and every key counts as needed: :func:`known_boxes`)."""
+    try:
+        return parse_preference(text)
+    except PreferenceError:
+        return None
+
+
 def parse_preference(text: str) -> JointPreference:
     """Read a preference such as "heaviest at the bottom", "don't put heavy boxes on top", "the
     more a box weighs, the lower it goes" or "most stable first, then by weight".  Canonical names

@@ -15,6 +15,8 @@ from .decoders import (DEFAULT_BASE_ID, OP_COUNTS, OP_MATRIX, OP_SG0, OP_SG1, At
 
 #: suffixes python-can's LogReader understands (also compressed with .gz)
 CAN_LOG_SUFFIXES = (".log", ".asc", ".blf", ".csv", ".trc", ".mf4")
+#: the formats `hiddenprops record` writes (MF4 needs asammdf, which hiddenprops does not install)
+RECORD_SUFFIXES = tuple(s for s in CAN_LOG_SUFFIXES if s != ".mf4")
 
 
 _CANDUMP = None

@@ -34,7 +34,7 @@ from typing import Iterable
 
 import numpy as np
 
-from ..preferences import JointPreference, from_canonical, known_boxes, parse_preference, phi
+from ..preferences import JointPreference, from_canonical, known_boxes, phi, reading
 from ..prompt import messages
 from ..records import BoxObservation
 from ..stacking import moves
@@ -94,17 +94,6 @@ def best_stable(orders, pref: JointPreference, boxes: dict[str, BoxObservation]
     """The stable complete stack with the best score under ``pref``, and that score (None when no
     order stands); ties go to the first in lexicographic order."""
     return best_first(list(boxes), pref, boxes, orders)
-
-
-def reading(text: str) -> JointPreference | None:
-    """How a planner reads ``text``: the rule parser's reading, or None when it cannot read it
-    (then every key counts as needed, :func:`hiddenprops.preferences.known_boxes`)."""
-    from ..preferences import PreferenceError
-
-    try:
-        return parse_preference(text)
-    except PreferenceError:
-        return None
 
 
 def online_episode(orders, pref: JointPreference, boxes: dict[str, BoxObservation],

@@ -38,12 +38,12 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import HiddenPropsError, PlannerError
-from ..preferences import from_canonical, parse_preference, preference_score
+from ..preferences import from_canonical, preference_score, reading
 from ..records import BoxObservation, PlanRequest
 from ..stacking import apply, new_state
 from .paraphrases import PAPER_PREFERENCES, canonical, paraphrases
 from .scene import Scene, atomic_write_text, sample_scene
-from .dataset import MIN_BEST_SCORE, best_first, reading
+from .dataset import MIN_BEST_SCORE, best_first
 from .orders import Oracle
 
 EVAL_SEED_BASE = 1_000_000_000
@@ -358,7 +358,7 @@ def evaluate(planner_name: str, out: str | Path, scenes: int, boxes: list[int], 
             raise EvaluationError(f"{out}: holds an evaluation with other settings ({cfg_path}); "
                                   "use another --out, or --force to start over")
     ep_path = out / EPISODES_FILE
-    done = {e["episode"]: e for e in read_episodes(ep_path)} if ep_path.is_file() else {}
+    done = {e["episode"]: e for e in read_episodes(ep_path)}
     specs = [s for s in episode_specs(scenes, boxes, seed, phrasings=phrasings) if s.index not in done]
     # the planner is made (and its options, model and device checked) before anything is written,
     # so a failed start leaves no folder that a corrected rerun would refuse

@@ -253,14 +253,15 @@ def _single(key: str, descending: bool, templates) -> list[tuple[str, str]]:
 
 
 def parse_name(name: str) -> list[tuple[str, bool]]:
-    """``"weight & stability ascending"`` -> [("weight", True), ("stability", False)]."""
-    parts = []
-    for p in name.split("&"):
-        words = p.split()
-        if not words or words[0] not in LEXICON or words[1:] not in ([], ["ascending"]):
-            raise ValueError(f"not a canonical preference name: {name!r}")
-        parts.append((words[0], not words[1:]))
-    if len({k for k, _ in parts}) != len(parts) or not 1 <= len(parts) <= 3:
+    """``"weight & stability ascending"`` -> [("weight", True), ("stability", False)]
+    (:func:`hiddenprops.preferences.from_canonical`, at most three keys)."""
+    from ..preferences import PreferenceError, from_canonical
+
+    try:
+        parts = [(p.key, p.descending) for p in from_canonical(name).parts]
+    except PreferenceError:
+        raise ValueError(f"not a canonical preference name: {name!r}") from None
+    if len(parts) > 3:
         raise ValueError(f"not a canonical preference name: {name!r}")
     return parts
 
