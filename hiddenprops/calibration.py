@@ -50,6 +50,8 @@ class Calibration:
     ati: AtiCalibration | None = None
     audio: AudioCalibration = field(default_factory=AudioCalibration)
     source: str = "built-in defaults"
+    #: number of sections read from the file (0 for the built-in defaults)
+    usable: int = 0
 
 
 def _num(table: dict, key: str, where: str, default=None):
@@ -83,6 +85,14 @@ def load_calibration(path: str | Path | None) -> Calibration:
     """Read a calibration file; ``None`` gives the built-in defaults."""
     if path is None:
         return Calibration()
+    cal = _load(path)
+    if cal.usable == 0:
+        raise CalibrationError(f"{path}: has no [ft], [ati] or [audio] section; nothing to calibrate "
+                               "with (leave out -c for the built-in defaults)")
+    return cal
+
+
+def _load(path) -> Calibration:
     path = Path(path)
     if path.is_dir():
         raise CalibrationError(f"{path}: is a folder, not a calibration file (give the .toml file)")
@@ -127,6 +137,7 @@ def load_calibration(path: str | Path | None) -> Calibration:
     except CalibrationError as exc:
         msg = str(exc)
         raise CalibrationError(msg if msg.startswith(str(path)) else f"{path}: {msg}") from None
+    cal.usable = sum(name in data for name in ("ft", "ati", "audio"))
     return cal
 
 
@@ -158,6 +169,20 @@ def check_writable(path: str | Path) -> Path:
     if path.exists() and not os.access(path, os.W_OK):
         raise CalibrationError(f"{path}: is not writable")
     return path
+
+
+def check_section_free(path: str | Path, name: str, force: bool = False) -> None:
+    """Raise before any work when ``path`` already has section ``name`` and ``force`` is not
+    given (or is not valid TOML): :func:`save_section` would refuse at the end anyway."""
+    path = Path(path)
+    if not path.is_file():
+        return
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise CalibrationError(f"{path}: exists and is not valid TOML ({exc}); not touching it") from None
+    if name in data and not force:
+        raise CalibrationError(f"{path}: already has a [{name}] section; use --force to replace it")
 
 
 def save_section(path: str | Path, cal: Calibration, name: str, force: bool = False) -> None:
@@ -195,26 +220,85 @@ def save_section(path: str | Path, cal: Calibration, name: str, force: bool = Fa
         raise HiddenPropsError(f"{path}: cannot write calibration ({exc.strerror})") from None
 
 
-def fit_ft(raw_kg: list[float], known_kg: list[float]) -> FtCalibration:
+#: a reference whose residual exceeds both this fraction of its mass ...
+MAX_RESIDUAL_FRACTION = 0.02
+#: ... and this many standard errors of the fit is refused
+MAX_RESIDUAL_SE = 3.0
+#: the smallest residual a fit is refused for (kg): noise of a good F/T sensor
+MIN_REFUSED_RESIDUAL_KG = 0.005
+
+
+def _line(raw: np.ndarray, known: np.ndarray) -> tuple[float, float]:
+    A = np.column_stack([raw, np.ones_like(raw)])
+    (scale, offset), *_ = np.linalg.lstsq(A, known, rcond=None)
+    return float(scale), float(offset)
+
+
+def fit_ft(raw_kg: list[float], known_kg: list[float], names: list[str] | None = None) -> FtCalibration:
     """Least-squares fit of ``known = scale * raw + offset`` over reference lifts.
 
-    raw_kg: uncalibrated |dF|/g of each reference lift.  known_kg: its true mass.  One reference
-    fits the scale alone (offset 0).  Residuals (known - fitted, kg) are kept.
+    raw_kg: uncalibrated |dF|/g of each reference lift.  known_kg: its true mass (kg).  names: the
+    reference recordings (for the errors).  Needs at least two different masses from different
+    recordings (one mass cannot separate the scale from the offset).  With three or more, each
+    reference is predicted from the fit of the others (leave one out, so a bad one cannot hide by
+    pulling the fit towards itself); one whose residual exceeds 2 % of its mass, or 3 standard
+    errors of the others' fit (and 5 g), is refused by name: a mislabelled mass or a bad lift would
+    otherwise bend every later weight.  Two references fit exactly; a scale that is not positive or
+    an offset over half the lighter mass is refused.
     """
     raw = np.asarray(raw_kg, dtype=float)
     known = np.asarray(known_kg, dtype=float)
+    names = list(names) if names is not None else [f"reference {i + 1}" for i in range(len(raw))]
     if len(raw) != len(known) or len(raw) == 0:
-        raise CalibrationError("F/T calibration needs at least one reference lift with a known mass")
+        raise CalibrationError("F/T calibration needs at least two reference lifts of known, different masses")
     if np.any(known <= 0):
-        raise CalibrationError("reference masses must be positive")
-    if len(raw) == 1 or np.ptp(known) == 0:
-        scale, offset = float(np.sum(raw * known) / np.sum(raw * raw)), 0.0
-    else:
-        A = np.column_stack([raw, np.ones_like(raw)])
-        (scale, offset), *_ = np.linalg.lstsq(A, known, rcond=None)
+        bad = names[int(np.argmax(known <= 0))]
+        raise CalibrationError(f"{bad}: reference masses must be positive")
+    dup = [n for i, n in enumerate(names) if n in names[:i]]
+    if dup:
+        raise CalibrationError(f"{dup[0]}: the same reference recording is given twice")
+    same_raw = [names[j] for i in range(len(raw)) for j in range(i + 1, len(raw))
+                if raw[i] == raw[j]]
+    if same_raw:
+        raise CalibrationError(f"{same_raw[0]}: gives exactly the same F/T reading as another "
+                               "reference (the same recording twice?)")
+    if len(raw) < 2 or np.unique(known).size < 2:
+        raise CalibrationError(f"F/T calibration needs at least two different masses from different "
+                               f"recordings (got {', '.join(f'{m:g} kg' for m in np.unique(known))}): "
+                               "one mass cannot separate the scale from the offset")
+    scale, offset = _line(raw, known)
     if not scale > 0:
-        raise CalibrationError("F/T calibration fit gives a non-positive scale; check the references")
+        raise CalibrationError("F/T calibration fit gives a non-positive scale; check the references' "
+                               "masses (" + ", ".join(f"{n}: {m:g} kg" for n, m in zip(names, known)) + ")")
     residuals = known - (scale * raw + offset)
+    worst = None  # (relative residual, index, residual, predicted)
+    for i in range(len(raw) if len(raw) >= 3 else 0):
+        keep = np.arange(len(raw)) != i
+        if np.unique(known[keep]).size < 2:
+            continue
+        s_i, o_i = _line(raw[keep], known[keep])
+        pred = s_i * raw[i] + o_i
+        r = known[i] - pred
+        dof = int(keep.sum()) - 2
+        sigma = (float(np.sqrt(np.sum((known[keep] - s_i * raw[keep] - o_i) ** 2) / dof))
+                 if dof > 0 else None)
+        bad = abs(r) > MAX_RESIDUAL_FRACTION * known[i] or (
+            sigma is not None and abs(r) > MAX_RESIDUAL_SE * sigma and abs(r) > MIN_REFUSED_RESIDUAL_KG)
+        # the culprit is the one whose removal leaves the others most consistent (smallest
+        # standard error of their fit); with three references, the largest relative residual
+        rank = (sigma, -abs(r) / known[i]) if sigma is not None else (0.0, -abs(r) / known[i])
+        if bad and (worst is None or rank < worst[0]):
+            worst = (rank, i, r, pred)
+    if worst is not None:
+        _, i, r, pred = worst
+        raise CalibrationError(
+            f"{names[i]}: labelled {known[i]:g} kg, but the other references put it at {pred:.3f} kg "
+            f"(residual {r * 1000:+.0f} g, over 2 % of the mass or 3 standard errors of their fit); "
+            "check its mass or record it again")
+    if len(raw) == 2 and abs(offset) > 0.5 * float(np.min(known)):
+        i = int(np.argmin(known))
+        raise CalibrationError(f"{names[i]}: the two references give an offset of {offset * 1000:+.0f} g, "
+                               "more than half the lighter mass; check their masses or add a third")
     return FtCalibration(float(scale), float(offset), residuals.tolist())
 
 

@@ -84,6 +84,16 @@ def calibrate():
     """Fit calibration from reference recordings into a TOML file."""
 
 
+def _base_calibration(out: Path):
+    """The calibration already in ``out`` (its other sections are kept), or the defaults when
+    there is none or it is an empty file."""
+    from .calibration import _load, load_calibration
+
+    if out.exists() and out.stat().st_size > 0:
+        return _load(out)
+    return load_calibration(None)
+
+
 @calibrate.command("ft")
 @click.option("--ref", "refs", nargs=2, multiple=True, required=True,
               type=(click.Path(path_type=Path), float), metavar="RECORDING MASS_KG",
@@ -93,13 +103,21 @@ def calibrate():
 @click.option("--force", is_flag=True, help="Replace an existing [ft] section.")
 def calibrate_ft(refs, out, force):
     """Fit weight = scale * |dF|/g + offset from lifts of known masses (least squares)."""
-    from .calibration import check_writable, fit_ft, load_calibration, save_section
+    from .calibration import check_section_free, check_writable, fit_ft, save_section
     from .io import read_wrench
     from .recording import load_recording
     from .weight import estimate_weight
 
     check_writable(out)  # before any recording is read
-    base = load_calibration(out) if out.exists() else load_calibration(None)
+    check_section_free(out, "ft", force)
+    seen = {}
+    for path, _ in refs:
+        key = os.path.realpath(path)
+        if key in seen:
+            raise HiddenPropsError(f"{path}: given twice as a reference (also as {seen[key]}); "
+                                   "each reference needs its own recording")
+        seen[key] = path
+    base = _base_calibration(out)
     raw, known = [], []
     for path, mass in refs:
         rec = load_recording(path)
@@ -108,7 +126,7 @@ def calibrate_ft(refs, out, force):
         series = read_wrench(rec.ft_file, rec.decoder, rec.base_id, base.ati, root=rec.folder)
         raw.append(estimate_weight(series).weight_kg)
         known.append(mass)
-    base.ft = fit_ft(raw, known)
+    base.ft = fit_ft(raw, known, [str(p) for p, _ in refs])
     save_section(out, base, "ft", force)
     click.echo(f"scale {base.ft.scale:.5f}, offset {base.ft.offset_kg * 1000:+.1f} g")
     for (path, mass), r in zip(refs, base.ft.residuals_kg):
@@ -128,13 +146,14 @@ def calibrate_ft(refs, out, force):
 @click.option("--force", is_flag=True, help="Replace an existing [audio] section.")
 def calibrate_audio(rigid, loose, band, out, force):
     """Fit the stability normalisation and the motor-noise spectrum from reference tilts."""
-    from .calibration import check_writable, fit_audio, load_calibration, save_section
+    from .calibration import check_section_free, check_writable, fit_audio, save_section
     from .io import read_audio
     from .recording import load_recording
     from .stability import AudioCalibration, excess_energy
 
     check_writable(out)  # before any recording is read
-    base = load_calibration(out) if out.exists() else load_calibration(None)
+    check_section_free(out, "audio", force)
+    base = _base_calibration(out)
     try:
         probe = AudioCalibration(band_hz=(band[0], band[1]))
     except ValueError as exc:
@@ -189,7 +208,7 @@ def planners_cmd():
               help="Calibration for recording folders given as INPUTS.")
 @click.option("--json", "as_json", is_flag=True, help="Print the plan as JSON.")
 def plan(inputs, preference, planner_name, stack, online, model, adapter, device, dtype,
-         prompt_format, unconstrained, calibration, as_json):
+         prompt_format, min_p, unconstrained, calibration, as_json):
     """Plan the stacking order for INPUTS: a `measure --json` file or recording folders.
 
     The rule-based planner needs a preference its parser can read; the LLM planners get the text
@@ -244,16 +263,26 @@ def plan(inputs, preference, planner_name, stack, online, model, adapter, device
                 f"online, the stack may only hold boxes revealed so far: the first reveal is {first}, "
                 f"and {', '.join(later)} {'is' if len(later) == 1 else 'are'} revealed later "
                 "(list stacked boxes first in the input, or plan --offline)", param_hint="--stack")
-    options = llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained)
+    options = llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained, min_p)
     reading = (f"read as: {pref.describe()}" if pref is not None else
                "read as: (not a phrasing the rule parser knows) passed to the model as written")
+
+    def model_reading(d: dict) -> str:
+        """The read-as line of a planner that reads the text itself (llm-sort)."""
+        from .preferences import from_canonical
+
+        if d.get("reading") is None:
+            return reading
+        extra["preference"] = d["reading"]
+        return (f"read as: {from_canonical(d['reading']).describe()} "
+                f"(by the {planner_name} model, p = {d['reading_p']:.2f})")
     t0 = time.perf_counter()
     planner = get_planner(planner_name, **options)
     load_s = round(time.perf_counter() - t0, 4)
     extra = {"preference": pref.name if pref is not None else None, "load_s": load_s}
     if online:
         steps = plan_online(planner, boxes, pref, current, text=preference)
-        click.echo(reading, err=True)  # how the text was read, before the plan (one line on errors)
+        click.echo(model_reading(steps[0]), err=True)  # how the text was read, before the plan (one line on errors)
         if as_json:
             click.echo(json.dumps([{**s, **extra} for s in steps], indent=2))
         else:
@@ -262,7 +291,7 @@ def plan(inputs, preference, planner_name, stack, online, model, adapter, device
                            f"stack {s['final_stack']}")
         return
     result = plan_offline(planner, boxes, pref, current, text=preference)
-    click.echo(reading, err=True)
+    click.echo(model_reading(result.to_dict()), err=True)
     if as_json:
         click.echo(json.dumps({**result.to_dict(), **extra, "decide_s": round(result.decide_s, 4)},
                               indent=2))

@@ -19,6 +19,8 @@ def llm_options(f):
                      help="LLM number format (default auto: bfloat16 where the CPU or GPU has it)."),
         click.option("--prompt-format", default=None, type=click.Choice(["compact", "paper"]),
                      help="LLM prompt: compact (default) or the paper's (fine-tuned: as trained)."),
+        click.option("--min-p", "min_p", default=None, type=click.FloatRange(0, 1),
+                     help="llm-sort: refuse a reading whose probability is below this [default 0.5]."),
         click.option("--unconstrained", is_flag=True,
                      help="LLM: free decoding, parsed and validated (the paper's baseline), instead "
                           "of decoding constrained to legal answers."),
@@ -27,9 +29,10 @@ def llm_options(f):
     return f
 
 
-def llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained) -> dict:
+def llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained, min_p=None) -> dict:
     opts = {"model": model, "adapter": adapter and str(adapter), "device": device, "dtype": dtype,
-            "prompt_format": prompt_format, "constrained": False if unconstrained else None}
+            "prompt_format": prompt_format, "constrained": False if unconstrained else None,
+            "min_p": min_p}
     return {k: v for k, v in opts.items() if v is not None}
 
 

@@ -25,6 +25,7 @@ BUILTIN = {
     "rule-based": "planners.rule_based:RuleBasedPlanner",
     "prompt-tuned": "planners.llm:PromptTunedPlanner",
     "fine-tuned": "planners.finetuned:FineTunedPlanner",
+    "llm-sort": "planners.llm_sort:LLMSortPlanner",
 }
 
 
@@ -152,7 +153,7 @@ def get_planner(name: str, **options) -> Planner:
 
 
 #: planner options whose command-line flag has another name
-_FLAGS = {"constrained": "unconstrained"}
+_FLAGS = {"constrained": "unconstrained", "min_p": "min-p"}
 
 
 def _takes(name: str, option: str) -> bool:

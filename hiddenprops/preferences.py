@@ -88,6 +88,19 @@ def from_canonical(name: str) -> JointPreference:
     return JointPreference(tuple(parts), name.strip())
 
 
+def all_readings(max_keys: int = 3) -> list[str]:
+    """Every canonical preference name of 1 to ``max_keys`` distinct keys in order, each key
+    descending or ascending: the finite set a text can be read as (248 names for 3 keys)."""
+    import itertools
+
+    out = []
+    for n in range(1, max_keys + 1):
+        for keys in itertools.permutations(KEYS, n):
+            for asc in itertools.product((False, True), repeat=n):
+                out.append(" & ".join(k + (" ascending" if a else "") for k, a in zip(keys, asc)))
+    return out
+
+
 # --- values --------------------------------------------------------------------------------------
 
 def _raw_value(obs: BoxObservation | Mapping, key: str) -> float | None:

@@ -109,6 +109,23 @@ def compact_user_prompt(boxes: Sequence[BoxObservation], stack: Sequence[str], p
 PROMPT_FORMATS = ("compact", "paper")
 
 
+# --- reading a preference (the llm-sort planner) ------------------------------------------------
+
+#: the prompt format of reading samples and adapters (a text in, a canonical preference name out)
+READING_FORMAT = "reading"
+READING_INSTRUCTION = ("Read a box-stacking preference. Keys: weight, stability (contents do not "
+                       "move), size (volume), footprint (base area). Answer with the keys it names, "
+                       "most important first, joined by \" & \"; add \" ascending\" to a key whose "
+                       "smallest value goes at the bottom.")
+
+
+def reading_messages(text: str) -> list[dict]:
+    """Chat messages that ask a model to read preference ``text``; the answer is a canonical
+    name (:func:`hiddenprops.preferences.all_readings`), e.g. ``weight & stability ascending``."""
+    return [{"role": "system", "content": READING_INSTRUCTION},
+            {"role": "user", "content": f"Preference: {text}"}]
+
+
 def messages(boxes: Sequence[BoxObservation], stack: Sequence[str], preference_text: str,
              online: bool = False, example: bool = True, fmt: str = "paper") -> list[dict]:
     """Chat messages for the planner: system instruction, optional worked example, the question,

@@ -154,6 +154,13 @@ class Plan:
     final_stack: list[str]
     raw: str = ""
     decide_s: float | None = None
+    #: planners that read the text themselves (llm-sort): the canonical preference they acted on,
+    #: and its probability
+    reading: str | None = None
+    reading_p: float | None = None
 
     def to_dict(self) -> dict:
-        return {"actions": [str(a) for a in self.actions], "final_stack": list(self.final_stack)}
+        d = {"actions": [str(a) for a in self.actions], "final_stack": list(self.final_stack)}
+        if self.reading is not None:
+            d["reading"], d["reading_p"] = self.reading, self.reading_p
+        return d

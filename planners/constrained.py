@@ -251,6 +251,13 @@ class _Scorer:
     def next_choice(self, ids: list[int], cache, allowed: list[int]) -> int:
         import torch
 
+        return allowed[int(torch.argmax(self.scores(ids, cache, allowed)))]
+
+    def scores(self, ids: list[int], cache, allowed: list[int]):
+        """The model's next-token logits of the ``allowed`` ids (float32 tensor) after feeding
+        ``ids`` (appended to ``cache``)."""
+        import torch
+
         x = torch.tensor([ids], device=self.model.device)
         if self.decoder is not None:
             out = self.decoder(input_ids=x, use_cache=True, **{self.kw: cache})
@@ -266,7 +273,7 @@ class _Scorer:
             except TypeError:
                 out = self.model(input_ids=x, **kwargs)
             scores = out.logits[0, -1, allowed]
-        return allowed[int(torch.argmax(scores.float()))]
+        return scores.float()
 
 
 def greedy_constrained(model, prompt_ids: list[int], constraint: ActionConstraint,
@@ -311,3 +318,87 @@ def _loop(constraint, scorer, prefix, cache, pending, out, limit) -> int:
                 pending.append(tok)
                 out.append(tok)
     return forwards
+
+
+# --- one answer out of a finite set (the llm-sort planner's reading) -----------------------------
+
+def encode_in_context(tokenizer, context: str, text: str) -> tuple[int, ...]:
+    """Token ids of ``text`` as it continues ``context`` (see :class:`ActionEncoder`); a
+    PlannerError when the tokenizer cannot write it."""
+    enc = ActionEncoder(tokenizer, context)
+    ids = (enc._checked(enc._continuation(enc.context, text), text)
+           or enc._checked(tuple(enc._encode(text)), text))
+    if not ids:
+        raise PlannerError(f"the tokenizer cannot write {text!r} (unknown tokens or no round trip)")
+    return ids
+
+
+class ChoiceTrie:
+    """A token trie over a finite set of answers, each encoded in the context of the prompt's end.
+
+    ``nodes[i]`` maps a next token id to a child node; ``final[i]`` is the answer that may end at
+    node i (followed by one of the end ids)."""
+
+    def __init__(self, tokenizer, context: str, choices, end_ids):
+        self.end_ids = sorted({int(i) for i in end_ids})
+        if not self.end_ids:
+            raise PlannerError("the model has no end-of-answer token")
+        self.nodes: list[dict[int, int]] = [{}]
+        self.final: dict[int, str] = {}
+        for choice in choices:
+            node = 0
+            for tok in encode_in_context(tokenizer, context, choice):
+                nxt = self.nodes[node].get(tok)
+                if nxt is None:
+                    nxt = self.nodes[node][tok] = len(self.nodes)
+                    self.nodes.append({})
+                node = nxt
+            if node in self.final:
+                raise PlannerError(f"answers {self.final[node]!r} and {choice!r} have the same tokens")
+            self.final[node] = choice
+        if set(self.end_ids) & {t for n in self.nodes for t in n}:
+            raise PlannerError("an answer's tokens contain the end-of-answer token")
+
+
+def choose(model, prompt_ids: list[int], trie: ChoiceTrie, prefix: PrefixCache | None = None,
+           scorer: _Scorer | None = None) -> tuple[str, float]:
+    """The answer of ``trie`` that greedy decoding restricted to the trie picks, and its
+    probability: the product over its tokens of the model's probability of that token among the
+    allowed ones (all end ids count as one "end")."""
+    import math
+
+    import torch
+
+    prefix = prefix or PrefixCache()
+    scorer = scorer or _Scorer(model)
+    cache, n = prefix.prepare(prompt_ids)
+    pending = list(prompt_ids[n:])
+    node, logp = 0, 0.0
+    try:
+        with torch.inference_mode():
+            while True:
+                children = trie.nodes[node]
+                ends = trie.end_ids if node in trie.final else []
+                allowed = list(children) + ends
+                if not children:
+                    break  # only the end remains: probability 1
+                if len(allowed) == 1:
+                    tok, lp = allowed[0], 0.0
+                else:
+                    logits = scorer.scores(pending, cache, allowed)
+                    prefix.extend(pending)
+                    pending = []
+                    lps = torch.log_softmax(logits, dim=0)
+                    end_lp = float(torch.logsumexp(lps[len(children):], dim=0)) if ends else -math.inf
+                    best = int(torch.argmax(lps[:len(children)]))
+                    if end_lp >= float(lps[best]):
+                        logp += end_lp
+                        break
+                    tok, lp = allowed[best], float(lps[best])
+                logp += lp
+                pending.append(tok)
+                node = children[tok]
+    except BaseException:
+        prefix.reset()
+        raise
+    return trie.final[node], math.exp(logp)  # forced tokens left in pending were never fed

@@ -508,6 +508,36 @@ def test_calibrate_ft_into_invalid_toml_leaves_it_alone(tmp_path):
     assert snapshot(tmp_path) == before
 
 
+def test_calibrate_ft_refuses_one_reference_the_same_twice_and_one_mass(tmp_path):
+    out = tmp_path / "cal.toml"
+    result = run_cli("calibrate", "ft", "--ref", REFERENCES / "mass_1kg", "1.0", "--out", out)
+    assert_clean_error(result, [], r"two different masses", tmp_path)
+    result = run_cli("calibrate", "ft", "--ref", REFERENCES / "mass_1kg", "1.0",
+                     "--ref", str(REFERENCES / "mass_1kg") + "/", "2.0", "--out", out)
+    assert_clean_error(result, "mass_1kg", r"given twice", tmp_path)
+    result = run_cli("calibrate", "ft", "--ref", REFERENCES / "mass_1kg", "1.0",
+                     "--ref", REFERENCES / "mass_2kg", "1.0", "--out", out)
+    assert_clean_error(result, [], r"two different masses", tmp_path)
+    assert not out.exists()
+
+
+def test_calibrate_ft_names_a_mislabelled_reference(tmp_path):
+    out = tmp_path / "cal.toml"
+    args = ["calibrate", "ft", "--out", out]
+    for m, label in (("0.5", "0.5"), ("1", "1"), ("2", "2.2"), ("5", "5")):  # mass_2kg said to be 2.2 kg
+        args += ["--ref", REFERENCES / f"mass_{m}kg", label]
+    assert_clean_error(run_cli(*args), "mass_2kg", r"labelled 2.2 kg.*other references", tmp_path)
+    assert not out.exists()
+
+
+def test_a_calibration_without_a_usable_section_is_an_error(tmp_path):
+    for text in ("", "# my notes\n"):
+        cal = tmp_path / "empty.toml"
+        cal.write_text(text)
+        result = run_cli("measure", SAMPLES / "box1", "-c", cal)
+        assert_clean_error(result, "empty.toml", r"no \[ft\], \[ati\] or \[audio\] section", tmp_path)
+
+
 # --- 14. record ----------------------------------------------------------------------------------
 
 def _channel() -> str:

@@ -17,9 +17,41 @@ def test_fit_ft_recovers_scale_and_offset():
     assert np.max(np.abs(fit.residuals_kg)) < 0.005
 
 
-def test_fit_ft_single_reference_fits_scale_only():
-    fit = fit_ft([1.03], [1.0])
-    assert fit.scale == pytest.approx(1 / 1.03) and fit.offset_kg == 0.0
+def test_fit_ft_needs_two_different_masses_from_different_recordings():
+    with pytest.raises(CalibrationError, match="two different masses"):
+        fit_ft([1.03], [1.0])
+    with pytest.raises(CalibrationError, match="two different masses"):
+        fit_ft([1.4, 0.8], [1.0, 1.0], ["a", "b"])  # both labelled 1 kg
+    with pytest.raises(CalibrationError, match="same F/T reading"):
+        fit_ft([1.03, 1.03], [1.0, 2.0], ["a", "b"])  # the same recording twice
+    with pytest.raises(CalibrationError, match="a: the same reference"):
+        fit_ft([1.03, 2.0], [1.0, 2.0], ["a", "a"])
+    fit = fit_ft([1.03, 2.06], [1.0, 2.0])
+    assert fit.scale == pytest.approx(1 / 1.03) and fit.offset_kg == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("wrong", [0, 2, 4])
+def test_fit_ft_names_a_mislabelled_reference(wrong):
+    """Five lifts, one labelled 3 % off its true mass: the fit is refused, naming that one."""
+    true = np.array([0.5, 1.0, 2.0, 3.0, 5.0])
+    rng = np.random.default_rng(1)
+    raw = (true - 0.02) / 0.98 + rng.normal(0, 0.0005, true.size)  # 0.5 g sensor noise
+    labels = true.copy()
+    labels[wrong] *= 1.03
+    names = [f"ref{i}" for i in range(5)]
+    with pytest.raises(CalibrationError, match=f"ref{wrong}: labelled"):
+        fit_ft(raw.tolist(), labels.tolist(), names)
+    fit_ft(raw.tolist(), true.tolist(), names)  # the right labels fit
+
+
+def test_fit_ft_refuses_three_standard_errors_on_a_good_sensor():
+    """A residual of 1.2 % (under 2 %) is still refused when the other lifts agree to 1 g."""
+    true = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
+    raw = (true - 0.02) / 0.98 + np.random.default_rng(2).normal(0, 0.001, true.size)
+    labels = true.copy()
+    labels[3] += 0.05  # 50 g on 4 kg
+    with pytest.raises(CalibrationError, match="r3: labelled 4.05"):
+        fit_ft(raw.tolist(), labels.tolist(), [f"r{i}" for i in range(6)])
 
 
 def test_fit_ft_rejects_nonsense():

@@ -191,6 +191,24 @@ def build_cmd(n_scenes, boxes, seed, preferences, split, episodes, offline, out,
                f"(card: {card_path(out)})")
 
 
+@dataset.command("readings")
+@click.option("--samples", "-n", type=click.IntRange(min=1), default=8000, show_default=True,
+              help="Number of (text, reading) samples.")
+@click.option("--seed", "-s", type=int, default=0, show_default=True)
+@click.option("--split", type=click.Choice(["train", "heldout", "all"]), default="train",
+              show_default=True, help="Phrasing set (train: no held-out template or word).")
+@click.option("--out", "-o", type=click.Path(path_type=Path), required=True, help="JSONL file to write.")
+@click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
+def readings_cmd(samples, seed, split, out, force):
+    """Write reading samples (a preference text in, its canonical name out) for training the
+    llm-sort planner's reader: `hiddenprops finetune OUT -o ADAPTER`."""
+    from .readings import write_readings
+
+    card = write_readings(out, samples, seed, split, overwrite=force)
+    click.echo(f"wrote {card['samples']} reading samples ({card['distinct_texts']} distinct texts, "
+               f"{card['distinct_readings']} readings) to {out}")
+
+
 @click.command("evaluate")
 @click.option("--planner", "planner_name", default="rule-based", show_default=True,
               help="Registered planner (see `hiddenprops planners`).")
@@ -210,14 +228,14 @@ def build_cmd(n_scenes, boxes, seed, preferences, split, episodes, offline, out,
               help="Start over in --out (removes the earlier run's episodes, summary and tables).")
 @llm_options
 def evaluate_cmd(planner_name, scenes, boxes, seed, out, jobs, phrasings, force, model, adapter, device,
-                 dtype, prompt_format, unconstrained):
+                 dtype, prompt_format, min_p, unconstrained):
     """Run online stacking episodes in PyBullet and report the paper's metrics per preference and
     box count."""
     import os
 
     from .evaluate import evaluate, load_phrasings, markdown_table
 
-    options = llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained)
+    options = llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained, min_p)
     if jobs is None:
         jobs = (os.cpu_count() or 1) if planner_name == "rule-based" else 1
     boxes = boxes or [3, 4, 5, 6]

@@ -1,0 +1,116 @@
+"""Reading samples: a preference text in, its canonical name out (the llm-sort planner's task).
+
+Texts come from the phrasing generator (:mod:`hiddenprops.sim.phrasings`), whose meaning is known by
+construction.  The training split uses neither held-out templates nor held-out words, so a model
+trained here is evaluated on phrasings whose templates and words it never saw.
+
+Which preferences: half of the samples are the fine-tuning data's preferences
+(:data:`~hiddenprops.sim.phrasings.DATASET_PREFERENCES`), the rest are drawn uniformly from every
+reading of one to three keys (:func:`hiddenprops.preferences.all_readings`), so no key order or
+direction is missing; a few samples give the canonical name itself as the text.
+"""
+
+from __future__ import annotations
+
+import json
+import random
+from collections import Counter
+from pathlib import Path
+
+from ..errors import ParameterError
+from ..preferences import all_readings
+from ..prompt import READING_FORMAT, reading_messages
+from .phrasings import DATASET_PREFERENCES, SPLITS, phrasings
+
+#: share of samples whose text is the canonical name itself
+CANONICAL_SHARE = 0.03
+
+
+def reading_pairs(n: int, seed: int = 0, split: str = "train",
+                  names: list[str] | None = None) -> list[tuple[str, str]]:
+    """``n`` (text, canonical name) pairs of ``split`` (train, heldout or all), reproducible from
+    ``seed``.  ``names`` limits the readings drawn (default: see the module docstring)."""
+    if split not in SPLITS:
+        raise ParameterError(f"unknown split {split!r} (use {', '.join(SPLITS)})")
+    if n < 1:
+        raise ParameterError(f"need at least one sample, got {n}")
+    rng = random.Random(seed)
+    every = names or all_readings(3)
+    common = [p for p in DATASET_PREFERENCES if p in every] if names is None else every
+    out = []
+    while len(out) < n:
+        name = rng.choice(common if rng.random() < 0.5 else every)
+        if rng.random() < CANONICAL_SHARE:
+            out.append((name, name))
+            continue
+        texts = phrasings(name, split)
+        if texts:
+            out.append((rng.choice(texts), name))
+    return out
+
+
+def reading_sample(text: str, name: str, split: str) -> dict:
+    """One JSONL row: the chat messages with the canonical name as the answer, and meta."""
+    return {"messages": reading_messages(text) + [{"role": "assistant", "content": name}],
+            "meta": {"prompt_format": READING_FORMAT, "preference": name, "text": text, "split": split}}
+
+
+def write_readings(out, n: int, seed: int = 0, split: str = "train", overwrite: bool = False) -> dict:
+    """Write ``n`` reading samples to the JSONL file ``out`` (never over an existing file unless
+    ``overwrite``) and its card ``<out>.card.json``; returns the card."""
+    out = Path(out)
+    if out.exists() and not overwrite:
+        raise ParameterError(f"{out}: already exists (use --force to replace it)")
+    if out.suffix != ".jsonl":
+        raise ParameterError(f"{out}: a reading dataset is a .jsonl file")
+    if not out.parent.is_dir():
+        raise ParameterError(f"{out.parent}: no such folder")
+    pairs = reading_pairs(n, seed, split)
+    tmp = out.with_name(out.name + ".tmp")
+    with open(tmp, "w", encoding="utf-8") as f:
+        for text, name in pairs:
+            f.write(json.dumps(reading_sample(text, name, split)) + "\n")
+    tmp.replace(out)
+    keys = Counter(name.count("&") + 1 for _, name in pairs)
+    card = {"samples": len(pairs), "seed": seed, "split": split, "prompt_format": READING_FORMAT,
+            "distinct_texts": len({t for t, _ in pairs}), "distinct_readings": len({p for _, p in pairs}),
+            "samples_by_key_count": {str(k): keys[k] for k in sorted(keys)},
+            "command": f"hiddenprops dataset readings --samples {n} --seed {seed} --split {split} -o {out.name}"}
+    Path(str(out) + ".card.json").write_text(json.dumps(card, indent=1) + "\n", encoding="utf-8")
+    return card
+
+
+#: phenomenon of each single-key template (the rows of the accuracy tables in docs/planning.md)
+PHENOMENA = {
+    "bottom": "an end and a position", "top": "an end and a position", "both": "an end and a position",
+    "under": "relations", "up-down": "relations", "no-on": "negation", "never-on-top": "negation",
+    "dont-top": "negation", "keep-away": "negation", "range": "ranges", "bottom-to-top": "ranges",
+    "top-to-bottom": "ranges", "noun-phrase": "noun phrases", "sort": "sort orders",
+    "first-last": "first and last", "carry": "carry / hold up", "hold-up": "carry / hold up",
+    "more-lower": "comparatives",
+}
+
+
+def heldout_cases(n_mixed: int = 200, seed: int = 0) -> list[tuple[str, str, str]]:
+    """(phenomenon, text, canonical name) for held-out phrasings: every held-out single-key
+    phrasing (a held-out template or word), tagged by its template's phenomenon (and "held-out
+    words" where only a word is new), plus ``n_mixed`` held-out phrasings of two- and three-key
+    readings drawn from every reading."""
+    from .phrasings import HELDOUT_TEMPLATES, TEMPLATES, _is_heldout_text, _single
+
+    out = []
+    for key in ("weight", "stability", "size", "footprint"):
+        for desc in (True, False):
+            name = key if desc else f"{key} ascending"
+            for tid, text in _single(key, desc, TEMPLATES):
+                if tid in HELDOUT_TEMPLATES:
+                    out.append((PHENOMENA[tid] + " (held-out template)", text, name))
+                elif _is_heldout_text(text):
+                    out.append(("held-out words", text, name))
+    multi = [n for n in all_readings(3) if "&" in n]
+    rng = random.Random(seed)
+    for _ in range(n_mixed):
+        name = rng.choice(multi)
+        texts = phrasings(name, "heldout")
+        out.append((f"mixed ({name.count('&') + 1} keys)", rng.choice(texts), name))
+    return list(dict.fromkeys(out))

@@ -1,0 +1,180 @@
+"""llm-sort: a language model reads the preference, the exact rule-based solver plans.
+
+The model is asked one question per preference text: which canonical preference does it name
+(:func:`hiddenprops.prompt.reading_messages`)?  Decoding is restricted to the finite set of valid
+readings, one to three keys in order, each descending or ascending
+(:func:`hiddenprops.preferences.all_readings`: 248 names), through a token trie
+(:func:`planners.constrained.choose`), so the answer is always a valid preference.  Its probability
+(the product of the model's probabilities of each token among the allowed ones) is reported; below
+``min_p`` the planner refuses, as the rule parser does, instead of acting on a doubtful reading.
+The reading then goes to :class:`~planners.rule_based.RuleBasedPlanner`, which plans exactly.
+
+Model: SmolLM2 with the shipped reading adapter ``planners/adapters/smollm2-reading`` (LoRA trained
+on ``hiddenprops dataset readings``; its README says how to reproduce it) by default; any base model
+the LLM planners accept with ``model=``, with its own ``adapter=`` or none (``adapter="none"``: the
+instruction and three worked examples in the prompt instead).
+
+``parser_first=True`` takes the rule parser's reading when it has one (it never misreads: it refuses
+what it cannot place) and asks the model only for the rest.  Off by default: the model reads every
+text.  Readings are memoised per text, so an online episode asks the model once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+from hiddenprops.errors import PlannerError
+from hiddenprops.planning import Planner
+from hiddenprops.records import Plan, PlanRequest
+
+from .llm import _render, end_ids, load_model
+
+#: the reading adapter shipped in the package (used with SmolLM2 when no adapter is given)
+DEFAULT_READING_ADAPTER = Path(__file__).resolve().parent / "adapters" / "smollm2-reading"
+
+#: worked examples for a model without a reading adapter
+EXAMPLES_TEXT = ("Examples: \"heaviest at the bottom\" -> weight; \"smallest boxes lowest, then "
+                 "by stability\" -> size ascending & stability.")
+
+
+class ReadingRefused(PlannerError):
+    """The model's reading of a preference text is too unlikely to act on."""
+
+
+class LLMSortPlanner(Planner):
+    """An LLM reads the preference into one of the valid readings; the exact solver plans.
+
+    min_p: the lowest reading probability acted on (default 0.5).  parser_first: use the rule
+    parser's reading when it has one.  adapter: a reading adapter folder, None (the shipped one
+    for SmolLM2, none for another model) or "none".
+    """
+
+    name = "llm-sort"
+    description = "an LLM reads the preference (only valid readings), the exact rule-based solver plans"
+    requires = ("torch", "transformers", "peft")
+    extra = "llm"
+    reads_text = True
+
+    def __init__(self, model: str | None = None, adapter: str | None = None, device: str | None = "auto",
+                 dtype: str | None = "auto", min_p: float = 0.5, parser_first: bool = False,
+                 loaded=None):
+        import time
+
+        from .llm import _flag
+
+        try:
+            self.min_p = float(min_p)
+        except (TypeError, ValueError):
+            raise PlannerError(f"min_p must be a number in [0, 1], got {min_p!r}") from None
+        if not 0.0 <= self.min_p <= 1.0:
+            raise PlannerError(f"min_p must be in [0, 1], got {min_p!r}")
+        self.parser_first = _flag(parser_first)
+        self.adapter = self._adapter(model, adapter)
+        self.examples = self.adapter is None
+        t0 = time.perf_counter()
+        self.model, self.tokenizer, self.device = loaded if loaded is not None else self._load(model, device, dtype)
+        self.load_s = time.perf_counter() - t0
+        self._trie = None
+        self._prefix = None
+        self._scorer = None
+        self._memo: dict[str, tuple[str, float, str]] = {}
+        from hiddenprops.preferences import all_readings
+
+        self.choices = all_readings(3)
+        from .rule_based import RuleBasedPlanner
+
+        self.solver = RuleBasedPlanner()
+
+    @staticmethod
+    def _adapter(model, adapter) -> Path | None:
+        import json
+
+        if adapter is not None and str(adapter).lower() == "none":
+            return None
+        smollm2 = model is None or str(model).lower() in ("smollm2", "smollm2-135m-instruct")
+        if adapter is None:
+            if not smollm2:
+                return None
+            if not (DEFAULT_READING_ADAPTER / "adapter_config.json").is_file():
+                raise PlannerError(f"the shipped reading adapter is missing from {DEFAULT_READING_ADAPTER} "
+                                   "(give --adapter DIR, or --adapter none)")
+            return DEFAULT_READING_ADAPTER
+        path = Path(adapter)
+        if not (path / "adapter_config.json").is_file():
+            raise PlannerError(f"{path}: not a LoRA adapter directory (no adapter_config.json)")
+        try:
+            fmt = json.loads((path / "training.json").read_text()).get("prompt_format")
+        except (OSError, ValueError, AttributeError):
+            fmt = None
+        if fmt is not None and fmt != "reading":
+            raise PlannerError(f"{path}: adapter was trained on the {fmt!r} prompt format, not on "
+                               "reading preferences (`hiddenprops dataset readings`)")
+        return path
+
+    def _load(self, model, device, dtype):
+        lm, tokenizer, device = load_model(model, device, dtype)
+        if self.adapter is not None:
+            from peft import PeftModel
+
+            try:
+                lm = PeftModel.from_pretrained(lm, str(self.adapter), is_trainable=False)
+            except (RuntimeError, ValueError, KeyError) as exc:
+                first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+                raise PlannerError(f"{self.adapter}: adapter does not fit base model "
+                                   f"{model or 'smollm2'!r}: {first[:200]}") from None
+            lm.to(device)
+            lm.eval()
+        return lm, tokenizer, device
+
+    # --- reading ---------------------------------------------------------------------------------
+    def chat(self, text: str) -> list[dict]:
+        from hiddenprops.prompt import reading_messages
+
+        msgs = reading_messages(text)
+        if self.examples:
+            msgs[0] = {"role": "system", "content": msgs[0]["content"] + " " + EXAMPLES_TEXT}
+        return msgs
+
+    def read_text(self, text: str) -> tuple[str, float]:
+        """(canonical name, probability) of the model's reading of ``text``."""
+        from .constrained import ChoiceTrie, PrefixCache, _Scorer, choose
+
+        prompt = _render(self.tokenizer, self.chat(text))
+        ids = list(self.tokenizer(prompt, add_special_tokens=False)["input_ids"])
+        if self._trie is None:
+            self._trie = ChoiceTrie(self.tokenizer, prompt, self.choices, end_ids(self.model, self.tokenizer))
+            self._prefix, self._scorer = PrefixCache(), _Scorer(self.model)
+        return choose(self.model, ids, self._trie, self._prefix, self._scorer)
+
+    def read(self, text: str) -> tuple[str, float, str]:
+        """(canonical name, probability, source) for ``text``: source "parser" or "model".
+        Raises :class:`ReadingRefused` below ``min_p``."""
+        if text in self._memo:
+            name, p, source = self._memo[text]
+        else:
+            name = None
+            if self.parser_first:
+                from hiddenprops.preferences import reading
+
+                parsed = reading(text)
+                if parsed is not None:
+                    name, p, source = parsed.name, 1.0, "parser"
+            if name is None:
+                name, p = self.read_text(text)
+                source = "model"
+            self._memo[text] = (name, p, source)
+        if p < self.min_p:
+            raise ReadingRefused(f"cannot read preference {text!r} for sure: the model's best reading "
+                                 f"{name!r} has probability {p:.2f} < {self.min_p:.2f}; say it like "
+                                 "\"heaviest at the bottom\" or \"most stable first, then by weight\"")
+        return name, p, source
+
+    def plan(self, request: PlanRequest) -> Plan:
+        from hiddenprops.preferences import JointPreference, from_canonical
+
+        name, p, source = self.read(request.text)
+        pref = JointPreference(from_canonical(name).parts, request.text)
+        plan = self.solver.plan(replace(request, preference=pref))
+        plan.reading, plan.reading_p = name, round(p, 4)
+        return plan

@@ -1,0 +1,96 @@
+"""How well llm-sort and the rule parser read preferences they have not seen.
+
+Two sets: the generator's held-out phrasings (held-out templates and held-out words, and mixed
+preferences of two and three keys: :func:`hiddenprops.sim.readings.heldout_cases`), and the
+phrasings written by hand in tests/test_parser_phrasings.py (readable ones; their wording is apart
+from the generator).  For each phenomenon: how many the rule parser reads right, refuses and
+misreads; how many the model reads right alone; and llm-sort's result at its ``min_p`` (right,
+refused, wrong), model alone and parser first.
+
+    python scripts/reading_accuracy.py [--adapter DIR] [--min-p 0.5] [--mixed 200] [--json OUT]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections import defaultdict
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--adapter", default=None)
+    ap.add_argument("--model", default=None)
+    ap.add_argument("--min-p", type=float, default=0.5)
+    ap.add_argument("--mixed", type=int, default=200)
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args()
+
+    from test_parser_phrasings import CASES
+
+    from hiddenprops.preferences import PreferenceError, parse_preference
+    from hiddenprops.sim.readings import heldout_cases
+    from planners.llm_sort import LLMSortPlanner
+
+    sets = {"generator, held out": heldout_cases(args.mixed),
+            "hand-written": [(ph, t, w) for ph, cases in CASES.items() for t, w in cases if w is not None]}
+    t0 = time.perf_counter()
+    planner = LLMSortPlanner(model=args.model, adapter=args.adapter, min_p=0.0)
+    load_s = time.perf_counter() - t0
+    rows, times = [], []
+    for set_name, cases in sets.items():
+        for phenomenon, text, want in cases:
+            try:
+                parsed = parse_preference(text).name
+            except PreferenceError:
+                parsed = None
+            t = time.perf_counter()
+            name, p = planner.read_text(text)
+            times.append(time.perf_counter() - t)
+            rows.append({"set": set_name, "phenomenon": phenomenon, "text": text, "want": want,
+                         "parser": parsed, "model": name, "p": round(p, 4)})
+    table = defaultdict(lambda: defaultdict(int))
+    for r in rows:
+        c = table[(r["set"], r["phenomenon"])]
+        c["n"] += 1
+        c["parser right"] += r["parser"] == r["want"]
+        c["parser refused"] += r["parser"] is None
+        c["parser wrong"] += r["parser"] not in (None, r["want"])
+        c["model right"] += r["model"] == r["want"]
+        ok = r["p"] >= args.min_p
+        c["llm-sort right"] += ok and r["model"] == r["want"]
+        c["llm-sort refused"] += not ok
+        c["llm-sort wrong"] += ok and r["model"] != r["want"]
+        hybrid = r["parser"] or (r["model"] if ok else None)
+        c["parser first right"] += hybrid == r["want"]
+        c["parser first wrong"] += hybrid not in (None, r["want"])
+    cols = ["n", "parser right", "parser refused", "parser wrong", "model right", "llm-sort right",
+            "llm-sort refused", "llm-sort wrong", "parser first right", "parser first wrong"]
+    print(f"| set | phenomenon | {' | '.join(cols)} |")
+    print("|" + "---|" * (len(cols) + 2))
+    totals = defaultdict(lambda: defaultdict(int))
+    for (s, ph), c in sorted(table.items()):
+        print(f"| {s} | {ph} | " + " | ".join(str(c[k]) for k in cols) + " |")
+        for k in cols:
+            totals[s][k] += c[k]
+    for s, c in totals.items():
+        print(f"| {s} | **all** | " + " | ".join(str(c[k]) for k in cols) + " |")
+        print(f"{s}: model alone {c['model right'] / c['n']:.3f} right; llm-sort at min_p "
+              f"{args.min_p}: {c['llm-sort right'] / c['n']:.3f} right, {c['llm-sort wrong'] / c['n']:.3f} "
+              f"wrong; parser first {c['parser first right'] / c['n']:.3f} right, "
+              f"{c['parser first wrong'] / c['n']:.3f} wrong", file=sys.stderr)
+    print(f"load {load_s:.1f} s, mean reading {sum(times) / len(times):.3f} s over {len(times)} texts",
+          file=sys.stderr)
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()

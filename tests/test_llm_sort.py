@@ -1,0 +1,131 @@
+"""llm-sort: decoding restricted to the valid readings (checked against full forward passes on a
+random model), its probability, refusal below min_p, the solver's plan for the reading, and bad
+adapters."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+import torch
+from test_constrained import smollm2_tokenizer_llama, word_level_mistral
+
+from hiddenprops.errors import PlannerError
+from hiddenprops.planning import plan_offline, plan_online
+from hiddenprops.preferences import all_readings, from_canonical, parse_preference
+from hiddenprops.records import BoxObservation
+from planners.constrained import ChoiceTrie, choose, encode_in_context
+from planners.llm import _render, end_ids
+from planners.llm_sort import LLMSortPlanner, ReadingRefused
+from planners.rule_based import RuleBasedPlanner
+
+BOXES = [BoxObservation("box1", 1.2, 0.01, 0.9, (0.30, 0.20, 0.20)),
+         BoxObservation("box2", 3.4, 0.01, 0.3, (0.20, 0.20, 0.10)),
+         BoxObservation("box3", 0.5, 0.01, 0.6, (0.40, 0.30, 0.25)),
+         BoxObservation("box4", 2.0, 0.01, 0.8, (0.25, 0.25, 0.30))]
+
+
+@pytest.fixture(scope="module")
+def random_model(tmp_path_factory):
+    return smollm2_tokenizer_llama(tmp_path_factory.mktemp("rm") / "smol")
+
+
+@pytest.fixture(scope="module")
+def planner(random_model):
+    return LLMSortPlanner(model=random_model, device="cpu", dtype="float32", min_p=0.0)
+
+
+def test_all_readings_are_the_valid_canonical_names():
+    names = all_readings(3)
+    assert len(names) == 4 * 2 + 4 * 3 * 4 + 4 * 3 * 2 * 8 == len(set(names))
+    for n in names:
+        assert from_canonical(n).name == n
+    assert "weight & stability ascending" in names and "weight & weight" not in names
+
+
+def _reference(model, prompt_ids, trie):
+    """Greedy over the trie with a full forward pass per step (no cache): answer, probability."""
+    ids, node, logp = list(prompt_ids), 0, 0.0
+    while True:
+        children = trie.nodes[node]
+        ends = trie.end_ids if node in trie.final else []
+        allowed = list(children) + ends
+        if not children:
+            break
+        with torch.no_grad():
+            logits = model(input_ids=torch.tensor([ids])).logits[0, -1].float()
+        lps = torch.log_softmax(logits[allowed], 0)
+        end = float(torch.logsumexp(lps[len(children):], 0)) if ends else -math.inf
+        best = int(torch.argmax(lps[:len(children)]))
+        if end >= float(lps[best]):
+            logp += end
+            break
+        logp += float(lps[best])
+        ids.append(allowed[best])
+        node = children[allowed[best]]
+    return trie.final[node], math.exp(logp)
+
+
+@pytest.mark.parametrize("text", ["heaviest at the bottom", "put the wobbly ones up high",
+                                  "sort by the colour of the label", "first wide, then light"])
+def test_choice_decoding_matches_full_forward_passes(planner, text):
+    prompt = _render(planner.tokenizer, planner.chat(text))
+    ids = list(planner.tokenizer(prompt, add_special_tokens=False)["input_ids"])
+    trie = ChoiceTrie(planner.tokenizer, prompt, planner.choices, end_ids(planner.model, planner.tokenizer))
+    assert sorted(trie.final.values()) == sorted(all_readings(3))
+    got, p = choose(planner.model, ids, trie)
+    want, p_want = _reference(planner.model, ids, trie)
+    assert got == want and got in all_readings(3)
+    assert 0.0 < p <= 1.0 and p == pytest.approx(p_want, rel=1e-4)
+    # the planner's cached reader (prefix cache shared between texts) gives the same answer
+    assert planner.read_text(text) == (got, pytest.approx(p, rel=1e-4))
+
+
+def test_plan_is_the_solvers_plan_for_the_reading(planner):
+    plan = plan_offline(planner, BOXES, None, text="put the wobbly ones up high")
+    name = plan.reading
+    assert name in all_readings(3) and 0 < plan.reading_p <= 1
+    want = RuleBasedPlanner().plan(
+        __import__("hiddenprops.records", fromlist=["PlanRequest"]).PlanRequest(BOXES, [], from_canonical(name)))
+    assert plan.final_stack == want.final_stack
+    steps = plan_online(planner, BOXES, None, text="put the wobbly ones up high")
+    assert steps[-1]["reading"] == name and sorted(steps[-1]["final_stack"]) == sorted(b.box for b in BOXES)
+
+
+def test_below_min_p_it_refuses(random_model, planner):
+    text = "stack them nicely"
+    _, p = planner.read_text(text)
+    strict = LLMSortPlanner(loaded=(planner.model, planner.tokenizer, "cpu"), model=random_model,
+                            min_p=min(1.0, p + 1e-3))
+    with pytest.raises(ReadingRefused, match="probability"):
+        plan_offline(strict, BOXES, None, text=text)
+    with pytest.raises(PlannerError, match="min_p"):
+        LLMSortPlanner(loaded=(planner.model, planner.tokenizer, "cpu"), model=random_model, min_p=1.5)
+
+
+def test_parser_first_takes_the_parsers_reading(random_model, planner):
+    hybrid = LLMSortPlanner(loaded=(planner.model, planner.tokenizer, "cpu"), model=random_model,
+                            parser_first=True, min_p=0.99)
+    text = "don't put heavy boxes on top"
+    assert hybrid.read(text) == (parse_preference(text).name, 1.0, "parser")
+    plan = plan_offline(hybrid, BOXES, None, text=text)
+    assert plan.final_stack == ["box2", "box4", "box1", "box3"]  # heaviest first, by weight
+
+
+def test_a_tokenizer_that_cannot_write_the_readings_is_one_error(tmp_path):
+    folder = word_level_mistral(tmp_path / "wl")
+    p = LLMSortPlanner(model=folder, device="cpu", dtype="float32")
+    with pytest.raises(PlannerError, match="cannot write"):
+        p.read_text("heaviest at the bottom")
+    with pytest.raises(PlannerError, match="cannot write"):
+        encode_in_context(p.tokenizer, "[ASSISTANT] ", "weight & stability")
+
+
+def test_an_adapter_for_planning_is_refused(tmp_path, random_model):
+    (tmp_path / "adapter_config.json").write_text("{}")
+    (tmp_path / "training.json").write_text(json.dumps({"prompt_format": "compact"}))
+    with pytest.raises(PlannerError, match="not on reading"):
+        LLMSortPlanner(model=random_model, adapter=str(tmp_path))
+    with pytest.raises(PlannerError, match="not a LoRA adapter"):
+        LLMSortPlanner(model=random_model, adapter=str(tmp_path / "nothing"))
