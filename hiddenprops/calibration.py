@@ -13,6 +13,7 @@ sg_bias = [0, 0, 0, 0, 0, 0]
 excess_floor = 1e-5       # E0, full-scale^2 * s
 excess_loud = 0.1         # E1
 band_hz = [300.0, 6000.0]
+tilt_duration_s = 3.0     # median tilt of the references: shorter windows are refused
 noise_freq_hz = [...]     # motor-noise PSD from rigid reference tilts
 noise_psd = [...]
 ```
@@ -131,7 +132,8 @@ def _load(path) -> Calibration:
             band = _numlist(t, "band_hz", w, 2, [300.0, 6000.0])
             cal.audio = AudioCalibration(_num(t, "excess_floor", w), _num(t, "excess_loud", w),
                                          (band[0], band[1]), _numlist(t, "noise_freq_hz", w, default=[]),
-                                         _numlist(t, "noise_psd", w, default=[]))
+                                         _numlist(t, "noise_psd", w, default=[]),
+                                         _num(t, "tilt_duration_s", w, 0.0) or None)
     except ParameterError as exc:
         raise CalibrationError(f"{path}: {exc}") from None
     except CalibrationError as exc:
@@ -152,7 +154,8 @@ def _section_dict(cal: Calibration, name: str) -> dict:
     a = cal.audio
     return {"excess_floor": a.excess_floor, "excess_loud": a.excess_loud, "band_hz": list(a.band_hz),
             "noise_freq_hz": [round(f, 3) for f in a.noise_freq_hz],
-            "noise_psd": [float(f"{p:.5g}") for p in a.noise_psd]}
+            "noise_psd": [float(f"{p:.5g}") for p in a.noise_psd],
+            **({"tilt_duration_s": round(a.tilt_duration_s, 3)} if a.tilt_duration_s else {})}
 
 
 def check_writable(path: str | Path) -> Path:
@@ -320,4 +323,5 @@ def fit_audio(rigid: list, loose: list, band_hz: tuple[float, float]) -> AudioCa
                                f"louder than rigid ones ({e0:.3g}); check the reference recordings")
     freqs = rigid[0].freq_hz
     psd = np.mean([np.interp(freqs, r.freq_hz, r.noise_psd) for r in rigid], axis=0)
-    return AudioCalibration(e0, e1, band_hz, freqs.tolist(), psd.tolist())
+    tilt = float(np.median([r.tilt_s[1] - r.tilt_s[0] for r in list(rigid) + list(loose)]))
+    return AudioCalibration(e0, e1, band_hz, freqs.tolist(), psd.tolist(), tilt)

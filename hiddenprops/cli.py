@@ -51,7 +51,9 @@ def _parse_int(value: str) -> int:
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON list, one object per box.")
 @click.option("--jobs", "-j", type=click.IntRange(min=1), default=None,
               help="Worker processes (default: one per CPU core from 8 recordings on).")
-def measure(paths, calibration, as_json, jobs):
+@click.option("--allow-short", is_flag=True,
+              help="Measure a tilt window that is too short (truncated audio) instead of refusing it.")
+def measure(paths, calibration, as_json, jobs, allow_short):
     """Weight and stability of each recording folder in PATHS.
 
     A PATH is a folder with recording.toml, or a folder of such folders.
@@ -60,7 +62,10 @@ def measure(paths, calibration, as_json, jobs):
     from .recording import measure as measure_all
 
     cal = load_calibration(calibration)
-    obs = measure_all(list(paths), cal, jobs)
+    obs = measure_all(list(paths), cal, jobs, allow_short)
+    for o in obs:
+        for w in o.warnings:
+            click.echo(f"hiddenprops: warning: {w}", err=True)
     if as_json:
         click.echo(json.dumps([o.to_dict() for o in obs], indent=2))
         return

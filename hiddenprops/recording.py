@@ -144,8 +144,11 @@ def find_recordings(paths: list[str | Path]) -> list[Path]:
     return out
 
 
-def measure_recording(rec: Recording, calibration: Calibration | None = None) -> BoxObservation:
-    """Weight (F/T) and stability (audio) of one recording, with the box's prompt fragment."""
+def measure_recording(rec: Recording, calibration: Calibration | None = None,
+                      allow_short: bool = False) -> BoxObservation:
+    """Weight (F/T) and stability (audio) of one recording, with the box's prompt fragment.
+    ``allow_short`` measures a tilt window that is too short instead of refusing it
+    (:func:`hiddenprops.stability.excess_energy`); the observation's ``warnings`` say so."""
     cal = calibration or Calibration()
     obs = BoxObservation(box=rec.box, size_m=rec.size_m)
     details: dict = {}
@@ -156,9 +159,11 @@ def measure_recording(rec: Recording, calibration: Calibration | None = None) ->
         details.update(baseline_s=[round(v, 3) for v in w.baseline_s],
                        hold_s=[round(v, 3) for v in w.hold_s])
     if rec.audio_file is not None:
-        samples, fs = read_audio(rec.audio_file)
-        s = estimate_stability(samples, fs, rec.tilt_s, cal.audio, str(rec.audio_file))
-        obs.stability = s.stability
+        notes: list[str] = []
+        samples, fs = read_audio(rec.audio_file, warnings=notes)
+        s = estimate_stability(samples, fs, rec.tilt_s, cal.audio, str(rec.audio_file), allow_short)
+        obs.stability, obs.stability_std = s.stability, round(s.std, 4)
+        obs.warnings = notes + s.warnings
         details.update(tilt_s=[round(v, 3) for v in s.tilt_s], excess_energy=s.excess_energy,
                        events=s.events)
     obs.details = details
@@ -167,7 +172,7 @@ def measure_recording(rec: Recording, calibration: Calibration | None = None) ->
 
 
 def measure(paths: list[str | Path], calibration: Calibration | None = None,
-            jobs: int | None = None) -> list[BoxObservation]:
+            jobs: int | None = None, allow_short: bool = False) -> list[BoxObservation]:
     """Measure every recording under ``paths`` (see :func:`find_recordings`), in input order.
 
     jobs: worker processes; ``None`` = one per CPU core when there are at least
@@ -182,7 +187,7 @@ def measure(paths: list[str | Path], calibration: Calibration | None = None,
     if jobs is None:
         jobs = (os.cpu_count() or 1) if len(recs) >= PARALLEL_FROM else 1
     if jobs <= 1 or len(recs) < 2:
-        return [measure_recording(r, calibration) for r in recs]
+        return [measure_recording(r, calibration, allow_short) for r in recs]
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
@@ -190,4 +195,5 @@ def measure(paths: list[str | Path], calibration: Calibration | None = None,
                                       else None)
     with ProcessPoolExecutor(max_workers=min(jobs, len(recs)), mp_context=ctx) as pool:
         chunk = max(1, len(recs) // (4 * jobs))
-        return list(pool.map(measure_recording, recs, [calibration] * len(recs), chunksize=chunk))
+        return list(pool.map(measure_recording, recs, [calibration] * len(recs),
+                             [allow_short] * len(recs), chunksize=chunk))

@@ -67,6 +67,10 @@ class StabilityEstimate:
     excess_energy: float
     tilt_s: tuple[float, float]
     events: int = 0
+    #: standard deviation of ``stability`` (block bootstrap over the tilt's frames)
+    std: float = 0.0
+    #: one-line notes on the recording (a channel left out, a short tilt measured anyway)
+    warnings: list = field(default_factory=list)
 
 
 @dataclass
@@ -80,6 +84,10 @@ class BoxObservation:
     size_m: tuple[float, float, float] | None = None
     prompt: str = ""
     details: dict = field(default_factory=dict)
+    #: standard deviation of ``stability`` (None when no audio was measured)
+    stability_std: float | None = None
+    #: one-line notes on damaged recordings that were still measured
+    warnings: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
         d = asdict(self)

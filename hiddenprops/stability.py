@@ -44,6 +44,8 @@ class AudioCalibration:
     band_hz: tuple[float, float] = (300.0, 6000.0)
     noise_freq_hz: list[float] = field(default_factory=list)
     noise_psd: list[float] = field(default_factory=list)
+    #: median tilt duration of the reference recordings (s); None for the built-in defaults
+    tilt_duration_s: float | None = None
 
     def __post_init__(self) -> None:
         if not (self.excess_floor > 0 and self.excess_loud > self.excess_floor):
@@ -53,6 +55,8 @@ class AudioCalibration:
             raise ParameterError(f"band_hz must be 0 < low < high, got {self.band_hz}")
         if len(self.noise_freq_hz) != len(self.noise_psd):
             raise ParameterError("noise_freq_hz and noise_psd must have the same length")
+        if self.tilt_duration_s is not None and not self.tilt_duration_s > 0:
+            raise ParameterError(f"tilt_duration_s must be positive, got {self.tilt_duration_s}")
 
 
 FRAME_S = 0.032
@@ -66,6 +70,16 @@ EXTEND_SIGMA = 2.0
 TILT_CONTRAST = 4.0
 #: the noise level is a running median of per-frame levels over LEVEL_WINDOW_S seconds
 LEVEL_WINDOW_S = 0.12
+#: audio above this rate is resampled to it before the analysis (the band ends at 6 kHz), so the
+#: frames, the bins and the statistics are the same whatever rate the microphones ran at
+ANALYSIS_RATE = 16000.0
+#: a tilt window shorter than this (s), or than TILT_FRACTION of the calibration's reference
+#: tilts, is damaged audio, not a measurement (unless allow_short)
+MIN_TILT_S = 1.0
+TILT_FRACTION = 0.8
+#: bootstrap resamples and block length (s) for the stability's standard deviation
+BOOTSTRAP = 200
+BLOCK_S = 0.25
 
 
 @dataclass
@@ -79,6 +93,9 @@ class ExcessEnergy:
     events: int
     freq_hz: np.ndarray         # band bins
     noise_psd: np.ndarray       # this recording's stationary noise PSD, mean over channels
+    #: per channel: (per-frame excess energy of the gated frames, full-scale^2 * s; 0 elsewhere)
+    frame_energy: list = field(default_factory=list)
+    warnings: list = field(default_factory=list)
 
 
 def _frames_power(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray, float, float]:
@@ -147,11 +164,16 @@ def _noise_level(g: np.ndarray, hop_s: float) -> np.ndarray:
 
 
 def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | None = None,
-                  calibration: AudioCalibration | None = None, source: str = "") -> ExcessEnergy:
+                  calibration: AudioCalibration | None = None, source: str = "",
+                  allow_short: bool = False) -> ExcessEnergy:
     """Accumulated content-motion energy above the stationary noise floor during the tilt.
 
-    samples: (n,) or (n, channels) full-scale float audio.  fs: sample rate in hertz.  tilt_s:
-    (start, end) seconds, or None to detect it.  Returns an :class:`ExcessEnergy`.
+    samples: (n,) or (n, channels) full-scale float audio.  fs: sample rate in hertz (above
+    :data:`ANALYSIS_RATE` it is resampled to it first).  tilt_s: (start, end) seconds, or None to
+    detect it.  A tilt window that is too short (under :data:`MIN_TILT_S`, under
+    :data:`TILT_FRACTION` of the calibration's reference tilts, running past the end of the audio,
+    or still going when the audio ends) is a :class:`RecordingError` unless ``allow_short``.
+    Returns an :class:`ExcessEnergy`.
     """
     from scipy.signal import sosfilt
 
@@ -161,6 +183,9 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
     x = np.asarray(samples, dtype=float)
     if x.ndim == 1:
         x = x[:, None]
+    if not np.all(np.isfinite(x)):
+        raise RecordingError(f"{source}: audio holds NaN or inf samples")
+    x, fs = resample_for_analysis(x, float(fs))
     lo, hi = cal.band_hz
     hi = min(hi, 0.45 * fs)
     if hi <= 1.5 * lo:
@@ -192,6 +217,12 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
         if tilt[0] >= duration:
             raise RecordingError(f"{source}: tilt_s starts at {tilt[0]:g} s but the audio lasts "
                                  f"{duration:.2f} s")
+    short = _short_tilt(tilt, detected, level, hop_s, frame_s, duration, tilt_s is not None, cal)
+    warnings = []
+    if short:
+        if not allow_short:
+            raise RecordingError(f"{source}: {short} (use --allow-short to measure it anyway)")
+        warnings.append(f"{source}: {short}; measured anyway (--allow-short)")
     starts = np.arange(len(level)) * hop_s
     sel = (starts >= tilt[0]) & (starts + frame_s <= tilt[1] + 1e-9)
     if sel.sum() < 10:
@@ -202,7 +233,7 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
     if cal.noise_psd:
         cal_psd = np.interp(freqs, cal.noise_freq_hz, cal.noise_psd)
         cal_psd = np.maximum(cal_psd, 1e-30)
-    energies, noise = [], []
+    energies, noise, per_frame = [], [], []
     events = 0
     for p in spectra:
         p = p[sel]
@@ -222,11 +253,63 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
         e = (p - floor).sum(axis=1)
         gated = _hysteresis(d > med + GATE_SIGMA * sigma, d > med + EXTEND_SIGMA * sigma) & (e > 0)
         energies.append(float(e[gated].sum() * hop_s))
+        per_frame.append(np.where(gated, e, 0.0) * hop_s)
         events += int(np.sum(np.diff(np.concatenate([[0], gated.astype(int)])) == 1))
         noise.append(np.median(floor, axis=0) / df)
     return ExcessEnergy(
         energy=float(np.mean(energies)), per_channel=energies, tilt_s=tilt, tilt_detected=detected,
-        events=events, freq_hz=freqs, noise_psd=np.mean(noise, axis=0))
+        events=events, freq_hz=freqs, noise_psd=np.mean(noise, axis=0), frame_energy=per_frame,
+        warnings=warnings)
+
+
+def resample_for_analysis(x: np.ndarray, fs: float) -> tuple[np.ndarray, float]:
+    """(samples, rate): audio above :data:`ANALYSIS_RATE` resampled to it (polyphase, with its
+    anti-alias filter); lower rates unchanged."""
+    if fs <= ANALYSIS_RATE * 1.0001:
+        return x, fs
+    from fractions import Fraction
+
+    from scipy.signal import resample_poly
+
+    ratio = Fraction(ANALYSIS_RATE / fs).limit_denominator(2000)
+    y = resample_poly(x, ratio.numerator, ratio.denominator, axis=0)
+    return y, fs * ratio.numerator / ratio.denominator
+
+
+def _short_tilt(tilt, detected, level, hop_s, frame_s, duration, given, cal) -> str:
+    """Why the tilt window cannot be a whole tilt ("" when it can)."""
+    length = min(tilt[1], duration) - tilt[0]
+    if given and tilt[1] > duration + frame_s:
+        return (f"the audio ends at {duration:.2f} s, before the end of the tilt "
+                f"({tilt[1]:g} s in recording.toml): truncated?")
+    if detected and tilt[1] >= duration - 2 * hop_s and level[-1] > TILT_CONTRAST * np.percentile(level, 5):
+        return f"the motor is still running when the audio ends at {duration:.2f} s: truncated?"
+    need = MIN_TILT_S
+    what = f"{MIN_TILT_S:g} s"
+    if cal.tilt_duration_s is not None and TILT_FRACTION * cal.tilt_duration_s > need:
+        need = TILT_FRACTION * cal.tilt_duration_s
+        what = f"the calibration's {cal.tilt_duration_s:.2f} s reference tilts"
+    if length < need:
+        return f"the tilt window lasts {length:.2f} s, shorter than {what}"
+    return ""
+
+
+def _bootstrap_std(ex: ExcessEnergy, calibration, seed: int = 0) -> float:
+    """Standard deviation of the stability over a block bootstrap of the tilt's frames."""
+    if not ex.frame_energy or len(ex.frame_energy[0]) == 0:
+        return 0.0
+    frames = np.vstack(ex.frame_energy)  # (channels, frames)
+    n = frames.shape[1]
+    hop = (ex.tilt_s[1] - ex.tilt_s[0]) / max(n, 1)
+    block = max(1, min(n, int(round(BLOCK_S / max(hop, 1e-9)))))
+    starts = np.arange(0, n - block + 1)
+    rng = np.random.default_rng(seed)
+    k = int(np.ceil(n / block))
+    picks = rng.choice(starts, size=(BOOTSTRAP, k))
+    idx = (picks[:, :, None] + np.arange(block)[None, None, :]).reshape(BOOTSTRAP, -1)[:, :n]
+    energy = frames[:, idx].sum(axis=2).mean(axis=0)  # (BOOTSTRAP,)
+    vals = [stability_from_energy(float(e), calibration) for e in energy]
+    return float(np.std(vals))
 
 
 def stability_from_energy(energy: float, calibration: AudioCalibration | None = None) -> float:
@@ -240,8 +323,11 @@ def stability_from_energy(energy: float, calibration: AudioCalibration | None = 
 
 
 def estimate_stability(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | None = None,
-                       calibration: AudioCalibration | None = None, source: str = "") -> StabilityEstimate:
-    """Stability in [0, 1] of the box whose tilt audio is ``samples`` (see module docstring)."""
-    ex = excess_energy(samples, fs, tilt_s, calibration, source)
+                       calibration: AudioCalibration | None = None, source: str = "",
+                       allow_short: bool = False) -> StabilityEstimate:
+    """Stability in [0, 1] of the box whose tilt audio is ``samples`` (see module docstring), with
+    its standard deviation from a block bootstrap of the tilt's frames."""
+    ex = excess_energy(samples, fs, tilt_s, calibration, source, allow_short)
     return StabilityEstimate(stability=stability_from_energy(ex.energy, calibration),
-                             excess_energy=ex.energy, tilt_s=ex.tilt_s, events=ex.events)
+                             excess_energy=ex.energy, tilt_s=ex.tilt_s, events=ex.events,
+                             std=_bootstrap_std(ex, calibration), warnings=list(ex.warnings))

@@ -17,12 +17,19 @@ MAX_CLIPPED_FRACTION = 1e-3
 SILENCE_PEAK = 1e-6
 
 
-def read_audio(path: str | Path, max_channels: int = 2) -> tuple[np.ndarray, float]:
+#: fewer samples than this (0.1 s at 16 kHz) cannot hold a tilt
+MIN_SAMPLES = 1600
+
+
+def read_audio(path: str | Path, max_channels: int = 2, warnings: list | None = None
+               ) -> tuple[np.ndarray, float]:
     """Read an audio file as float64 samples in full-scale units.
 
-    Returns ``(samples, sample_rate_hz)`` with ``samples`` of shape (n, channels).  Raises
-    :class:`RecordingError` for a missing, empty, non-audio, silent or clipped file, or one with more
-    than ``max_channels`` channels.
+    Returns ``(samples, sample_rate_hz)`` with ``samples`` of shape (n, channels).  A dead channel
+    (silent or constant) or a clipped one is left out, with a one-line note appended to
+    ``warnings``; the file is an error (:class:`RecordingError`) when it is missing, empty, not
+    audio, too short, holds NaN or inf, has more than ``max_channels`` channels, or has no usable
+    channel left.
     """
     import soundfile
 
@@ -34,19 +41,40 @@ def read_audio(path: str | Path, max_channels: int = 2) -> tuple[np.ndarray, flo
         raise RecordingError(f"{path}: not a readable audio file ({msg})") from None
     if data.shape[0] == 0:
         raise RecordingError(f"{path}: audio file holds no samples (truncated?)")
+    if data.shape[0] < MIN_SAMPLES:
+        raise RecordingError(f"{path}: audio holds only {data.shape[0]} sample"
+                             f"{'' if data.shape[0] == 1 else 's'} ({data.shape[0] / fs:.3g} s); "
+                             "a tilt recording lasts seconds (truncated?)")
     if data.shape[1] > max_channels:
         raise RecordingError(f"{path}: {data.shape[1]} channels; expected 1 or {max_channels} "
                              "(one contact microphone per finger)")
     if not np.all(np.isfinite(data)):
         raise RecordingError(f"{path}: audio holds NaN or inf samples")
-    peak = float(np.max(np.abs(data)))
-    if peak < SILENCE_PEAK:
-        raise RecordingError(f"{path}: audio is silent (peak {peak:.1e} of full scale); is the "
-                             "microphone connected?")
-    clipped = float(np.mean(np.abs(data) >= CLIP_LEVEL))
-    if clipped > MAX_CLIPPED_FRACTION:
-        raise RecordingError(f"{path}: audio is clipped ({clipped:.2%} of samples at full scale); "
-                             "lower the microphone gain")
+    keep, problems = [], []
+    for c in range(data.shape[1]):
+        x = data[:, c]
+        peak = float(np.max(np.abs(x)))
+        spread = float(np.std(x))
+        clipped = float(np.mean(np.abs(x) >= CLIP_LEVEL))
+        if peak < SILENCE_PEAK or spread < SILENCE_PEAK:
+            problems.append(f"channel {c + 1} is silent or constant (peak {peak:.1e}, spread {spread:.1e} of full "
+                            "scale); is its microphone connected?")
+        elif clipped > MAX_CLIPPED_FRACTION:
+            problems.append(f"channel {c + 1} is clipped ({clipped:.2%} of samples at full scale); "
+                            "lower the microphone gain")
+        else:
+            keep.append(c)
+    if not keep:
+        if len(problems) == 1:
+            raise RecordingError(f"{path}: audio {problems[0].replace('channel 1 is', 'is', 1)}")
+        raise RecordingError(f"{path}: no usable channel: " + "; ".join(problems))
+    if problems:
+        for p in problems:
+            note = f"{path}: {p}; left out, stability from channel{'s' if len(keep) > 1 else ''} " \
+                   f"{', '.join(str(c + 1) for c in keep)}"
+            if warnings is not None:
+                warnings.append(note)
+        data = data[:, keep]
     return data, float(fs)
 
 
