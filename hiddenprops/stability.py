@@ -77,6 +77,17 @@ ANALYSIS_RATE = 16000.0
 #: tilts, is damaged audio, not a measurement (unless allow_short)
 MIN_TILT_S = 1.0
 TILT_FRACTION = 0.8
+#: continuous content: bins whose stationary level is CONTENT_RATIO (power) above the motor's
+#: envelope over at least CONTENT_MIN_HZ; the envelope is an opening over OPENING_OCTAVES (or the
+#: calibrated motor spectrum scaled by the REFERENCE_PERCENTILE of the ratio); at most
+#: 1 - MIN_REFERENCE_FRACTION of the band counts as content (the rest sets the motor level)
+CONTENT_RATIO = 2.0
+CONTENT_MIN_HZ = 200.0
+OPENING_OCTAVES = 3.5
+REFERENCE_PERCENTILE = 25.0
+MIN_REFERENCE_FRACTION = 0.15
+#: content is looked for from EDGE_FACTOR times the low band edge to the high edge / EDGE_FACTOR
+EDGE_FACTOR = 1.5
 #: bootstrap resamples and block length (s) for the stability's standard deviation
 BOOTSTRAP = 200
 BLOCK_S = 0.25
@@ -240,26 +251,83 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
         # spectral shape of the stationary noise: per-bin median of the level-normalised spectra
         # (the motor level follows the joint speed), as a mean (/ ln 2 for exponential bins)
         total = _noise_level(p.sum(axis=1), hop_s)[:, None]
-        shape = np.median(p / total, axis=0) / np.log(2) * np.median(total)
+        stationary = np.maximum(np.median(p / total, axis=0) / np.log(2) * np.median(total), 1e-30)
+        # the motor's own spectrum: the calibrated one scaled to this recording through its
+        # lower bins, or the recording's spectrum with broad bumps opened away
         if cal_psd is not None:
-            shape = cal_psd * df * np.median(shape / (cal_psd * df))
+            ratio = stationary / (cal_psd * df)
+            envelope = cal_psd * df * np.percentile(ratio, REFERENCE_PERCENTILE)
+        else:
+            envelope = _opening(stationary, freqs)
+        content = _content_bins(stationary, envelope, freqs)
+        # inside the band where contents ring continuously the floor is the motor's envelope;
+        # elsewhere the recording's stationary spectrum (motor tones included)
+        shape = np.where(content, np.minimum(envelope, stationary), stationary)
         shape = np.maximum(shape, 1e-30)
+        ref = ~content  # bins the contents' noise cannot raise: the level comes from them
+        g_ref = np.mean(p[:, ref] / shape[ref], axis=1)
+        level = _noise_level(g_ref, hop_s)
         g = np.mean(p / shape, axis=1)          # whitened level of each frame
-        level = _noise_level(g, hop_s)
         d = g / np.maximum(level, 1e-30) - 1.0   # relative excess, ~0 for motor noise alone
-        med = np.median(d)
-        sigma = max(1.4826 * np.median(np.abs(d - med)), 1e-3)
+        if content.any():
+            # the spread of the whole band's statistic, from the reference bins (fewer bins
+            # average less: scale by the square root of the counts)
+            d_ref = g_ref / np.maximum(level, 1e-30) - 1.0
+            med = np.median(d_ref)
+            sigma = max(1.4826 * np.median(np.abs(d_ref - med)) * np.sqrt(ref.sum() / ref.size), 1e-3)
+        else:
+            med = np.median(d)
+            sigma = max(1.4826 * np.median(np.abs(d - med)), 1e-3)
         floor = level[:, None] * shape
         e = (p - floor).sum(axis=1)
         gated = _hysteresis(d > med + GATE_SIGMA * sigma, d > med + EXTEND_SIGMA * sigma) & (e > 0)
-        energies.append(float(e[gated].sum() * hop_s))
-        per_frame.append(np.where(gated, e, 0.0) * hop_s)
+        # sparse impacts: the energy of the event frames (low variance); a dense rattle raises
+        # every frame, so the signed excess of all frames over the floor counts it (the floor
+        # does not follow the contents: its level comes from the reference bins)
+        frames_gated = np.where(gated, e, 0.0) * hop_s
+        frames_dense = (p[:, content] - floor[:, content]).sum(axis=1) * hop_s + \
+            np.where(gated, (p[:, ref] - floor[:, ref]).sum(axis=1), 0.0) * hop_s
+        use = frames_dense if content.any() and frames_dense.sum() > frames_gated.sum() else frames_gated
+        energies.append(float(max(use.sum(), 0.0)))
+        per_frame.append(use)
         events += int(np.sum(np.diff(np.concatenate([[0], gated.astype(int)])) == 1))
         noise.append(np.median(floor, axis=0) / df)
     return ExcessEnergy(
         energy=float(np.mean(energies)), per_channel=energies, tilt_s=tilt, tilt_detected=detected,
         events=events, freq_hz=freqs, noise_psd=np.mean(noise, axis=0), frame_energy=per_frame,
         warnings=warnings)
+
+
+def _opening(spectrum: np.ndarray, freqs: np.ndarray) -> np.ndarray:
+    """Morphological opening (a running minimum, then a running maximum) of ``spectrum`` over
+    windows of OPENING_OCTAVES on a log-frequency axis: bumps narrower than that are removed,
+    slopes and cliffs (the motor's band edges) are kept."""
+    f = np.maximum(freqs, 1.0)
+    half = 2.0 ** (OPENING_OCTAVES / 2)
+    lo = np.searchsorted(f, f / half, side="left")
+    hi = np.searchsorted(f, f * half, side="right")
+    eroded = np.array([spectrum[a:b].min() for a, b in zip(lo, hi)])
+    return np.array([eroded[a:b].max() for a, b in zip(lo, hi)])
+
+
+def _content_bins(stationary: np.ndarray, envelope: np.ndarray, freqs: np.ndarray) -> np.ndarray:
+    """Bins where the recording's stationary spectrum stands CONTENT_RATIO above the motor's
+    envelope over at least CONTENT_MIN_HZ: contents that ring all through the tilt (continuous
+    rattle, granular hiss).  Narrower peaks are motor tones and stay in the floor."""
+    raised = stationary > CONTENT_RATIO * envelope
+    # near the band edges the band-pass roll-off bends the spectrum: no content detected there
+    raised &= (freqs >= freqs[0] * EDGE_FACTOR) & (freqs <= freqs[-1] / EDGE_FACTOR)
+    out = np.zeros_like(raised)
+    df = freqs[1] - freqs[0] if len(freqs) > 1 else 1.0
+    edges = np.diff(np.concatenate([[0], raised.astype(int), [0]]))
+    for a, b in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]):
+        if (b - a) * df >= CONTENT_MIN_HZ:
+            out[a:b] = True
+    keep = int(np.ceil(MIN_REFERENCE_FRACTION * len(out)))
+    if (~out).sum() < keep:  # the level needs reference bins: the least raised ones
+        ratio = stationary / envelope
+        out[np.argsort(ratio)[:keep]] = False
+    return out
 
 
 def resample_for_analysis(x: np.ndarray, fs: float) -> tuple[np.ndarray, float]:
@@ -308,18 +376,30 @@ def _bootstrap_std(ex: ExcessEnergy, calibration, seed: int = 0) -> float:
     picks = rng.choice(starts, size=(BOOTSTRAP, k))
     idx = (picks[:, :, None] + np.arange(block)[None, None, :]).reshape(BOOTSTRAP, -1)[:, :n]
     energy = frames[:, idx].sum(axis=2).mean(axis=0)  # (BOOTSTRAP,)
-    vals = [stability_from_energy(float(e), calibration) for e in energy]
+    vals = [stability_from_energy(max(float(e), 0.0), calibration) for e in energy]
     return float(np.std(vals))
 
 
+#: the last SOFT_END of the scale bends into an exponential tail instead of clipping at 0
+SOFT_END = 0.1
+
+
 def stability_from_energy(energy: float, calibration: AudioCalibration | None = None) -> float:
-    """Map accumulated excess energy to [0, 1] (1 = nothing moves)."""
+    """Map accumulated excess energy E (full-scale^2 * s) to (0, 1], 1 = nothing moves:
+    ``1 - x`` with ``x = log(1 + E/E0) / log(1 + E1/E0)`` down to 0.1, then an exponential tail
+    ``0.1 exp(-(x - 0.9) / 0.1)`` (0.037 at the loose-sphere reference E1), so it falls strictly
+    with the energy over any range."""
     cal = calibration or AudioCalibration()
     if energy < 0 or not np.isfinite(energy):
         raise ParameterError(f"excess energy must be finite and >= 0, got {energy}")
     e0, e1 = cal.excess_floor, cal.excess_loud
-    s = 1.0 - np.log1p(energy / e0) / np.log1p(e1 / e0)
-    return float(np.clip(s, 0.0, 1.0))
+    x = np.log1p(energy / e0) / np.log1p(e1 / e0)
+    if x <= 1.0 - SOFT_END:
+        return float(1.0 - x)
+    # past the loud end the value keeps falling towards 0 without reaching it, so a box that
+    # rattles more than the loose-sphere reference still reads less stable than one that rattles
+    # like it (continuous with the straight part, and with its slope)
+    return float(SOFT_END * np.exp(-(x - (1.0 - SOFT_END)) / SOFT_END))
 
 
 def estimate_stability(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | None = None,

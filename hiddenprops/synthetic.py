@@ -112,8 +112,13 @@ def _band_noise(rng, n: int, fs: float, lo: float, hi: float) -> np.ndarray:
 
 def synthesize_tilt(motion: float, fs: float = 16000.0, channels: int = 2, duration_s: float = 5.0,
                     tilt_s: tuple[float, float] = (1.0, 4.0), motor_level: float | None = None,
-                    hum_level: float = 0.02, seed: int = 0) -> tuple[np.ndarray, TiltTruth]:
-    """Contact-microphone audio of a 90 degree tilt (see module docstring); (n, channels) samples."""
+                    hum_level: float = 0.02, seed: int = 0, rate_hz: float | None = None,
+                    hiss: float = 0.0) -> tuple[np.ndarray, TiltTruth]:
+    """Contact-microphone audio of a 90 degree tilt (see module docstring); (n, channels) samples.
+
+    rate_hz: impacts per second while the contents slide (default 40 * motion); hundreds per
+    second is a continuous rattle.  hiss: RMS (full scale) of band-limited noise in the band where
+    the contents ring, while they slide (granular contents)."""
     if not 0 <= motion <= 1:
         raise ValueError("motion must be in [0, 1]")
     rng = np.random.default_rng(seed)
@@ -141,17 +146,27 @@ def synthesize_tilt(motion: float, fs: float = 16000.0, channels: int = 2, durat
     tau = np.clip((t - a) / (b - a), 0, 1)
     angle = 90 * (10 * tau ** 3 - 15 * tau ** 4 + 6 * tau ** 5)
     friction = rng.uniform(8, 25) if motion > 0.7 else rng.uniform(20, 40)
-    rate = 40.0 * motion * (angle > friction) * (t < b)
+    sliding = (angle > friction) & (t < b)
+    rate = (40.0 * motion if rate_hz is None else float(rate_hz)) * sliding
     lam = rate / fs
     hits = np.nonzero(rng.random(n) < lam)[0]
     impulse = np.zeros(n)
     impulse[hits] = rng.lognormal(0, 0.6, len(hits)) * 0.04 * (0.3 + 0.7 * motion)
     kt = np.arange(int(0.03 * fs)) / fs
     kernel = np.zeros(len(kt))
+    # with rate_hz the contents' ring-down is drawn apart from the impacts, so one seed is the same
+    # box at every impact rate
+    krng = rng if rate_hz is None else np.random.default_rng([seed, 1])
     for _ in range(2):
-        kernel += np.exp(-kt / rng.uniform(0.002, 0.006)) * np.sin(2 * np.pi * rng.uniform(1200, 3500) * kt)
-    kernel[: max(1, int(0.0003 * fs))] += rng.normal(0, 1, max(1, int(0.0003 * fs)))
+        kernel += np.exp(-kt / krng.uniform(0.002, 0.006)) * np.sin(2 * np.pi * krng.uniform(1200, 3500) * kt)
+    kernel[: max(1, int(0.0003 * fs))] += krng.normal(0, 1, max(1, int(0.0003 * fs)))
     rattle = np.convolve(impulse, kernel)[:n]
+    if hiss > 0:
+        edge = np.clip(np.minimum(t - t[np.argmax(sliding)] if sliding.any() else 0, b - t) / 0.1, 0, 1)
+        rattle = rattle + hiss * sliding * edge * _band_noise(np.random.default_rng([seed, 2]), n, fs,
+                                                              1200.0, 3500.0)
+    if rate_hz is not None or hiss > 0:  # the microphones do not depend on how the contents move
+        rng = np.random.default_rng([seed, 3])
     out = np.empty((n, channels))
     for c in range(channels):
         gain = rng.uniform(0.6, 1.0)

@@ -23,8 +23,9 @@ def calibration():
 
 def stability(motion, cal, seed, **kw):
     kw.setdefault("tilt_s", (1.0, 4.0))
-    x, _ = synthesize_tilt(motion, fs=kw.pop("fs", FS), seed=seed, **kw)
-    return estimate_stability(x, kw.get("fs", FS), calibration=cal).stability
+    fs = kw.pop("fs", FS)
+    x, _ = synthesize_tilt(motion, fs=fs, seed=seed, **kw)
+    return estimate_stability(x, fs, calibration=cal).stability
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3, 4, 5])
@@ -84,20 +85,55 @@ def test_rattles_outside_the_tilt_do_not_count():
 
 
 def test_calibrated_noise_spectrum_is_used(calibration):
+    """The calibrated motor spectrum is the envelope under a continuous rattle (the recording's own
+    opened spectrum is used without one): the floors differ, the verdict does not."""
     assert len(calibration.noise_psd) > 10
-    x, _ = synthesize_tilt(0.35, fs=FS, tilt_s=(1.0, 4.0), seed=61)
+    x, _ = synthesize_tilt(0.8, fs=FS, tilt_s=(1.0, 4.0), seed=61, rate_hz=320)
     with_spec = estimate_stability(x, FS, calibration=calibration).stability
     plain = AudioCalibration(calibration.excess_floor, calibration.excess_loud, calibration.band_hz)
     without = estimate_stability(x, FS, calibration=plain).stability
     assert with_spec != without            # the spectrum changes the floor estimate ...
-    assert abs(with_spec - without) < 0.1  # ... but not the verdict
+    assert max(with_spec, without) < 0.1   # ... but not the verdict: the box is loose
 
 
 def test_mapping_endpoints_and_monotonic():
     cal = AudioCalibration(excess_floor=1e-6, excess_loud=1e-3)
     assert stability_from_energy(0.0, cal) == 1.0
-    assert stability_from_energy(1e-3, cal) == pytest.approx(0.0, abs=1e-12)
-    assert stability_from_energy(1.0, cal) == 0.0
-    es = np.logspace(-8, -2, 30)
+    # the straight part ends at 0.1, then an exponential tail: 0.1 / e at the loud reference E1
+    x09 = np.expm1(0.9 * np.log1p(1e3)) * 1e-6
+    assert stability_from_energy(x09, cal) == pytest.approx(0.1, abs=1e-9)
+    assert stability_from_energy(1e-3, cal) == pytest.approx(0.1 / np.e, abs=1e-9)
+    assert 0.0 < stability_from_energy(1.0, cal) < 1e-5
+    es = np.logspace(-8, 0, 60)
     s = [stability_from_energy(e, cal) for e in es]
-    assert all(a >= b for a, b in zip(s, s[1:]))
+    assert all(a > b for a, b in zip(s, s[1:])) and s[-1] > 0  # strictly, also past E1
+
+
+RATES = (0, 2, 5, 10, 20, 40, 80, 160, 320)
+
+
+@pytest.mark.parametrize("which", ["built-in", "sample"])
+def test_stability_falls_strictly_from_sparse_impacts_to_continuous_rattle(which):
+    """Impact rates 0-320 per second, then band-limited hiss on top (granular contents), at three
+    motor levels: the estimate falls strictly with the rate (mean of four boxes per rate, the same
+    boxes at every rate: rate_hz keeps the contents' ring-down fixed), and every continuous rattle
+    reads below every box that rattles 20 times a second or less."""
+    from pathlib import Path
+
+    from hiddenprops.calibration import load_calibration
+
+    cal = None if which == "built-in" else load_calibration(
+        Path(__file__).resolve().parents[1] / "calibration" / "sample.toml").audio
+    for motor in (0.003, 0.006, 0.012):
+        rows = []
+        for seed in (1, 2, 3, 4):
+            row = [estimate_stability(synthesize_tilt(0.8, seed=seed, motor_level=motor, rate_hz=r)[0],
+                                      FS, calibration=cal).stability for r in RATES]
+            row += [estimate_stability(synthesize_tilt(0.8, seed=seed, motor_level=motor, rate_hz=320,
+                                                       hiss=h)[0], FS, calibration=cal).stability
+                    for h in (0.02, 0.05)]
+            rows.append(row)
+            assert row[0] >= 0.95, row  # nothing moves: stable whatever the motor
+            assert max(row[-5:]) < min(row[:5]), row  # no rise again at high rates
+        mean = np.mean(rows, axis=0)
+        assert all(a > b for a, b in zip(mean, mean[1:])), (motor, mean.round(4))
