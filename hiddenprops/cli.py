@@ -321,9 +321,45 @@ def plan(inputs, preference, planner_name, stack, online, model, adapter, device
               help="CAN log to write (.log, .asc, .blf, .csv, .trc); never overwritten.")
 @click.option("--simulate", type=float, default=None, metavar="MASS_KG",
               help="Answer on the bus with a simulated ATI sensor lifting MASS_KG (virtual bus demo).")
-def record(interface, channel, bitrate, base_id, duration, rate, timeout, out, simulate):
+@click.option("--live", is_flag=True,
+              help="Print the running weight estimate of the held box (Kalman filter) while recording.")
+@click.option("--until-std", type=click.FloatRange(min=0, min_open=True), default=None, metavar="KG",
+              help="With --live: stop once the weight's standard deviation is below KG during a hold.")
+@click.option("--calibration", "-c", type=click.Path(path_type=Path), default=None,
+              help="With --live: the [ft] scale and offset for the running estimate.")
+def record(interface, channel, bitrate, base_id, duration, rate, timeout, out, simulate, live,
+           until_std, calibration):
     """Poll a live ATI F/T sensor over CAN and write a log that `measure` reads."""
     from .io.can import RECORD_SUFFIXES, record_ati
+
+    if until_std is not None and not live:
+        raise click.BadParameter("--until-std needs --live", param_hint="--until-std")
+    if calibration is not None and not live:
+        raise click.BadParameter("--calibration is for the running estimate of --live",
+                                 param_hint="--calibration")
+    on_wrench = None
+    if live:
+        from .calibration import load_calibration
+        from .weight_live import HoldWeightEstimator
+
+        ft = load_calibration(calibration).ft
+        estimator = HoldWeightEstimator(ft.scale, ft.offset_kg)
+        state = {"next": 0.0, "stopped": None}
+
+        def on_wrench(t, wrench):
+            est = estimator.update(t, wrench[:3])
+            done = (until_std is not None and est.phase == "hold" and est.std_kg is not None
+                    and est.std_kg <= until_std)
+            if t >= state["next"] or done:
+                state["next"] = t + 0.1
+                if est.phase == "hold":
+                    click.echo(f"{t:6.2f} s  hold {est.hold_s:4.2f} s  weight {est.weight_kg:.3f} ± "
+                               f"{est.std_kg:.3f} kg", err=True)
+                else:
+                    click.echo(f"{t:6.2f} s  {est.phase}", err=True)
+            if done:
+                state["stopped"] = est
+            return done
 
     bid = _parse_int(base_id)
     if not 0 <= bid < 128:
@@ -356,11 +392,18 @@ def record(interface, channel, bitrate, base_id, duration, rate, timeout, out, s
 
         with tqdm(total=int(duration * rate), unit="reading", disable=not sys.stderr.isatty()) as bar:
             n = record_ati(out, interface, channel, duration, rate, bid, bitrate, timeout,
-                           progress=bar.update)
+                           progress=None if live else bar.update, on_wrench=on_wrench)
     finally:
         if sensor is not None:
             sensor.stop()
             sensor.bus.shutdown()
+    if live and state["stopped"] is not None:
+        e = state["stopped"]
+        click.echo(f"stopped after {e.t:.2f} s: weight {e.weight_kg:.3f} ± {e.std_kg:.3f} kg "
+                   f"(below --until-std {until_std:g} kg after {e.hold_s:.2f} s of hold)")
+    elif live and until_std is not None:
+        click.echo(f"the weight's standard deviation never fell below {until_std:g} kg in "
+                   f"{duration:g} s (no still hold?)", err=True)
     click.echo(f"wrote {n} readings to {out}")
 
 

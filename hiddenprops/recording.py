@@ -154,21 +154,45 @@ def measure_recording(rec: Recording, calibration: Calibration | None = None,
     details: dict = {}
     if rec.ft_file is not None:
         series = read_wrench(rec.ft_file, rec.decoder, rec.base_id, cal.ati, root=rec.folder)
-        w = estimate_weight(series, cal.ft.scale, cal.ft.offset_kg)
-        obs.weight_kg, obs.weight_std_kg = w.weight_kg, w.std_kg
-        details.update(baseline_s=[round(v, 3) for v in w.baseline_s],
-                       hold_s=[round(v, 3) for v in w.hold_s])
+        try:
+            w = estimate_weight(series, cal.ft.scale, cal.ft.offset_kg)
+        except RecordingError as exc:
+            live = _short_hold(series, cal) if "no static hold" in str(exc) else None
+            if live is None:
+                raise
+            obs.weight_kg, obs.weight_std_kg = live.weight_kg, live.std_kg
+            obs.warnings.append(f"{rec.ft_file}: the hold lasts {live.hold_s:.2f} s, too short for "
+                                "the static-window method; weight from the running estimate "
+                                "(record --live --until-std)")
+            details.update(hold_s=[round(live.t - live.hold_s, 3), round(live.t, 3)])
+        else:
+            obs.weight_kg, obs.weight_std_kg = w.weight_kg, w.std_kg
+            details.update(baseline_s=[round(v, 3) for v in w.baseline_s],
+                           hold_s=[round(v, 3) for v in w.hold_s])
     if rec.audio_file is not None:
         notes: list[str] = []
         samples, fs = read_audio(rec.audio_file, warnings=notes)
         s = estimate_stability(samples, fs, rec.tilt_s, cal.audio, str(rec.audio_file), allow_short)
         obs.stability, obs.stability_std = s.stability, round(s.std, 4)
-        obs.warnings = notes + s.warnings
+        obs.warnings += notes + s.warnings
         details.update(tilt_s=[round(v, 3) for v in s.tilt_s], excess_energy=s.excess_energy,
                        events=s.events)
     obs.details = details
     obs.prompt = box_fragment(obs)
     return obs
+
+
+def _short_hold(series, cal):
+    """The last hold estimate of :class:`~hiddenprops.weight_live.HoldWeightEstimator` over
+    ``series`` (a recording stopped early by ``record --live --until-std``), or None."""
+    from .weight_live import estimate_stream
+
+    try:
+        steps = estimate_stream(series.t, series.force, scale=cal.ft.scale, offset_kg=cal.ft.offset_kg)
+    except (ValueError, ArithmeticError):
+        return None
+    holds = [s for s in steps if s.phase == "hold"]
+    return holds[-1] if holds else None
 
 
 def measure(paths: list[str | Path], calibration: Calibration | None = None,

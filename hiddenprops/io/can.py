@@ -153,8 +153,11 @@ class AtiBusClient:
         sg1, sg3, sg5 = struct.unpack(">hhh", parts[OP_SG1])
         return status, [sg0, sg1, sg2, sg3, sg4, sg5]
 
-    def poll(self, duration_s: float, rate_hz: float, progress: Callable[[int], None] | None = None) -> int:
-        """Poll strain gauges at ``rate_hz`` for ``duration_s`` seconds; returns readings taken."""
+    def poll(self, duration_s: float, rate_hz: float, progress: Callable[[int], None] | None = None,
+             on_reading: Callable[[float, list[int]], bool] | None = None) -> int:
+        """Poll strain gauges at ``rate_hz`` for ``duration_s`` seconds; returns readings taken.
+        ``on_reading(t, gauges)`` (seconds since the start, SG0..SG5) is called after each reading;
+        when it returns True, polling stops early."""
         period = 1.0 / rate_hz
         total = max(1, int(round(duration_s * rate_hz)))
         start = time.monotonic()
@@ -162,20 +165,24 @@ class AtiBusClient:
             delay = start + n * period - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
-            self.read_gauges()
+            _, gauges = self.read_gauges()
             if progress is not None:
                 progress(1)
-        n = total
-        return n
+            if on_reading is not None and on_reading(time.monotonic() - start, gauges):
+                return n + 1
+        return total
 
 
 def record_ati(out: str | Path, interface: str, channel: str, duration_s: float, rate_hz: float,
                base_id: int = DEFAULT_BASE_ID, bitrate: int | None = None, timeout_s: float = 0.1,
-               bus_factory: Callable | None = None, progress: Callable[[int], None] | None = None) -> int:
+               bus_factory: Callable | None = None, progress: Callable[[int], None] | None = None,
+               on_wrench: Callable[[float, "np.ndarray"], bool] | None = None) -> int:
     """Record an ATI sensor into a CAN log at ``out`` (format by suffix, as python-can's Logger).
 
     The calibration read at start-up is in the log, so ``measure`` needs no calibration matrix.
     Refuses to overwrite ``out``.  Returns the number of strain-gauge readings written.
+    ``on_wrench(t, wrench)`` gets each reading as seconds and (6,) N / Nm, through the sensor's own
+    calibration; True from it ends the recording early (``record --live --until-std``).
     """
     import can
 
@@ -195,8 +202,12 @@ def record_ati(out: str | Path, interface: str, channel: str, duration_s: float,
     try:
         with bus, can.Logger(str(tmp)) as logger:
             client = AtiBusClient(bus, base_id, timeout_s, logger.on_message_received, channel)
-            client.read_calibration()
-            n = client.poll(duration_s, rate_hz, progress)
+            cal = client.read_calibration()
+            hook = None
+            if on_wrench is not None:
+                def hook(t, gauges):
+                    return on_wrench(t, cal.wrench(np.array([gauges]))[0])
+            n = client.poll(duration_s, rate_hz, progress, hook)
         tmp.replace(out)
     except SensorTimeoutError as exc:
         raise SensorTimeoutError(f"{interface}:{channel}: {exc}; {out} not written") from None

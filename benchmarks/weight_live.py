@@ -1,0 +1,92 @@
+#!/usr/bin/env python3
+"""How long a box must be held before its weight is known to +-10 g: the running estimate
+(:mod:`hiddenprops.weight_live`, Kalman filter) against the batch static-window method
+(:func:`hiddenprops.weight.estimate_weight`) on the same recordings, in the same run.
+
+    python benchmarks/weight_live.py [--seeds 5]
+
+Synthetic lifts (:func:`hiddenprops.synthetic.synthesize_lift`) of 0.1, 0.5, 2 and 6 kg at 1 kHz
+with 0.3 N force noise.  The hold "starts" when the box's oscillation after lift-off has decayed
+below the noise.  Running estimate: hold time until its estimate is within 10 g of the truth, its
+reported std is at most 10 g, and both stay so for the rest of the hold.  Batch: the shortest hold
+(the recording cut there, in 0.05 s steps) from which the batch method is within 10 g.  Also the
+cost per sample of the running estimate.  Target: at most 0.3 s of hold for the running estimate.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from hiddenprops.errors import RecordingError  # noqa: E402
+from hiddenprops.records import WrenchSeries  # noqa: E402
+from hiddenprops.synthetic import synthesize_lift  # noqa: E402
+from hiddenprops.weight import estimate_weight  # noqa: E402
+from hiddenprops.weight_live import estimate_stream  # noqa: E402
+
+TOL = 0.010
+
+
+def settled(mass: float) -> float:
+    return 2.1 + 0.3 * np.log(2 * (0.5 + mass / 4) / 0.3)
+
+
+def live_time(series, mass) -> tuple[float, float]:
+    t0 = time.perf_counter()
+    steps = estimate_stream(series.t, series.force)
+    per_sample = (time.perf_counter() - t0) / len(steps)
+    holds = [s for s in steps if s.phase == "hold" and s.t < 4.8]
+    ok = [abs(s.weight_kg - mass) <= TOL and s.std_kg <= TOL for s in holds]
+    for i in range(len(holds)):
+        if all(ok[i:]):
+            return holds[i].t - settled(mass), per_sample
+    return float("inf"), per_sample
+
+
+def batch_time(series, mass) -> float:
+    start = settled(mass)
+    for hold in np.arange(0.05, 2.45, 0.05):
+        keep = series.t <= start + hold
+        cut = WrenchSeries(series.t[keep], series.force[keep], series.torque[keep], "cut")
+        try:
+            w = estimate_weight(cut)
+        except RecordingError:
+            continue
+        if abs(w.weight_kg - mass) <= TOL:
+            return float(hold)
+    return float("inf")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=5)
+    args = ap.parse_args()
+    live, batch, cost = [], [], []
+    for mass in (0.1, 0.5, 2.0, 6.0):
+        for seed in range(args.seeds):
+            series, _ = synthesize_lift(mass, fs=1000.0, noise_n=0.3, seed=seed, put_down=True)
+            t_live, c = live_time(series, mass)
+            t_batch = batch_time(series, mass)
+            live.append(t_live)
+            batch.append(t_batch)
+            cost.append(c)
+            print(f"{mass:4.1f} kg seed {seed}: running estimate {t_live:.3f} s, batch {t_batch:.3f} s")
+    med_l, med_b = statistics.median(live), statistics.median(batch)
+    print(f"hold needed for +-10 g (median of {len(live)}): running estimate {med_l:.3f} s "
+          f"(worst {max(live):.3f} s), batch method {med_b:.3f} s (worst {max(batch):.3f} s); "
+          f"ratio batch / running {med_b / med_l:.1f}x")
+    print(f"running estimate: {statistics.median(cost) * 1e6:.0f} us per sample "
+          f"({1 / statistics.median(cost):.0f} samples/s)")
+    print(f"target: at most 0.3 s of hold -> {'met' if max(live) <= 0.3 else 'missed'} "
+          f"(worst case {max(live):.3f} s)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,204 @@
+"""Weight while the hold goes on: a recursive estimate of the held mass and its uncertainty from
+streaming force/torque samples (``hiddenprops record --live``).
+
+The batch method (:mod:`hiddenprops.weight`) needs the whole recording.  Here each sample updates:
+
+1. **baseline**: the tool hanging free before the grasp.  Its force is a constant-state Kalman
+   filter (filterpy ``KalmanFilter``: state = the 3 force components, F = H = I) started on the
+   first BASELINE_S of samples, whose spread also gives the sensor noise (newtons) unless it is
+   given;
+2. **moving**: a sample more than MOTION_SIGMA noise deviations from the current filter (grasp,
+   lift, swing, put-down) stops the estimate;
+3. **hold**: once HOLD_WINDOW_S of samples lie within the noise again and their mean differs
+   from the baseline by more than the noise, a new filter of the same kind tracks the held force.
+   Each sample shrinks its covariance, so the uncertainty falls as 1/sqrt(samples).
+
+weight_kg = scale * |F_hold - F_baseline| / g + offset_kg, the standard deviation from both
+filters' covariances projected on the direction of the difference.  A constant-state filter is a
+running mean with its variance; filterpy keeps the bookkeeping of P, Q and R explicit, and a small
+process noise (PROCESS_N newtons per sqrt(second)) lets the estimate follow slow drift.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ParameterError
+from .weight import G
+
+BASELINE_S = 0.2
+HOLD_WINDOW_S = 0.2
+MOTION_SIGMA = 5.0
+#: random-walk process noise of the held force, N per sqrt(s)
+PROCESS_N = 0.01
+#: the noise estimate never goes below this (N): a quantised or simulated stream can be exact
+MIN_NOISE_N = 1e-4
+#: a hold: the window's spread at most STILL_RATIO times the noise, no slope or curvature beyond
+#: TREND_SE standard errors (:func:`_still`), and a load of at least MIN_HOLD_KG over the
+#: baseline (the grasp alone moves the force a little)
+STILL_RATIO = 1.3
+TREND_SE = 3.5
+MIN_HOLD_KG = 0.05
+
+
+@dataclass
+class LiveWeight:
+    """The running estimate after a sample: ``weight_kg`` and ``std_kg`` (None before a hold),
+    ``phase`` ("baseline", "moving" or "hold"), ``hold_s`` (seconds of hold so far)."""
+
+    t: float
+    phase: str
+    weight_kg: float | None = None
+    std_kg: float | None = None
+    hold_s: float = 0.0
+
+
+def _still(w: np.ndarray, noise_n: float) -> bool:
+    """Whether the samples ``w`` (n, 3) are a constant force plus noise: their spread is at most
+    STILL_RATIO times the noise, and a quadratic fitted over the window has no slope or curvature
+    beyond TREND_SE standard errors (the top of a transient is flat, but curved)."""
+    n = len(w)
+    if float(np.sqrt(np.mean(np.var(w, axis=0)))) > STILL_RATIO * noise_n:
+        return False
+    tau = np.linspace(-1.0, 1.0, n)
+    A = np.column_stack([np.ones(n), tau, tau ** 2 - np.mean(tau ** 2)])
+    coef, *_ = np.linalg.lstsq(A, w, rcond=None)
+    se_slope = noise_n * np.sqrt(1.0 / np.sum(tau ** 2))
+    se_curve = noise_n * np.sqrt(1.0 / np.sum(A[:, 2] ** 2))
+    return bool(np.all(np.abs(coef[1]) <= TREND_SE * se_slope) and
+                np.all(np.abs(coef[2]) <= TREND_SE * se_curve))
+
+
+def _filter(x0: np.ndarray, var0: float, noise_n: float):
+    from filterpy.kalman import KalmanFilter
+
+    kf = KalmanFilter(dim_x=3, dim_z=3)
+    kf.x = np.asarray(x0, dtype=float).reshape(3, 1)
+    kf.F = np.eye(3)
+    kf.H = np.eye(3)
+    kf.P = np.eye(3) * var0
+    kf.R = np.eye(3) * noise_n ** 2
+    kf.Q = np.zeros((3, 3))
+    return kf
+
+
+class HoldWeightEstimator:
+    """Feed samples with :meth:`update` (time in seconds, force in newtons, sensor frame).
+
+    scale, offset_kg: the F/T calibration (``[ft]``).  noise_n: the sensor's force noise per
+    axis in newtons (default: measured on the baseline).
+    """
+
+    def __init__(self, scale: float = 1.0, offset_kg: float = 0.0, noise_n: float | None = None):
+        if not scale > 0:
+            raise ParameterError(f"scale must be positive, got {scale}")
+        if noise_n is not None and not noise_n > 0:
+            raise ParameterError(f"noise_n must be positive, got {noise_n}")
+        self.scale, self.offset_kg, self.noise_n = float(scale), float(offset_kg), noise_n
+        self.phase = "baseline"
+        self._first: list[np.ndarray] = []
+        self._t0: float | None = None
+        self._last_t: float | None = None
+        self.base = None
+        self.hold = None
+        self._window: list[np.ndarray] = []
+        self._window_t0 = None
+        self._hold_t0 = None
+        self._pending: list[tuple[float, np.ndarray]] = []
+        self._base_t = None
+
+    # --- the two filters -------------------------------------------------------------------------
+    def _start_baseline(self) -> None:
+        first = np.array(self._first)
+        if self.noise_n is None:
+            self.noise_n = max(float(np.sqrt(np.mean(np.var(first, axis=0)))), MIN_NOISE_N)
+        self.base = _filter(first.mean(axis=0), self.noise_n ** 2 / len(first), self.noise_n)
+        self._base_t = self._last_t
+
+    def _step(self, kf, z: np.ndarray, dt: float) -> float:
+        """Predict and update ``kf`` with ``z``; returns the sample's normalised deviation."""
+        kf.Q = np.eye(3) * (PROCESS_N ** 2) * max(dt, 0.0)
+        kf.predict()
+        dev = float(np.max(np.abs(z - kf.x[:, 0]))) / self.noise_n
+        kf.update(z.reshape(3, 1))
+        return dev
+
+    def update(self, t: float, force) -> LiveWeight:
+        """One sample: ``t`` seconds, ``force`` (3,) newtons.  Returns the running estimate."""
+        z = np.asarray(force, dtype=float).reshape(3)
+        if not np.all(np.isfinite(z)) or not np.isfinite(t):
+            raise ParameterError(f"F/T sample at {t} s is not finite")
+        dt = 0.0 if self._last_t is None else float(t) - self._last_t
+        if dt < 0:
+            raise ParameterError(f"F/T samples go back in time ({t} s after {self._last_t} s)")
+        self._last_t = float(t)
+        if self.base is None:
+            if self._t0 is None:
+                self._t0 = float(t)
+            self._first.append(z)
+            if float(t) - self._t0 >= BASELINE_S and len(self._first) >= 5:
+                self._start_baseline()
+                self.phase = "baseline"
+            return LiveWeight(float(t), "baseline")
+        if self.phase == "baseline":
+            # samples join the baseline once HOLD_WINDOW_S of them around it were still: the slow
+            # start of the grasp must not leak into it
+            self._pending.append((float(t), z))
+            recent = np.array([p[1] for p in self._pending])
+            if (float(np.max(np.abs(z - self.base.x[:, 0]))) / self.noise_n > MOTION_SIGMA or
+                    (len(recent) >= 6 and float(t) - self._pending[0][0] >= HOLD_WINDOW_S
+                     and not _still(recent, self.noise_n))):
+                self.phase = "moving"
+                self._pending = []
+                self._window, self._window_t0 = [], None
+            else:
+                while self._pending and float(t) - self._pending[0][0] >= HOLD_WINDOW_S:
+                    t_old, z_old = self._pending.pop(0)
+                    self._step(self.base, z_old, t_old - self._base_t)
+                    self._base_t = t_old
+                return LiveWeight(float(t), "baseline")
+        if self.phase == "hold":
+            dev = self._step(self.hold, z, dt)
+            if dev > MOTION_SIGMA:  # put down, bumped, swinging again
+                self.phase, self.hold = "moving", None
+                self._window, self._window_t0 = [], None
+            else:
+                return self._estimate(float(t))
+        # moving: wait for HOLD_WINDOW_S of samples that stay within the noise
+        self._window.append(z)
+        if self._window_t0 is None:
+            self._window_t0 = float(t)
+        w = np.array(self._window)
+        spread = np.max(np.abs(w - w.mean(axis=0))) / self.noise_n
+        if spread > MOTION_SIGMA:
+            self._window, self._window_t0 = [z], float(t)
+            return LiveWeight(float(t), "moving")
+        if float(t) - self._window_t0 >= HOLD_WINDOW_S and len(w) >= 6:
+            if len(w) > int(HOLD_WINDOW_S * len(w) / max(float(t) - self._window_t0, 1e-9)) + 1:
+                self._window.pop(0)  # a sliding window of HOLD_WINDOW_S
+                w = w[1:]
+                self._window_t0 = float(t) - HOLD_WINDOW_S
+            moved = float(np.linalg.norm(w.mean(axis=0) - self.base.x[:, 0]))
+            still = _still(w, self.noise_n)
+            if still and moved > max(MOTION_SIGMA * self.noise_n / np.sqrt(len(w)), MIN_HOLD_KG * G):
+                self.hold = _filter(w.mean(axis=0), self.noise_n ** 2 / len(w), self.noise_n)
+                self.phase, self._hold_t0 = "hold", self._window_t0
+                return self._estimate(float(t))
+        return LiveWeight(float(t), "moving")
+
+    def _estimate(self, t: float) -> LiveWeight:
+        diff = self.hold.x[:, 0] - self.base.x[:, 0]
+        norm = float(np.linalg.norm(diff))
+        u = diff / norm if norm > 0 else np.array([0.0, 0.0, 1.0])
+        var = float(u @ (self.hold.P + self.base.P) @ u)
+        weight = self.scale * norm / G + self.offset_kg
+        std = self.scale * np.sqrt(max(var, 0.0)) / G
+        return LiveWeight(t, "hold", weight, std, t - self._hold_t0)
+
+
+def estimate_stream(t: np.ndarray, force: np.ndarray, **kw) -> list[LiveWeight]:
+    """Run :class:`HoldWeightEstimator` over arrays ``t`` (n,) seconds and ``force`` (n, 3) N."""
+    est = HoldWeightEstimator(**kw)
+    return [est.update(ti, fi) for ti, fi in zip(np.asarray(t, dtype=float), np.asarray(force, dtype=float))]
