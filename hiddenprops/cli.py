@@ -279,8 +279,9 @@ def plan(inputs, preference, planner_name, stack, online, model, adapter, device
         if d.get("reading") is None:
             return reading
         extra["preference"] = d["reading"]
-        return (f"read as: {from_canonical(d['reading']).describe()} "
-                f"(by the {planner_name} model, p = {d['reading_p']:.2f})")
+        by = ("by the rule parser" if d.get("reading_by") == "parser" else
+              f"by the {planner_name} model, p = {d['reading_p']:.2f}")
+        return f"read as: {from_canonical(d['reading']).describe()} ({by})"
     t0 = time.perf_counter()
     planner = get_planner(planner_name, **options)
     load_s = round(time.perf_counter() - t0, 4)

@@ -20,7 +20,7 @@ def llm_options(f):
         click.option("--prompt-format", default=None, type=click.Choice(["compact", "paper"]),
                      help="LLM prompt: compact (default) or the paper's (fine-tuned: as trained)."),
         click.option("--min-p", "min_p", default=None, type=click.FloatRange(0, 1),
-                     help="llm-sort: refuse a reading whose probability is below this [default 0.5]."),
+                     help="llm-sort: refuse a model reading whose probability is below this [default 0.8]."),
         click.option("--unconstrained", is_flag=True,
                      help="LLM: free decoding, parsed and validated (the paper's baseline), instead "
                           "of decoding constrained to legal answers."),

@@ -232,6 +232,11 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
     if "ascending" in ws or "descending" in ws:
         raise ReadError(f"cannot read preference {full!r}: 'ascending' goes with a key name (weight ascending)")
     keys = {k for k, _, _ in adjs}
+    other = [words[i] for k, i in nouns if k not in keys]
+    if other:  # "biggest mass at the base": an adjective of one key on a noun of another
+        adj = next(words[i] for _, _, i in adjs)
+        raise ReadError(f"cannot read preference {full!r}: {adj!r} ({ADJECTIVES[adj][0]}) and "
+                        f"{other[0]!r} ({NOUNS[other[0]]}) in one clause (try {EXAMPLES})")
 
     # ranges: "heaviest to lightest", "from light to heavy", "top to bottom: small to big"
     if "to" in ws and len(adjs) == 2 and len(keys) == 1 and adjs[0][1] != adjs[1][1]:

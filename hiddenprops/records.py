@@ -166,9 +166,10 @@ class Plan:
     #: and its probability
     reading: str | None = None
     reading_p: float | None = None
+    reading_by: str | None = None  #: "model" or "parser"
 
     def to_dict(self) -> dict:
         d = {"actions": [str(a) for a in self.actions], "final_stack": list(self.final_stack)}
         if self.reading is not None:
-            d["reading"], d["reading_p"] = self.reading, self.reading_p
+            d["reading"], d["reading_p"], d["reading_by"] = self.reading, self.reading_p, self.reading_by
         return d

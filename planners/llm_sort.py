@@ -14,9 +14,13 @@ on ``hiddenprops dataset readings``; its README says how to reproduce it) by def
 the LLM planners accept with ``model=``, with its own ``adapter=`` or none (``adapter="none"``: the
 instruction and three worked examples in the prompt instead).
 
-``parser_first=True`` takes the rule parser's reading when it has one (it never misreads: it refuses
-what it cannot place) and asks the model only for the rest.  Off by default: the model reads every
-text.  Readings are memoised per text, so an online episode asks the model once.
+By default (``parser_first=True``) the rule parser's reading is taken when it has one (it never
+misreads: it refuses what it cannot place), and the model reads only the texts the parser refuses:
+measured on phrasings neither had seen (docs/planning.md), the shipped 135M reader alone reads
+49-75 % of them right, the parser every one it reads.  ``parser_first=False`` lets the model read
+every text.  ``min_p`` (default 0.8) trades refusals for misreads: on texts outside the parser's
+lexicon, 0.8 kept 1 misread in 40 where 0.5 kept 7.  Readings are memoised per text, so an online
+episode asks the model once.
 """
 
 from __future__ import annotations
@@ -45,9 +49,9 @@ class ReadingRefused(PlannerError):
 class LLMSortPlanner(Planner):
     """An LLM reads the preference into one of the valid readings; the exact solver plans.
 
-    min_p: the lowest reading probability acted on (default 0.5).  parser_first: use the rule
-    parser's reading when it has one.  adapter: a reading adapter folder, None (the shipped one
-    for SmolLM2, none for another model) or "none".
+    min_p: the lowest reading probability acted on (default 0.8).  parser_first: use the rule
+    parser's reading when it has one (default).  adapter: a reading adapter folder, None (the
+    shipped one for SmolLM2, none for another model) or "none".
     """
 
     name = "llm-sort"
@@ -57,7 +61,7 @@ class LLMSortPlanner(Planner):
     reads_text = True
 
     def __init__(self, model: str | None = None, adapter: str | None = None, device: str | None = "auto",
-                 dtype: str | None = "auto", min_p: float = 0.5, parser_first: bool = False,
+                 dtype: str | None = "auto", min_p: float = 0.8, parser_first: bool = True,
                  loaded=None):
         import time
 
@@ -176,5 +180,5 @@ class LLMSortPlanner(Planner):
         name, p, source = self.read(request.text)
         pref = JointPreference(from_canonical(name).parts, request.text)
         plan = self.solver.plan(replace(request, preference=pref))
-        plan.reading, plan.reading_p = name, round(p, 4)
+        plan.reading, plan.reading_p, plan.reading_by = name, round(p, 4), source
         return plan

@@ -1,13 +1,14 @@
 """How well llm-sort and the rule parser read preferences they have not seen.
 
-Two sets: the generator's held-out phrasings (held-out templates and held-out words, and mixed
+Three sets: the generator's held-out phrasings (held-out templates and held-out words, and mixed
 preferences of two and three keys: :func:`hiddenprops.sim.readings.heldout_cases`), and the
 phrasings written by hand in tests/test_parser_phrasings.py (readable ones; their wording is apart
-from the generator).  For each phenomenon: how many the rule parser reads right, refuses and
+from the generator), and tests/data/outside_lexicon.json (40 phrasings written outside the parser's
+lexicon, with their meaning).  For each phenomenon: how many the rule parser reads right, refuses and
 misreads; how many the model reads right alone; and llm-sort's result at its ``min_p`` (right,
 refused, wrong), model alone and parser first.
 
-    python scripts/reading_accuracy.py [--adapter DIR] [--min-p 0.5] [--mixed 200] [--json OUT]
+    python scripts/reading_accuracy.py [--adapter DIR] [--min-p 0.8] [--mixed 200] [--json OUT]
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--adapter", default=None)
     ap.add_argument("--model", default=None)
-    ap.add_argument("--min-p", type=float, default=0.5)
+    ap.add_argument("--min-p", type=float, default=0.8)
     ap.add_argument("--mixed", type=int, default=200)
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
@@ -39,8 +40,10 @@ def main() -> None:
     from hiddenprops.sim.readings import heldout_cases
     from planners.llm_sort import LLMSortPlanner
 
+    outside = json.loads((ROOT / "tests" / "data" / "outside_lexicon.json").read_text())
     sets = {"generator, held out": heldout_cases(args.mixed),
-            "hand-written": [(ph, t, w) for ph, cases in CASES.items() for t, w in cases if w is not None]}
+            "hand-written": [(ph, t, w) for ph, cases in CASES.items() for t, w in cases if w is not None],
+            "outside the lexicon": [("outside the lexicon", c["text"], c["preference"]) for c in outside]}
     t0 = time.perf_counter()
     planner = LLMSortPlanner(model=args.model, adapter=args.adapter, min_p=0.0)
     load_s = time.perf_counter() - t0

@@ -92,4 +92,11 @@ def finetune(data, out, model, steps, batch_size, grad_accum, lr, warmup_steps, 
     loss = (f"loss {res.first_loss:.3f} -> {res.loss:.3f}, token accuracy {res.token_accuracy:.3f}"
             if res.loss is not None else "no steps logged")
     click.echo(f"trained {res.steps} steps{where} on {res.samples} samples: {loss}{speed}")
-    click.echo(f"adapter: {res.out_dir} (use --planner fine-tuned --adapter {res.out_dir})")
+    import json
+
+    try:
+        fmt = json.loads((res.out_dir / "training.json").read_text()).get("prompt_format")
+    except (OSError, ValueError):
+        fmt = None
+    planner = "llm-sort" if fmt == "reading" else "fine-tuned"
+    click.echo(f"adapter: {res.out_dir} (use --planner {planner} --adapter {res.out_dir})")

@@ -1,0 +1,76 @@
+"""The reading adapter shipped for llm-sort: the file its card describes, and what it reads on
+phrasings written apart from the generator and outside the rule parser's lexicon
+(tests/data/outside_lexicon.json, 40 phrasings with their meaning).  Right or refused is the goal;
+the thresholds below are the measured levels (docs/planning.md), so a worse reader fails."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from hiddenprops.planning import plan_offline
+from hiddenprops.preferences import PreferenceError, from_canonical, parse_preference
+from hiddenprops.records import PlanRequest
+from hiddenprops.sim.scene import sample_scene
+from planners.llm_sort import DEFAULT_READING_ADAPTER, LLMSortPlanner, ReadingRefused
+from planners.rule_based import RuleBasedPlanner
+
+CASES = json.loads((Path(__file__).parent / "data" / "outside_lexicon.json").read_text())
+
+
+def test_the_reader_is_the_one_its_card_describes():
+    weights = DEFAULT_READING_ADAPTER / "adapter_model.safetensors"
+    card = (DEFAULT_READING_ADAPTER / "README.md").read_text()
+    listed = re.search(r"SHA-256 `([0-9a-f]{64})`", card).group(1)
+    assert hashlib.sha256(weights.read_bytes()).hexdigest() == listed
+    assert weights.stat().st_size <= 25e6
+    info = json.loads((DEFAULT_READING_ADAPTER / "training.json").read_text())
+    assert info["prompt_format"] == "reading" and info["model"] in ("smollm2", None)
+    assert "hiddenprops dataset readings" in card and "hiddenprops finetune" in card
+
+
+@pytest.fixture(scope="module")
+def reader():
+    return LLMSortPlanner(device="cpu")  # SmolLM2 + the shipped reader, parser first, min_p 0.8
+
+
+def test_the_parser_never_misreads_these(reader):
+    for c in CASES:
+        try:
+            got = parse_preference(c["text"]).name
+        except PreferenceError:
+            continue
+        assert got == c["preference"], c
+
+
+def test_llm_sort_reads_right_or_refuses_outside_the_lexicon(reader):
+    right = wrong = refused = model_right = 0
+    for c in CASES:
+        try:
+            name, p, source = reader.read(c["text"])
+        except ReadingRefused:
+            refused += 1
+            continue
+        right += name == c["preference"]
+        wrong += name != c["preference"]
+        model_right += source == "model" and name == c["preference"]
+    assert right + wrong + refused == len(CASES) == 40
+    assert model_right >= 12      # the model reads texts the parser refuses (18 measured)
+    assert right >= 26            # 29 measured: 11 by the parser, 18 by the model
+    assert wrong <= 3             # 1 measured at min_p 0.8
+
+
+def test_plan_for_a_text_only_the_model_reads(reader):
+    text = "the heaviest crate goes underneath everything"
+    with pytest.raises(PreferenceError):
+        parse_preference(text)
+    scene = sample_scene(5, 424242)
+    boxes = list(scene.observations().values())
+    plan = plan_offline(reader, boxes, None, text=text)
+    assert plan.reading == "weight" and plan.reading_p >= 0.8
+    want = RuleBasedPlanner().plan(PlanRequest(boxes, [], from_canonical("weight")))
+    assert plan.final_stack == want.final_stack
