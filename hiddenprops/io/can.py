@@ -46,12 +46,18 @@ def _bad_candump_line(path: Path) -> tuple[int, str] | None:
 def read_can_log(path: str | Path) -> list:
     """Read every frame of a CAN log with python-can's :class:`can.LogReader`.
 
-    Returns a list of :class:`can.Message`.  Raises :class:`RecordingError` naming the file when it
+    Returns a list of :class:`can.Message` (or, for candump and ASC logs in their common form, of
+    the equivalent :class:`~hiddenprops.io.fastlog.Frame`: :mod:`hiddenprops.io.fastlog`).  Raises :class:`RecordingError` naming the file when it
     is missing, empty, of an unknown format or cannot be parsed (a truncated or damaged file).
     """
     import can
 
+    from .fastlog import read_fast
+
     path = existing_file(path)
+    fast = read_fast(path)  # candump and ASC in their common form; None: python-can reads it
+    if fast:
+        return fast
     try:
         with can.LogReader(str(path)) as reader:
             messages = list(reader)

@@ -1,0 +1,90 @@
+"""The fast candump and ASC readers give the same frames as python-can's readers, frame for frame:
+on every sample and reference log, and on random logs written by python-can's own writers; files
+outside their subset (remote, error frames) are left to python-can."""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+
+import can
+import pytest
+
+from hiddenprops.io.can import read_can_log
+from hiddenprops.io.fastlog import read_asc, read_candump, read_fast
+
+ROOT = Path(__file__).resolve().parents[1]
+LOGS = sorted(p for d in ("sample_recordings", "calibration") for p in (ROOT / d).rglob("*")
+              if p.suffix in (".log", ".asc"))
+FIELDS = ("timestamp", "arbitration_id", "dlc", "is_extended_id", "channel", "is_rx",
+          "is_remote_frame", "is_error_frame")
+
+
+def python_can(path):
+    with can.LogReader(str(path)) as reader:
+        return list(reader)
+
+
+def same(fast, ref):
+    assert len(fast) == len(ref)
+    for i, (a, b) in enumerate(zip(fast, ref)):
+        for f in FIELDS:
+            assert getattr(a, f) == getattr(b, f), (i, f, getattr(a, f), getattr(b, f))
+        assert bytes(a.data) == bytes(b.data), i
+
+
+def test_there_are_logs_to_check():
+    assert {p.suffix for p in LOGS} == {".log", ".asc"} and len(LOGS) >= 3
+
+
+@pytest.mark.parametrize("path", LOGS, ids=[str(p.relative_to(ROOT)) for p in LOGS])
+def test_every_shipped_log_reads_the_same(path):
+    fast = read_fast(path)
+    assert fast is not None, "a shipped log should be in the fast subset"
+    same(fast, python_can(path))
+
+
+def _messages(rng, n, remote=False, error=False):
+    t = 1_700_000_000.0 + rng.random()
+    out = []
+    for i in range(n):
+        t += rng.choice([0.0002, 0.001, 0.0049, 0.01])
+        ext = rng.random() < 0.3
+        aid = rng.randrange(0x20000000 if ext else 0x800)
+        if remote and rng.random() < 0.1:
+            out.append(can.Message(timestamp=t, arbitration_id=aid, is_extended_id=ext,
+                                   is_remote_frame=True, dlc=rng.randrange(9), channel=0))
+            continue
+        if error and rng.random() < 0.05:
+            out.append(can.Message(timestamp=t, is_error_frame=True, channel=0))
+            continue
+        data = bytes(rng.randrange(256) for _ in range(rng.randrange(9)))
+        out.append(can.Message(timestamp=t, arbitration_id=aid, is_extended_id=ext, data=data,
+                               channel=rng.choice([0, 1]), is_rx=rng.random() < 0.8))
+    return out
+
+
+def _write(path, messages):
+    writer = can.ASCWriter(str(path)) if path.suffix == ".asc" else can.CanutilsLogWriter(str(path))
+    for m in messages:
+        writer.on_message_received(m)
+    writer.stop()
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("suffix", [".log", ".asc"])
+def test_random_logs_read_the_same(tmp_path, seed, suffix):
+    path = tmp_path / f"r{seed}{suffix}"
+    _write(path, _messages(random.Random(seed), 400))
+    fast = read_candump(path) if suffix == ".log" else read_asc(path)
+    assert fast is not None
+    same(fast, python_can(path))
+    same(read_can_log(path), python_can(path))
+
+
+@pytest.mark.parametrize("suffix", [".log", ".asc"])
+def test_remote_and_error_frames_are_left_to_python_can(tmp_path, suffix):
+    path = tmp_path / f"odd{suffix}"
+    _write(path, _messages(random.Random(9), 300, remote=True, error=True))
+    assert read_fast(path) is None
+    same(read_can_log(path), python_can(path))
