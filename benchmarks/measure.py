@@ -8,7 +8,9 @@
 2. batch: recordings per second for one `hiddenprops measure` process over 100 recordings (the
    shipped samples copied 20 times), against a process that only reads those files; and the same
    batch through `hiddenprops.recording.measure` in an already-running process.
-Targets on the 2-core reference machine: cold start under 2 s, batch at least 50 recordings/s.
+3. the CAN log readers: python-can's against the fast candump/ASC readers on the same files.
+Targets on the 2-core reference machine (issue 12): cold start under 0.8 s, batch at least 150
+recordings/s (earlier: 2 s and 50/s).
 """
 
 from __future__ import annotations
@@ -79,6 +81,28 @@ def main() -> None:
           f"= {read_rate:.0f}/s, ratio {mb / rb:.1f}x  (target >= 50/s: {'ok' if rate >= 50 else 'MISSED'})")
     print(f"batch of {args.batch} in a warm process (imports done): {warm:.2f} s = "
           f"{args.batch / warm:.0f} recordings/s, ratio to read-only {warm / rb:.1f}x")
+    print(f"targets of issue 12: batch >= 150 recordings/s: {'met' if rate >= 150 else 'missed'} "
+          f"({rate:.0f}/s); cold start < 0.8 s: {'met' if m1 < 0.8 else 'missed'} ({m1:.3f} s)")
+
+    # the CAN log readers: python-can's against hiddenprops.io.fastlog, same files, same run
+    import can
+
+    from hiddenprops.io.fastlog import read_fast
+
+    for log in sorted(p for p in SAMPLES.rglob("*") if p.suffix in (".log", ".asc")):
+        def slow():
+            with can.LogReader(str(log)) as r:
+                return list(r)
+        t_slow = min(_timed(slow) for _ in range(args.repeat))
+        t_fast = min(_timed(lambda: read_fast(log)) for _ in range(args.repeat))
+        print(f"{log.relative_to(SAMPLES)}: python-can {t_slow * 1000:.1f} ms, fast reader "
+              f"{t_fast * 1000:.1f} ms, {t_slow / t_fast:.1f}x")
+
+
+def _timed(fn) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
 
 
 if __name__ == "__main__":

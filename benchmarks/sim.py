@@ -13,6 +13,10 @@ Targets at K = 6 (issue 4): identical outcomes; placements = the distinct partia
 and >= 2.8x with 2 workers.  A K = 6 scene takes minutes naively: ``--ks 6 --scenes 1`` is the
 quick check.
 
+``--restore``: one persistent world per scene with PyBullet's saveState/restoreState against
+today's rebuild of the world per placement, both prefix-shared in one process (issue 10: try it;
+target prefix sharing >= 2x naive in one process at K = 6).
+
 ``--dataset``: the dataset builder at ``--ks`` boxes, best first (orders simulated best first until
 one stands, placements shared per scene, :func:`hiddenprops.sim.dataset.build_dataset_best_first`)
 against the exhaustive build (all K! orders first) on the same scenes, in ``--workers`` processes;
@@ -68,6 +72,70 @@ def dataset(args) -> int:
     return 0 if ok else 1
 
 
+def restore_orders(scene) -> tuple[dict, int, float]:
+    """Every order of ``scene`` through one persistent world: depth first, the world after each
+    settled prefix is kept with PyBullet's saveState, and each next box is dropped into the
+    restored world (its bodies removed again on the way back) instead of rebuilding every box
+    from its saved pose.  Returns (order -> fell at index or None, placements, wall seconds)."""
+    import itertools
+
+    from hiddenprops.sim.orders import placement_rng
+    from hiddenprops.sim.physics import StackSnapshot, World, draw_placement
+
+    boxes = {b.name: b for b in scene.boxes}
+    out, count = {}, 0
+    t0 = time.perf_counter()
+    with World() as world:
+        p, c = world.p, world.cid
+        world._reset()
+
+        def dfs(snap, ids, remaining, state):
+            nonlocal count
+            for b in remaining:
+                p.restoreState(state, physicsClientId=c)
+                placement = draw_placement(placement_rng(scene, snap.stack + (b,)))
+                r, new = world.drop(snap, boxes, b, placement, ids)
+                count += 1
+                rest = [n for n in remaining if n != b]
+                if r.fell:
+                    for tail in itertools.permutations(rest):
+                        out[snap.stack + (b,) + tail] = len(snap.stack)
+                elif not rest:
+                    out[r.snapshot.stack] = None
+                else:
+                    child = p.saveState(physicsClientId=c)
+                    dfs(r.snapshot, ids + [new], rest, child)
+                    p.removeState(child, physicsClientId=c)
+                for bid in reversed(new):
+                    p.removeBody(bid, physicsClientId=c)
+
+        dfs(StackSnapshot(), [], list(scene.names), p.saveState(physicsClientId=c))
+    return out, count, time.perf_counter() - t0
+
+
+def restore(args) -> int:
+    """saveState/restoreState against rebuilding the world per placement (both prefix-shared, one
+    process); the outcomes need not be identical (a restored world keeps its contact caches, a
+    rebuilt one starts them anew), so their agreement is reported, not required."""
+    print(f"{'K':>2} {'mode':<22} {'placements':>10} {'wall s':>8} {'x rebuild':>9}  orders agreeing")
+    for k in (int(x) for x in args.ks.split(",")):
+        scenes = [sample_scene(k, args.seed * 1000 + i) for i in range(args.scenes)]
+        shared, t_shared = run(scenes, jobs=1)
+        t_restore, placements, agree, total = 0.0, 0, 0, 0
+        for scene, ref in zip(scenes, shared):
+            got, n, t = restore_orders(scene)
+            t_restore += t
+            placements += n
+            for o in ref.orders:
+                total += 1
+                agree += got.get(o.order, "missing") == o.fell_at
+        print(f"{k:>2} {'rebuild per placement':<22} {sum(r.placements for r in shared):>10} {t_shared:8.1f} "
+              f"{1.0:9.2f}")
+        print(f"{k:>2} {'saveState/restoreState':<22} {placements:>10} {t_restore:8.1f} "
+              f"{t_shared / t_restore:9.2f}  {agree} of {total}")
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dataset", action="store_true", help="benchmark the dataset builder instead")
@@ -77,9 +145,13 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--skip-naive-above", type=int, default=99,
                     help="skip the naive baseline for K above this (it is the slow one)")
+    ap.add_argument("--restore", action="store_true",
+                    help="benchmark saveState/restoreState against rebuilding the world per placement")
     args = ap.parse_args()
     if args.dataset:
         return dataset(args)
+    if args.restore:
+        return restore(args)
     ok = True
     print(f"{'K':>2} {'mode':<16} {'placements':>10} {'wall s':>8} {'x naive':>8} {'scenes/min':>10}  agree")
     for k in (int(x) for x in args.ks.split(",")):

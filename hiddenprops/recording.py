@@ -46,6 +46,10 @@ class Recording:
     base_id: int
     audio_file: Path | None
     tilt_s: tuple[float, float] | None
+    #: ROS 2 bags: the F/T topic, the audio topic and the AudioInfo topic (None: not a bag)
+    ft_topic: str | None = None
+    audio_topic: str | None = None
+    audio_info_topic: str | None = None
 
 
 def _type_error(where: str, key: str, want: str, value) -> RecordingError:
@@ -78,9 +82,9 @@ def load_recording(folder: str | Path) -> Recording:
     w = str(toml_path)
     _known_keys(w, data, {"box", "size_m", "ft", "audio"}, "")
     if isinstance(data.get("ft"), dict):
-        _known_keys(w, data["ft"], {"file", "decoder", "base_id"}, "ft.")
+        _known_keys(w, data["ft"], {"file", "decoder", "base_id", "topic"}, "ft.")
     if isinstance(data.get("audio"), dict):
-        _known_keys(w, data["audio"], {"file", "tilt_s"}, "audio.")
+        _known_keys(w, data["audio"], {"file", "tilt_s", "topic", "info_topic"}, "audio.")
     box = data.get("box", folder.name)
     if not isinstance(box, str) or not box.strip():
         raise _type_error(w, "box", "a non-empty string", box)
@@ -94,7 +98,7 @@ def load_recording(folder: str | Path) -> Recording:
     audio = data.get("audio")
     if ft is None and audio is None:
         raise RecordingError(f"{w}: needs an [ft] or an [audio] section")
-    ft_file, decoder, base_id = None, "ati", DEFAULT_BASE_ID
+    ft_file, decoder, base_id, ft_topic = None, "ati", DEFAULT_BASE_ID, None
     if ft is not None:
         if not isinstance(ft, dict):
             raise _type_error(w, "ft", "a table", ft)
@@ -105,13 +109,18 @@ def load_recording(folder: str | Path) -> Recording:
         decoder = ft.get("decoder", "csv" if f.lower().endswith(".csv") else "ati")
         if not isinstance(decoder, str):
             raise _type_error(w, "ft.decoder", "a string", decoder)
-        if decoder not in ("ati", "csv") and not decoder.startswith("dbc:"):
-            raise RecordingError(f"{w}: unknown ft.decoder {decoder!r} (use 'ati', 'dbc:<file.dbc>' "
-                                 "or 'csv')")
+        if decoder not in ("ati", "csv", "ros2") and not decoder.startswith("dbc:"):
+            raise RecordingError(f"{w}: unknown ft.decoder {decoder!r} (use 'ati', 'dbc:<file.dbc>', "
+                                 "'csv' or 'ros2')")
+        ft_topic = _topic(w, ft, "ft.topic")
+        if decoder == "ros2" and ft_topic is None:
+            raise RecordingError(f"{w}: ft.decoder 'ros2' needs ft.topic (a geometry_msgs/msg/WrenchStamped topic)")
+        if decoder != "ros2" and ft_topic is not None:
+            raise RecordingError(f"{w}: ft.topic is for ROS 2 bags (ft.decoder = 'ros2')")
         base_id = ft.get("base_id", DEFAULT_BASE_ID)
         if isinstance(base_id, bool) or not isinstance(base_id, int) or not 0 <= base_id < 128:
             raise _type_error(w, "ft.base_id", "an integer 0-127", base_id)
-    audio_file, tilt = None, None
+    audio_file, tilt, audio_topic, info_topic = None, None, None, None
     if audio is not None:
         if not isinstance(audio, dict):
             raise _type_error(w, "audio", "a table", audio)
@@ -119,6 +128,10 @@ def load_recording(folder: str | Path) -> Recording:
         if not isinstance(f, str):
             raise _type_error(w, "audio.file", "a file name", f)
         audio_file = folder / f
+        audio_topic = _topic(w, audio, "audio.topic")
+        info_topic = _topic(w, audio, "audio.info_topic")
+        if info_topic is not None and audio_topic is None:
+            raise RecordingError(f"{w}: audio.info_topic needs audio.topic (audio from a ROS 2 bag)")
         tilt = audio.get("tilt_s")
         if tilt is not None:
             if (not isinstance(tilt, list) or len(tilt) != 2 or
@@ -126,7 +139,17 @@ def load_recording(folder: str | Path) -> Recording:
                     not 0 <= tilt[0] < tilt[1]):
                 raise _type_error(w, "audio.tilt_s", "[start, end] seconds with 0 <= start < end", tilt)
             tilt = (float(tilt[0]), float(tilt[1]))
-    return Recording(folder, box.strip(), size, ft_file, decoder, base_id, audio_file, tilt)
+    return Recording(folder, box.strip(), size, ft_file, decoder, base_id, audio_file, tilt,
+                     ft_topic, audio_topic, info_topic)
+
+
+def _topic(where: str, table: dict, key: str) -> str | None:
+    v = table.get(key.split(".")[1])
+    if v is None:
+        return None
+    if not isinstance(v, str) or not v.startswith("/") or len(v) < 2:
+        raise _type_error(where, key, "a ROS topic name such as '/ft_sensor/wrench'", v)
+    return v
 
 
 def find_recordings(paths: list[str | Path]) -> list[Path]:
@@ -153,7 +176,8 @@ def measure_recording(rec: Recording, calibration: Calibration | None = None,
     obs = BoxObservation(box=rec.box, size_m=rec.size_m)
     details: dict = {}
     if rec.ft_file is not None:
-        series = read_wrench(rec.ft_file, rec.decoder, rec.base_id, cal.ati, root=rec.folder)
+        series = read_wrench(rec.ft_file, rec.decoder, rec.base_id, cal.ati, root=rec.folder,
+                             topic=rec.ft_topic)
         try:
             w = estimate_weight(series, cal.ft.scale, cal.ft.offset_kg)
         except RecordingError as exc:
@@ -171,7 +195,14 @@ def measure_recording(rec: Recording, calibration: Calibration | None = None,
                            hold_s=[round(v, 3) for v in w.hold_s])
     if rec.audio_file is not None:
         notes: list[str] = []
-        samples, fs = read_audio(rec.audio_file, warnings=notes)
+        if rec.audio_topic is not None:
+            from .io.audio import check_channels
+            from .io.ros2 import read_ros2_audio
+
+            samples, fs = read_ros2_audio(rec.audio_file, rec.audio_topic, rec.audio_info_topic)
+            samples = check_channels(samples, f"{rec.audio_file} ({rec.audio_topic})", notes)
+        else:
+            samples, fs = read_audio(rec.audio_file, warnings=notes)
         s = estimate_stability(samples, fs, rec.tilt_s, cal.audio, str(rec.audio_file), allow_short)
         obs.stability, obs.stability_std = s.stability, round(s.std, 4)
         obs.warnings += notes + s.warnings

@@ -2,6 +2,7 @@
 """Make the shipped sample recordings and the calibration that matches them, reproducibly.
 
     python scripts/make_sample_recordings.py          # rewrites sample_recordings/ and calibration/
+    python scripts/make_sample_recordings.py --bag-only   # only sample_recordings/bags/box3
 
 Physical model: :mod:`hiddenprops.synthetic` (lift dynamics with tool mass, sensor tilt, lift-off
 oscillation and 0.3 N sensor noise; tilt audio with motor noise, 50 Hz hum, handling bumps and
@@ -131,7 +132,35 @@ def fresh(folder: Path) -> Path:
     return folder
 
 
+def write_bag_twin(samples: Path) -> Path:
+    """sample_recordings/bags/box3: box3's lift and tilt as one ROS 2 bag (MCAP, written with
+    rosbags): WrenchStamped on /ft_sensor/wrench, S16LE AudioDataStamped on /audio/audio with an
+    AudioInfo on /audio/audio_info, and other topics ignored.  The same samples as box3's CSV and
+    WAV, so `measure` gives the same numbers (tests/test_ros2.py)."""
+    from hiddenprops.io import read_ft_csv
+    from hiddenprops.io.ros2 import write_ros2_bag
+
+    src = samples / "box3"
+    folder = fresh(samples / "bags" / "box3")
+    series = read_ft_csv(src / "ft.csv")
+    audio, fs = read_audio(src / "tilt.wav")  # 16-bit samples / 32768: written back exactly
+    t0 = float(series.t[0])
+    write_ros2_bag(folder / "box3_bag", wrench=series, audio=audio, rate_hz=fs, t0=t0)
+    toml = (src / "recording.toml").read_text()
+    toml = toml.replace('box = "box3"', 'box = "box3-bag"').replace(
+        'file = "ft.csv"\ndecoder = "csv"', 'file = "box3_bag"\ndecoder = "ros2"\ntopic = "/ft_sensor/wrench"').replace(
+        'file = "tilt.wav"', 'file = "box3_bag"\ntopic = "/audio/audio"\ninfo_topic = "/audio/audio_info"')
+    tilt = json.loads((samples / "truth.json").read_text())["box3"]["tilt_s"]
+    # the audio's time axis starts at t0 in the bag as in the WAV file: tilt_s stays as it is
+    (folder / "recording.toml").write_text(toml.replace("# ", "# ROS 2 bag twin of box3: ", 1))
+    assert tilt
+    return folder
+
+
 def main() -> None:
+    if "--bag-only" in sys.argv:
+        print(f"wrote {write_bag_twin(ROOT / 'sample_recordings').relative_to(ROOT)}")
+        return
     samples = ROOT / "sample_recordings"
     refs = ROOT / "calibration" / "references"
     truth = {}
@@ -195,7 +224,9 @@ def main() -> None:
     cal.audio = fit_audio(energies(audio_refs["rigid"]), energies(audio_refs["loose"]), probe.band_hz)
     for section in ("ati", "ft", "audio"):
         save_section(out, cal, section)
-    print(f"wrote {len(BOXES)} sample recordings, {len(ft_refs) + 4} references and {out.relative_to(ROOT)}")
+    write_bag_twin(samples)
+    print(f"wrote {len(BOXES)} sample recordings (and a ROS 2 bag twin of box3), {len(ft_refs) + 4} "
+          f"references and {out.relative_to(ROOT)}")
 
 
 if __name__ == "__main__":

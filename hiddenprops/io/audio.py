@@ -48,6 +48,12 @@ def read_audio(path: str | Path, max_channels: int = 2, warnings: list | None = 
     if data.shape[1] > max_channels:
         raise RecordingError(f"{path}: {data.shape[1]} channels; expected 1 or {max_channels} "
                              "(one contact microphone per finger)")
+    return check_channels(data, str(path), warnings), float(fs)
+
+
+def check_channels(data: np.ndarray, path: str, warnings: list | None = None) -> np.ndarray:
+    """``data`` (n, channels) without its dead or clipped channels (a note for each in
+    ``warnings``); RecordingError for NaN or inf, or when no usable channel is left."""
     if not np.all(np.isfinite(data)):
         raise RecordingError(f"{path}: audio holds NaN or inf samples")
     keep, problems = [], []
@@ -75,7 +81,7 @@ def read_audio(path: str | Path, max_channels: int = 2, warnings: list | None = 
             if warnings is not None:
                 warnings.append(note)
         data = data[:, keep]
-    return data, float(fs)
+    return data
 
 
 def write_audio(path: str | Path, samples: np.ndarray, sample_rate: float) -> None:

@@ -231,12 +231,23 @@ class World:
     # -- one placement ----------------------------------------------------------------------------
     def place(self, snapshot: StackSnapshot, boxes: dict[str, SimBox], name: str,
               placement: Placement) -> PlaceResult:
-        """Drop box ``name`` on the stack in ``snapshot`` and simulate until rest or a fall."""
-        p, c = self.p, self.cid
+        """Drop box ``name`` on the stack in ``snapshot`` and simulate until rest or a fall.
+
+        The world is rebuilt from the snapshot's body states for every placement, so a placement
+        depends only on its snapshot (the prefix cache and the workers rely on that)."""
         self._reset()
         ids: list[list[int]] = []
         for bname, states in zip(snapshot.stack, snapshot.bodies):
             ids.append(self._add_box(boxes[bname], states))
+        return self.drop(snapshot, boxes, name, placement, ids)[0]
+
+    def drop(self, snapshot: StackSnapshot, boxes: dict[str, SimBox], name: str,
+             placement: Placement, ids: list[list[int]]) -> tuple[PlaceResult, list[int]]:
+        """Drop box ``name`` into the world as it is (holding ``snapshot``'s bodies ``ids``, one
+        list per box) and simulate; returns the result and the new box's body ids, left in the
+        world (a persistent world removes them to go back: ``benchmarks/sim.py --restore``)."""
+        p, c = self.p, self.cid
+        ids = list(ids)
         box = boxes[name]
         x0, y0 = snapshot.top_xy()
         z_bottom = snapshot.top_z() + (boxes[snapshot.stack[-1]].size_m[2] if snapshot.stack else 0.0)
@@ -290,7 +301,7 @@ class World:
             if calm >= 2:
                 break
         if fell:
-            return PlaceResult(StackSnapshot(stack), True, step)
+            return PlaceResult(StackSnapshot(stack), True, step), ids[-1]
         bodies = tuple(tuple(self._state(i) for i in group) for group in ids)
         base_z = tuple(b[0].pos[2] - boxes[n].size_m[2] / 2 for n, b in zip(stack, bodies))
-        return PlaceResult(StackSnapshot(stack, bodies, base_z), False, step)
+        return PlaceResult(StackSnapshot(stack, bodies, base_z), False, step), ids[-1]
