@@ -413,6 +413,56 @@ def record(interface, channel, bitrate, base_id, duration, rate, timeout, out, s
 from .sim.cli import dataset, evaluate_cmd, sim  # noqa: E402
 from .training.cli import finetune  # noqa: E402
 
+@main.command("run")
+@click.argument("scene_file", type=click.Path(path_type=Path))
+@click.option("--preference", "-p", required=True, help='e.g. "heaviest at the bottom".')
+@click.option("--planner", "planner_name", default="rule-based", show_default=True)
+@click.option("--executor", "executor_name", default="simulated", show_default=True,
+              help="The robot (entry-point group hiddenprops.executors).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Recording seed (box i: seed + i).")
+@click.option("--out", "-o", type=click.Path(path_type=Path), default=None,
+              help="Keep the recordings in this folder (new or empty).")
+@llm_options
+@click.option("--calibration", "-c", type=click.Path(path_type=Path),
+              help="Calibration for the recordings (the simulated robot's logs carry their own).")
+@click.option("--json", "as_json", is_flag=True, help="Print the run as JSON.")
+def run_cmd(scene_file, preference, planner_name, executor_name, seed, out, model, adapter, device,
+            dtype, prompt_format, min_p, unconstrained, calibration, as_json):
+    """The closed loop on SCENE_FILE (from `sim scenes`): the robot lifts and tilts each box,
+    `measure` turns its recordings into numbers, the planner decides online from the measured
+    values, and the robot executes each action."""
+    from .calibration import load_calibration
+    from .executors import executor_class, run_loop
+    from .planning import get_planner, planner_class
+    from .sim.scene import load_scene
+
+    cls = planner_class(planner_name)
+    read_preference(preference, cls)  # a text no planner of this kind can read fails here
+    scene = load_scene(scene_file)
+    if out is not None and out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise HiddenPropsError(f"{out}: exists and is not empty (give a new folder)")
+    cal = load_calibration(calibration)
+    robot_cls = executor_class(executor_name)
+    planner = get_planner(planner_name, **llm_option_values(model, adapter, device, dtype, prompt_format,
+                                                            unconstrained, min_p))
+    robot = robot_cls(scene, seed=seed) if executor_name == "simulated" else robot_cls()
+    res = run_loop(robot, planner, preference, cal, out)
+    if as_json:
+        click.echo(json.dumps(res.to_dict(), indent=2))
+        return
+    for name, o in res.observations.items():
+        truth = scene.box(name) if executor_name == "simulated" else None
+        t = f"  (true {truth.weight_kg:.2f} kg, {truth.stability:.2f})" if truth else ""
+        click.echo(f"measured {name}: {o.weight_kg:.2f} kg, stability {o.stability:.2f}{t}", err=True)
+    for st in res.steps:
+        what = st.get("invalid") or ", ".join(st.get("actions", []))
+        tail = f"  FELL at {st['fell']}" if "fell" in st else f"  -> stack {st.get('stack', [])}"
+        click.echo(f"{'revealed ' + st['revealed'] if st['revealed'] else 'asked again'}: {what}{tail}")
+    click.echo(f"{res.end}: final stack (bottom to top) {', '.join(res.final_stack) or '(empty)'}")
+    if res.end != "complete":
+        sys.exit(1)
+
+
 main.add_command(sim)
 main.add_command(dataset)
 main.add_command(finetune)

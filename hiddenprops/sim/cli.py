@@ -226,9 +226,12 @@ def readings_cmd(samples, seed, split, out, force):
                    "entry i mod N (default: the generator's held-out phrasings of the paper's five).")
 @click.option("--force", is_flag=True,
               help="Start over in --out (removes the earlier run's episodes, summary and tables).")
+@click.option("--sensing", type=click.Choice(["true", "measured"]), default="true", show_default=True,
+              help="measured: the planner sees weight and stability measured from each box's "
+                   "synthetic lift log and tilt audio (the closed loop), not the simulator's truth.")
 @llm_options
-def evaluate_cmd(planner_name, scenes, boxes, seed, out, jobs, phrasings, force, model, adapter, device,
-                 dtype, prompt_format, min_p, unconstrained):
+def evaluate_cmd(planner_name, scenes, boxes, seed, out, jobs, phrasings, force, sensing, model, adapter,
+                 device, dtype, prompt_format, min_p, unconstrained):
     """Run online stacking episodes in PyBullet and report the paper's metrics per preference and
     box count."""
     import os
@@ -241,7 +244,7 @@ def evaluate_cmd(planner_name, scenes, boxes, seed, out, jobs, phrasings, force,
     boxes = boxes or [3, 4, 5, 6]
     entries = load_phrasings(phrasings) if phrasings is not None else None
     summary = evaluate(planner_name, out, scenes, boxes, seed=seed, options=options, jobs=jobs,
-                       phrasings=entries, force=force)
+                       phrasings=entries, force=force, sensing=sensing)
     click.echo(markdown_table({planner_name: summary}, boxes))
     from .paraphrases import PAPER_PREFERENCES
 

@@ -75,18 +75,39 @@ class EpisodeSpec:
     boxes: int
     seed: int  # run seed
     text: str | None = None  # the phrasing (None: a held-out generated one, drawn per episode)
+    sensing: str = "true"  # "measured": the planner sees values measured from synthetic recordings
 
 
 def episode_specs(n: int, boxes: list[int], seed: int, preferences=PAPER_PREFERENCES,
-                  phrasings: list[dict] | None = None) -> list[EpisodeSpec]:
+                  phrasings: list[dict] | None = None, sensing: str = "true") -> list[EpisodeSpec]:
     """Episode i: preference ``preferences[i % 5]`` and a held-out phrasing; with ``phrasings``
     (see :func:`load_phrasings`) entry ``i mod N`` gives both.  Box counts cycle every
     ``len(preferences)`` episodes either way."""
     p = len(preferences)
     if phrasings:
         return [EpisodeSpec(i, phrasings[i % len(phrasings)]["preference"], boxes[(i // p) % len(boxes)],
-                            seed, phrasings[i % len(phrasings)]["text"]) for i in range(n)]
-    return [EpisodeSpec(i, preferences[i % p], boxes[(i // p) % len(boxes)], seed) for i in range(n)]
+                            seed, phrasings[i % len(phrasings)]["text"], sensing) for i in range(n)]
+    return [EpisodeSpec(i, preferences[i % p], boxes[(i // p) % len(boxes)], seed, None, sensing)
+            for i in range(n)]
+
+
+SENSING = ("true", "measured")
+
+
+def measured_view(scene: Scene, name: str, seed: int, index: int) -> BoxObservation:
+    """What the robot measures of box ``name``: its synthetic ATI lift log and tilt audio
+    (:func:`hiddenprops.sim.record.write_recording`, recording seed from the episode) through
+    :func:`hiddenprops.recording.measure_recording`, with the built-in calibration."""
+    import tempfile
+
+    from ..recording import load_recording, measure_recording
+    from .record import write_recording
+
+    k = scene.names.index(name)
+    with tempfile.TemporaryDirectory(prefix="hiddenprops-eval-") as tmp:
+        folder = write_recording(scene.box(name), Path(tmp) / "rec", seed=(seed * 1_000_003 + index * 101 + k) % 2**31)
+        obs = measure_recording(load_recording(folder))
+    return BoxObservation(name, obs.weight_kg, obs.weight_std_kg, obs.stability, scene.box(name).size_m)
 
 
 def load_phrasings(path) -> list[dict]:
@@ -156,7 +177,7 @@ def run_episode(planner, spec: EpisodeSpec) -> dict:
     questions = reveal + [None] * k  # after each reveal, then up to K more while incomplete
     for q in questions:
         if q is not None:
-            view[q] = truth[q]
+            view[q] = truth[q] if spec.sensing == "true" else measured_view(scene, q, spec.seed, spec.index)
         elif len(state.stack) == k:
             end = "complete"
             break
@@ -198,6 +219,9 @@ def run_episode(planner, spec: EpisodeSpec) -> dict:
             "end": end, "success": success,
             "preference_score": None if score is None else round(score, 6),
             "relative_score": None if score is None else round(min(score / best, 1.0), 6),
+            "sensing": spec.sensing,
+            "measured": ({n: [v.weight_kg, v.stability] for n, v in view.items() if v.weight_kg is not None}
+                         if spec.sensing == "measured" else None),
             "actions": actions, "decisions": len(latencies), "invalid_answers": invalid,
             "latency_s": round(float(np.mean(latencies)), 6) if latencies else None,
             "placements": oracle.placements, "log": log}
@@ -332,15 +356,19 @@ def _worker_episode(spec: EpisodeSpec) -> dict:
 
 def evaluate(planner_name: str, out: str | Path, scenes: int, boxes: list[int], seed: int = 0,
              options: dict | None = None, jobs: int = 1, progress: bool = True,
-             phrasings: list[dict] | None = None, force: bool = False) -> dict:
+             phrasings: list[dict] | None = None, force: bool = False, sensing: str = "true") -> dict:
     """Run (or resume) an evaluation into ``out``; returns the summary.  Writes
     ``episodes.jsonl``, ``summary.json``, ``table.md``, ``table.csv`` and ``preferences.png``."""
     from ..planning import get_planner
 
     out = Path(out)
     options = options or {}
+    if sensing not in SENSING:
+        raise EvaluationError(f"unknown sensing {sensing!r} (use {', '.join(SENSING)})")
     config = {"planner": planner_name, "options": {k: str(v) for k, v in options.items()},
               "scenes": scenes, "boxes": boxes, "seed": seed}
+    if sensing != "true":
+        config["sensing"] = sensing
     if phrasings:
         import hashlib
 
@@ -353,17 +381,18 @@ def evaluate(planner_name: str, out: str | Path, scenes: int, boxes: list[int], 
             old = json.loads(cfg_path.read_text())
         except json.JSONDecodeError:
             raise EvaluationError(f"{cfg_path}: not valid JSON") from None
-        same = ("planner", "options", "boxes", "seed", "phrasings_sha256")
+        same = ("planner", "options", "boxes", "seed", "phrasings_sha256", "sensing")
         if {k: old.get(k) for k in same} != {k: config.get(k) for k in same}:
             raise EvaluationError(f"{out}: holds an evaluation with other settings ({cfg_path}); "
                                   "use another --out, or --force to start over")
     ep_path = out / EPISODES_FILE
     done = {e["episode"]: e for e in read_episodes(ep_path)}
-    specs = [s for s in episode_specs(scenes, boxes, seed, phrasings=phrasings) if s.index not in done]
+    specs = [s for s in episode_specs(scenes, boxes, seed, phrasings=phrasings, sensing=sensing)
+             if s.index not in done]
     # the planner is made (and its options, model and device checked) before anything is written,
     # so a failed start leaves no folder that a corrected rerun would refuse
     if force:  # start over: only the files an evaluation writes are removed
-        done, specs = {}, episode_specs(scenes, boxes, seed, phrasings=phrasings)
+        done, specs = {}, episode_specs(scenes, boxes, seed, phrasings=phrasings, sensing=sensing)
     planner = get_planner(planner_name, **options) if specs else None
     if force:
         for name in (EPISODES_FILE, "config.json", "summary.json", "table.md", "table.csv", "preferences.png"):
