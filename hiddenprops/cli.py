@@ -213,7 +213,7 @@ def planners_cmd():
               help="Calibration for recording folders given as INPUTS.")
 @click.option("--json", "as_json", is_flag=True, help="Print the plan as JSON.")
 def plan(inputs, preference, planner_name, stack, online, model, adapter, device, dtype,
-         prompt_format, min_p, unconstrained, calibration, as_json):
+         prompt_format, min_p, endpoint, api_key_env, server, unconstrained, calibration, as_json):
     """Plan the stacking order for INPUTS: a `measure --json` file or recording folders.
 
     The rule-based planner needs a preference its parser can read; the LLM planners get the text
@@ -225,6 +225,8 @@ def plan(inputs, preference, planner_name, stack, online, model, adapter, device
 
     cls = planner_class(planner_name)
     pref = read_preference(preference, cls)
+    options = llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained, min_p,
+                                endpoint, api_key_env, server)  # option errors before any work
     if len(inputs) == 1 and str(inputs[0]) == "-":
         import tempfile
 
@@ -268,7 +270,6 @@ def plan(inputs, preference, planner_name, stack, online, model, adapter, device
                 f"online, the stack may only hold boxes revealed so far: the first reveal is {first}, "
                 f"and {', '.join(later)} {'is' if len(later) == 1 else 'are'} revealed later "
                 "(list stacked boxes first in the input, or plan --offline)", param_hint="--stack")
-    options = llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained, min_p)
     reading = (f"read as: {pref.describe()}" if pref is not None else
                "read as: (not a phrasing the rule parser knows) passed to the model as written")
 
@@ -427,7 +428,7 @@ from .training.cli import finetune  # noqa: E402
               help="Calibration for the recordings (the simulated robot's logs carry their own).")
 @click.option("--json", "as_json", is_flag=True, help="Print the run as JSON.")
 def run_cmd(scene_file, preference, planner_name, executor_name, seed, out, model, adapter, device,
-            dtype, prompt_format, min_p, unconstrained, calibration, as_json):
+            dtype, prompt_format, min_p, endpoint, api_key_env, server, unconstrained, calibration, as_json):
     """The closed loop on SCENE_FILE (from `sim scenes`): the robot lifts and tilts each box,
     `measure` turns its recordings into numbers, the planner decides online from the measured
     values, and the robot executes each action."""
@@ -444,7 +445,8 @@ def run_cmd(scene_file, preference, planner_name, executor_name, seed, out, mode
     cal = load_calibration(calibration)
     robot_cls = executor_class(executor_name)
     planner = get_planner(planner_name, **llm_option_values(model, adapter, device, dtype, prompt_format,
-                                                            unconstrained, min_p))
+                                                            unconstrained, min_p, endpoint, api_key_env,
+                                                            server))
     robot = robot_cls(scene, seed=seed) if executor_name == "simulated" else robot_cls()
     res = run_loop(robot, planner, preference, cal, out)
     if as_json:

@@ -21,6 +21,13 @@ def llm_options(f):
                      help="LLM prompt: compact (default) or the paper's (fine-tuned: as trained)."),
         click.option("--min-p", "min_p", default=None, type=click.FloatRange(0, 1),
                      help="llm-sort: refuse a model reading whose probability is below this [default 0.8]."),
+        click.option("--endpoint", default=None, metavar="URL",
+                     help="LLM planners: an OpenAI-compatible server (vLLM, llama.cpp, Ollama) instead "
+                          "of a model in this process; --model is then the server's model name."),
+        click.option("--api-key-env", default=None, metavar="NAME",
+                     help="With --endpoint: the environment variable with the API key [OPENAI_API_KEY]."),
+        click.option("--server", default=None, type=click.Choice(["auto", "vllm", "llama.cpp", "ollama", "plain"]),
+                     help="With --endpoint: how answers are constrained (auto: ask the server)."),
         click.option("--unconstrained", is_flag=True,
                      help="LLM: free decoding, parsed and validated (the paper's baseline), instead "
                           "of decoding constrained to legal answers."),
@@ -29,10 +36,13 @@ def llm_options(f):
     return f
 
 
-def llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained, min_p=None) -> dict:
+def llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained, min_p=None,
+                      endpoint=None, api_key_env=None, server=None) -> dict:
+    if (api_key_env or server) and not endpoint:
+        raise click.BadParameter("--api-key-env and --server go with --endpoint", param_hint="--endpoint")
     opts = {"model": model, "adapter": adapter and str(adapter), "device": device, "dtype": dtype,
             "prompt_format": prompt_format, "constrained": False if unconstrained else None,
-            "min_p": min_p}
+            "min_p": min_p, "endpoint": endpoint, "api_key_env": api_key_env, "server": server}
     return {k: v for k, v in opts.items() if v is not None}
 
 

@@ -153,7 +153,7 @@ def get_planner(name: str, **options) -> Planner:
 
 
 #: planner options whose command-line flag has another name
-_FLAGS = {"constrained": "unconstrained", "min_p": "min-p"}
+_FLAGS = {"constrained": "unconstrained", "min_p": "min-p", "api_key_env": "api-key-env"}
 
 
 def _takes(name: str, option: str) -> bool:

@@ -30,7 +30,20 @@ class FineTunedPlanner(PromptTunedPlanner):
 
     def __init__(self, adapter: str | None = None, model: str | None = None, device: str | None = "auto",
                  max_new_tokens: int = 64, example: bool = False, retries: int = 1,
-                 constrained: bool = True, prompt_format: str | None = None, dtype: str | None = "auto"):
+                 constrained: bool = True, prompt_format: str | None = None, dtype: str | None = "auto",
+                 endpoint: str | None = None, api_key_env: str = "OPENAI_API_KEY", server: str = "auto"):
+        if endpoint is not None:
+            # a LoRA adapter served by the server, named by --model; --adapter (optional) says
+            # which prompt format it was trained on
+            self.adapter = Path(adapter) if adapter is not None else None
+            fmt = prompt_format or (self._trained_format() if self.adapter is not None else "compact")
+            if not model:
+                raise PlannerError("the fine-tuned planner with --endpoint needs --model: the name "
+                                   "under which the server serves the adapter")
+            super().__init__(model=model, max_new_tokens=max_new_tokens, example=example, retries=retries,
+                             constrained=constrained, prompt_format=fmt, endpoint=endpoint,
+                             api_key_env=api_key_env, server=server)
+            return
         if adapter is None:
             if not (DEFAULT_ADAPTER / "adapter_config.json").is_file():
                 raise PlannerError("the fine-tuned planner needs an adapter directory (--adapter DIR): "

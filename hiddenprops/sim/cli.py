@@ -231,14 +231,15 @@ def readings_cmd(samples, seed, split, out, force):
                    "synthetic lift log and tilt audio (the closed loop), not the simulator's truth.")
 @llm_options
 def evaluate_cmd(planner_name, scenes, boxes, seed, out, jobs, phrasings, force, sensing, model, adapter,
-                 device, dtype, prompt_format, min_p, unconstrained):
+                 device, dtype, prompt_format, min_p, endpoint, api_key_env, server, unconstrained):
     """Run online stacking episodes in PyBullet and report the paper's metrics per preference and
     box count."""
     import os
 
     from .evaluate import evaluate, load_phrasings, markdown_table
 
-    options = llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained, min_p)
+    options = llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained, min_p,
+                                endpoint, api_key_env, server)
     if jobs is None:
         jobs = (os.cpu_count() or 1) if planner_name == "rule-based" else 1
     boxes = boxes or [3, 4, 5, 6]
