@@ -181,7 +181,7 @@ def measure_recording(rec: Recording, calibration: Calibration | None = None,
         try:
             w = estimate_weight(series, cal.ft.scale, cal.ft.offset_kg)
         except RecordingError as exc:
-            live = _short_hold(series, cal) if "no static hold" in str(exc) else None
+            live = _short_hold(series, cal) if "no static" in str(exc) else None
             if live is None:
                 raise
             obs.weight_kg, obs.weight_std_kg = live.weight_kg, live.std_kg

@@ -30,6 +30,9 @@ from .weight import G
 
 BASELINE_S = 0.2
 HOLD_WINDOW_S = 0.2
+#: ... and at least this many samples (a slow stream: 100 samples at 250 Hz is 0.4 s), so the
+#: slope and curvature tests can see the top of a transient
+HOLD_MIN_SAMPLES = 100
 MOTION_SIGMA = 5.0
 #: random-walk process noise of the held force, N per sqrt(s)
 PROCESS_N = 0.01
@@ -104,6 +107,7 @@ class HoldWeightEstimator:
         self.base = None
         self.hold = None
         self._window: list[np.ndarray] = []
+        self._times: list[float] = []
         self._window_t0 = None
         self._hold_t0 = None
         self._pending: list[tuple[float, np.ndarray]] = []
@@ -166,20 +170,25 @@ class HoldWeightEstimator:
                 self._window, self._window_t0 = [], None
             else:
                 return self._estimate(float(t))
-        # moving: wait for HOLD_WINDOW_S of samples that stay within the noise
+        # moving: wait for HOLD_WINDOW_S (and HOLD_MIN_SAMPLES) of samples that stay still
+        if self._window_t0 is None or not self._window:
+            self._window, self._times = [], []
         self._window.append(z)
-        if self._window_t0 is None:
-            self._window_t0 = float(t)
+        self._times.append(float(t))
         w = np.array(self._window)
         spread = np.max(np.abs(w - w.mean(axis=0))) / self.noise_n
         if spread > MOTION_SIGMA:
-            self._window, self._window_t0 = [z], float(t)
+            self._window, self._times = [z], [float(t)]
+            self._window_t0 = float(t)
             return LiveWeight(float(t), "moving")
-        if float(t) - self._window_t0 >= HOLD_WINDOW_S and len(w) >= 6:
-            if len(w) > int(HOLD_WINDOW_S * len(w) / max(float(t) - self._window_t0, 1e-9)) + 1:
-                self._window.pop(0)  # a sliding window of HOLD_WINDOW_S
-                w = w[1:]
-                self._window_t0 = float(t) - HOLD_WINDOW_S
+        # a sliding window: drop the oldest samples while the rest still span the window
+        while (len(self._times) > HOLD_MIN_SAMPLES and
+               self._times[-1] - self._times[1] >= HOLD_WINDOW_S):
+            self._window.pop(0)
+            self._times.pop(0)
+        self._window_t0 = self._times[0]
+        w = np.array(self._window)
+        if self._times[-1] - self._times[0] >= HOLD_WINDOW_S and len(w) >= HOLD_MIN_SAMPLES:
             moved = float(np.linalg.norm(w.mean(axis=0) - self.base.x[:, 0]))
             still = _still(w, self.noise_n)
             if still and moved > max(MOTION_SIGMA * self.noise_n / np.sqrt(len(w)), MIN_HOLD_KG * G):
