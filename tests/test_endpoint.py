@@ -27,6 +27,7 @@ class Fake(BaseHTTPRequestHandler):
     """Answers per the class attributes: status, body of chat completions, owner of the models."""
 
     status = 200
+    delay = 0.0
     reply = "stack box2, stack box1, stack box3"
     owner = "vllm"
     seen: list = []
@@ -50,6 +51,10 @@ class Fake(BaseHTTPRequestHandler):
     def do_POST(self):
         body = json.loads(self.rfile.read(int(self.headers["Content-Length"])))
         type(self).seen.append(body)
+        if self.delay:
+            import time
+
+            time.sleep(self.delay)
         if self.status != 200:
             return self._send(self.status, {"error": {"message": f"status {self.status}", "type": "x"}})
         if self.reply is None:
@@ -137,3 +142,13 @@ def test_cli_endpoint_errors(fake):
     r = CliRunner().invoke(main, ["plan", "sample_recordings", "-p", "heaviest at the bottom", "--planner",
                                   "prompt-tuned", "--server", "vllm"])
     assert r.exit_code == 2 and "go with --endpoint" in r.output
+
+
+def test_a_server_that_does_not_answer_in_time(fake):
+    from planners.remote import RemoteChat
+
+    handler, url = fake
+    handler.delay = 2.0
+    chat = RemoteChat(url, model="m", server="plain", timeout_s=0.3, max_retries=0)
+    with pytest.raises(PlannerError, match=r"127\.0\.0\.1.*did not answer in time"):
+        chat.answer([{"role": "user", "content": "hi"}], None)
