@@ -34,11 +34,14 @@ def test_record_constant_wrench_round_trip(tmp_path):
     assert np.median(np.diff(series.t)) == pytest.approx(1 / 200, rel=0.2)
 
 
-@pytest.mark.parametrize("suffix", [".blf", ".asc"])
-def test_record_other_formats(tmp_path, suffix):
+@pytest.mark.parametrize("suffix,name", [(".blf", None), (".asc", None), (".blf", "vcan-8c905148"),
+                                         (".asc", "vcan-8c905148")])
+def test_record_other_formats(tmp_path, suffix, name):
+    """Also on a channel whose name ends in a number too large for BLF's 16-bit channel field (the
+    random test channels hit that one time in a few)."""
     import can
 
-    ch = channel()
+    ch = name + uuid.uuid4().hex[:4] + "1234567" if name else channel()
     with SimulatedATISensor(can.Bus(interface="virtual", channel=ch), lambda t: np.zeros(6) + 1.0) as s:
         record_ati(tmp_path / f"ft{suffix}", "virtual", ch, duration_s=0.1, rate_hz=100)
     s.bus.shutdown()

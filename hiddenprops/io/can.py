@@ -104,7 +104,14 @@ class AtiBusClient:
         self.channel = channel
 
     def _log(self, msg) -> None:
+        """Pass ``msg`` to the listener, with this client's channel (received frames carry the
+        bus's own channel name, which a BLF log cannot store when it ends in a large number)."""
         if self.listener is not None:
+            if self.channel is not None and msg.channel != self.channel:
+                import copy
+
+                msg = copy.copy(msg)
+                msg.channel = self.channel
             self.listener(msg)
 
     def _send(self, opcode: int, data: bytes = b"") -> None:
@@ -205,9 +212,14 @@ def record_ati(out: str | Path, interface: str, channel: str, duration_s: float,
     except Exception as exc:
         raise RecordingError(f"cannot open CAN bus {interface}:{channel}: {_one_line(exc)}") from None
     tmp = out.with_name(out.stem + ".partial" + out.suffix)
+    log_channel = channel
+    if out.suffix.lower() == ".blf":  # BLF stores the channel as a 16-bit number
+        number = can.util.channel2int(channel)
+        if number is None or not 0 <= number <= 0xFFFF:
+            log_channel = 0  # "vcan-8c905148" would be channel 905148: python-can's writer fails
     try:
         with bus, can.Logger(str(tmp)) as logger:
-            client = AtiBusClient(bus, base_id, timeout_s, logger.on_message_received, channel)
+            client = AtiBusClient(bus, base_id, timeout_s, logger.on_message_received, log_channel)
             cal = client.read_calibration()
             hook = None
             if on_wrench is not None:
