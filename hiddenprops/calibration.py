@@ -177,15 +177,21 @@ def check_writable(path: str | Path) -> Path:
 def check_section_free(path: str | Path, name: str, force: bool = False) -> None:
     """Raise before any work when ``path`` already has section ``name`` and ``force`` is not
     given (or is not valid TOML): :func:`save_section` would refuse at the end anyway."""
-    path = Path(path)
-    if not path.is_file():
-        return
+    _existing_sections(Path(path), name, force)
+
+
+def _existing_sections(path: Path, name: str, force: bool) -> dict:
+    """The sections already in the TOML file ``path`` ({} when there is none); CalibrationError
+    when it is not valid TOML, or already has section ``name`` and ``force`` is not given."""
+    if not path.exists():
+        return {}
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise CalibrationError(f"{path}: exists and is not valid TOML ({exc}); not touching it") from None
     if name in data and not force:
         raise CalibrationError(f"{path}: already has a [{name}] section; use --force to replace it")
+    return data
 
 
 def save_section(path: str | Path, cal: Calibration, name: str, force: bool = False) -> None:
@@ -197,14 +203,7 @@ def save_section(path: str | Path, cal: Calibration, name: str, force: bool = Fa
     import tomli_w
 
     path = Path(path)
-    data: dict = {}
-    if path.exists():
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise CalibrationError(f"{path}: exists and is not valid TOML ({exc}); not touching it") from None
-        if name in data and not force:
-            raise CalibrationError(f"{path}: already has a [{name}] section; use --force to replace it")
+    data = _existing_sections(path, name, force)
     if not path.parent.is_dir():
         raise CalibrationError(f"{path}: folder {path.parent} does not exist")
     data[name] = _section_dict(cal, name)

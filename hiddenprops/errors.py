@@ -31,3 +31,10 @@ class PlannerOutputError(PlannerError):
 
 class SensorTimeoutError(HiddenPropsError, TimeoutError):
     """A live sensor did not answer in time."""
+
+
+def first_line(exc: BaseException) -> str:
+    """The first line of an exception's message, or its type name when it has none (for
+    one-line errors that wrap a library's exception)."""
+    text = str(exc).strip().splitlines()
+    return text[0] if text else type(exc).__name__

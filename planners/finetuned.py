@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hiddenprops.errors import PlannerError
+from hiddenprops.errors import PlannerError, first_line
 
 from .llm import PromptTunedPlanner, load_model
 
@@ -106,15 +106,20 @@ class FineTunedPlanner(PromptTunedPlanner):
                                f"(pass --model {trained_on or 'smollm2'})")
 
     def _load(self, model, device, dtype="auto"):
-        from peft import PeftModel
-
         lm, tokenizer, device = load_model(model, device, dtype)
-        try:
-            lm = PeftModel.from_pretrained(lm, str(self.adapter), is_trainable=False)
-        except (RuntimeError, ValueError, KeyError) as exc:
-            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            raise PlannerError(f"{self.adapter}: adapter does not fit base model "
-                               f"{model or 'smollm2'!r}: {first[:200]}") from None
-        lm.to(device)
-        lm.eval()
-        return lm, tokenizer, device
+        return attach_adapter(lm, self.adapter, model, device), tokenizer, device
+
+
+def attach_adapter(lm, adapter, model, device):
+    """``lm`` with the peft LoRA adapter folder ``adapter`` on it, in eval mode on ``device``;
+    PlannerError when the adapter does not fit the base ``model``."""
+    from peft import PeftModel
+
+    try:
+        lm = PeftModel.from_pretrained(lm, str(adapter), is_trainable=False)
+    except (RuntimeError, ValueError, KeyError) as exc:
+        raise PlannerError(f"{adapter}: adapter does not fit base model "
+                           f"{model or 'smollm2'!r}: {first_line(exc)[:200]}") from None
+    lm.to(device)
+    lm.eval()
+    return lm

@@ -24,7 +24,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from hiddenprops.errors import PlannerError, PlannerOutputError
+from hiddenprops.errors import PlannerError, PlannerOutputError, first_line
 from hiddenprops.planning import Planner
 from hiddenprops.prompt import messages as build_messages
 from hiddenprops.prompt import parse_actions
@@ -98,7 +98,7 @@ def load_model(model=None, device: str | None = "auto", dtype: str | None = "aut
             tokenizer = AutoTokenizer.from_pretrained(spec.path, **kwargs)
             lm = AutoModelForCausalLM.from_pretrained(spec.path, dtype=torch_dtype, **kwargs)
     except (OSError, ValueError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        first = first_line(exc)
         raise PlannerError(f"cannot load model {model or 'smollm2'!r} from {spec.path} "
                            f"(no network at run time; give a local directory or GGUF file): {first}") from None
     lm.to(device)

@@ -117,18 +117,11 @@ class LLMSortPlanner(Planner):
         return path
 
     def _load(self, model, device, dtype):
+        from .finetuned import attach_adapter
+
         lm, tokenizer, device = load_model(model, device, dtype)
         if self.adapter is not None:
-            from peft import PeftModel
-
-            try:
-                lm = PeftModel.from_pretrained(lm, str(self.adapter), is_trainable=False)
-            except (RuntimeError, ValueError, KeyError) as exc:
-                first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-                raise PlannerError(f"{self.adapter}: adapter does not fit base model "
-                                   f"{model or 'smollm2'!r}: {first[:200]}") from None
-            lm.to(device)
-            lm.eval()
+            lm = attach_adapter(lm, self.adapter, model, device)
         return lm, tokenizer, device
 
     # --- reading ---------------------------------------------------------------------------------

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import RecordingError
+from ..errors import RecordingError, first_line
 from ._files import existing_file
 
 #: a sample at or above this fraction of full scale counts as clipped
@@ -37,7 +37,7 @@ def read_audio(path: str | Path, max_channels: int = 2, warnings: list | None = 
     try:
         data, fs = soundfile.read(str(path), dtype="float64", always_2d=True)
     except Exception as exc:  # soundfile.LibsndfileError, RuntimeError, TypeError
-        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        msg = first_line(exc)
         raise RecordingError(f"{path}: not a readable audio file ({msg})") from None
     if data.shape[0] == 0:
         raise RecordingError(f"{path}: audio file holds no samples (truncated?)")

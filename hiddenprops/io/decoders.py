@@ -284,5 +284,6 @@ def decode_dbc(messages: Iterable, source: str, dbc_path: str | Path) -> WrenchS
 
 
 def _one_line(exc: BaseException) -> str:
-    text = str(exc).strip().splitlines()
-    return text[0] if text else type(exc).__name__
+    from ..errors import first_line
+
+    return first_line(exc)

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import RecordingError
+from ..errors import RecordingError, first_line
 from ..records import WrenchSeries
 
 WRENCH_TYPE = "geometry_msgs/msg/WrenchStamped"
@@ -71,7 +71,7 @@ def _open(path: Path):
         reader = AnyReader([path], default_typestore=typestore())
         reader.open()
     except Exception as exc:  # rosbags raises its own ReaderError, AnyReaderError, ...
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        first = first_line(exc)
         raise RecordingError(f"{path}: cannot read ROS 2 bag ({first})") from None
     return reader
 
@@ -98,7 +98,7 @@ def _deserialize(reader, path, conns):
     except RecordingError:
         raise
     except Exception as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        first = first_line(exc)
         raise RecordingError(f"{path}: damaged message in the bag ({first})") from None
 
 
@@ -121,11 +121,10 @@ def read_ros2_wrench(path: str | Path, topic: str) -> WrenchSeries:
     if not t:
         raise RecordingError(f"{path}: topic {topic!r} holds no messages")
     t = np.array(t)
-    order = np.argsort(t, kind="stable")
     if np.any(np.diff(t) < 0):
         bad = int(np.argmax(np.diff(t) < 0)) + 1
         raise RecordingError(f"{path}: header stamps on {topic!r} go backwards at message {bad + 1}")
-    return WrenchSeries(t[order], np.array(f)[order], np.array(tq)[order], source=str(path))
+    return WrenchSeries(t, np.array(f), np.array(tq), source=str(path))
 
 
 def read_ros2_audio(path: str | Path, topic: str, info_topic: str | None = None) -> tuple[np.ndarray, float]:
