@@ -262,15 +262,27 @@ class PromptTunedPlanner(Planner):
         state = new_state([b.box for b in request.boxes], request.stack)
         rules = self.rules(request)
         choices = legal_answers(rules) if self.constrained else None
-        chat = self.chat(request)
+        def legal(answer: str):
+            actions = parse_actions(answer, state)
+            if not rules.is_legal(actions):
+                raise PlannerOutputError(f"{answer_text(actions)!r} is not a legal, complete answer here")
+            return actions
+
+        return self._with_retry(
+            self.chat(request), lambda chat: self.remote.answer(chat, choices, 8 * rules.max_actions + 16),
+            legal, state, f"{self.remote.url}: the server's answer was not legal despite the "
+                          f"{self.remote.server} constraint")
+
+    def _with_retry(self, chat: list[dict], ask, check, state, failure: str) -> Plan:
+        """``ask(chat)`` for an answer and ``check(answer)`` it into actions; on a
+        PlannerOutputError one retry (``retries``) that shows the model the error, then a
+        PlannerOutputError starting with ``failure``."""
         answers = []
         for attempt in range(self.retries + 1):
-            answer = self.remote.answer(chat, choices, max_tokens=8 * rules.max_actions + 16)
+            answer = ask(chat)
             answers.append(answer)
             try:
-                actions = parse_actions(answer, state)
-                if not rules.is_legal(actions):
-                    raise PlannerOutputError(f"{answer_text(actions)!r} is not a legal, complete answer here")
+                actions = check(answer)
             except PlannerOutputError as exc:
                 chat = chat + [{"role": "assistant", "content": answer},
                                {"role": "user", "content": f"That answer cannot be used: {exc}. "
@@ -279,8 +291,7 @@ class PromptTunedPlanner(Planner):
                 continue
             return Plan(actions, list(apply_all(state, actions).stack), raw=answer)
         shown = " | ".join(" ".join(a.split())[:60] for a in answers)
-        raise PlannerOutputError(f"{self.remote.url}: the server's answer was not legal despite the "
-                                 f"{self.remote.server} constraint ({error}); answers: {shown}")
+        raise PlannerOutputError(f"{failure} ({error}); answers: {shown}")
 
     def plan(self, request: PlanRequest) -> Plan:
         if self.remote is not None:
@@ -305,23 +316,9 @@ class PromptTunedPlanner(Planner):
             return acts[0].kind == "wait" or known <= set(apply_all(state, acts).stack)
 
         budget = min(self.max_new_tokens, 8 * (len(request.stack) + len(known)) + 16)
-        answers = []
-        for attempt in range(self.retries + 1):
-            answer = self.generate(chat, done, budget)
-            answers.append(answer)
-            try:
-                actions = parse_actions(answer, state)
-            except PlannerOutputError as exc:
-                chat = chat + [{"role": "assistant", "content": answer},
-                               {"role": "user", "content": f"That answer cannot be used: {exc}. "
-                                "Reply with only the comma-separated actions."}]
-                error = exc
-                continue
-            final = apply_all(state, actions).stack
-            return Plan(actions, list(final), raw=answer)
-        shown = " | ".join(" ".join(a.split())[:60] for a in answers)
-        raise PlannerOutputError(f"the model's answer never parsed to legal actions ({error}); "
-                                 f"answers: {shown}")
+        return self._with_retry(chat, lambda c: self.generate(c, done, budget),
+                                lambda answer: parse_actions(answer, state), state,
+                                "the model's answer never parsed to legal actions")
 
 
 def _flag(value) -> bool:

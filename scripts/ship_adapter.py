@@ -37,6 +37,20 @@ def sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
+def files_table(weights: Path, size_mb: float, fmt_note: str) -> str:
+    """The "Files" section of an adapter card."""
+    return f"""## Files
+
+| file | what |
+|---|---|
+| adapter_model.safetensors | the LoRA weights, {size_mb:.1f} MB, SHA-256 `{sha256(weights)}` |
+| adapter_config.json | peft configuration |
+| training.json | base model, data hash, prompt format{fmt_note}, hyper-parameters, final metrics |
+| dataset.card.md | the training data's card |
+| train_log.csv, loss.png | loss and token accuracy per step |
+"""
+
+
 def card_json_path(dataset: Path) -> tuple[Path, bool]:
     """The dataset's JSON card and whether it is a reading dataset (``<name>.jsonl.card.json``)."""
     reading = dataset.with_name(dataset.name + ".card.json")
@@ -148,16 +162,7 @@ python scripts/ship_adapter.py ft {args.dataset.name}{f" --checkpoint {done}" if
 {partial}
 {args.note}
 
-## Files
-
-| file | what |
-|---|---|
-| adapter_model.safetensors | the LoRA weights, {size_mb:.1f} MB, SHA-256 `{sha256(weights)}` |
-| adapter_config.json | peft configuration |
-| training.json | base model, data hash, prompt format, hyper-parameters, final metrics |
-| dataset.card.md | the training data's card |
-| train_log.csv, loss.png | loss and token accuracy per step |
-"""
+{files_table(weights, size_mb, "")}"""
     (args.dest / "README.md").write_text(text)
     print(f"shipped {weights} ({size_mb:.1f} MB) to {args.dest}")
     return 0
@@ -192,16 +197,7 @@ python scripts/ship_adapter.py ft {args.dataset.name} --dest planners/adapters/s
 {partial}
 {args.note}
 
-## Files
-
-| file | what |
-|---|---|
-| adapter_model.safetensors | the LoRA weights, {size_mb:.1f} MB, SHA-256 `{sha256(weights)}` |
-| adapter_config.json | peft configuration |
-| training.json | base model, data hash, prompt format (`reading`), hyper-parameters, final metrics |
-| dataset.card.md | the training data's card |
-| train_log.csv, loss.png | loss and token accuracy per step |
-"""
+{files_table(weights, size_mb, " (`reading`)")}"""
 
 
 if __name__ == "__main__":
