@@ -7,6 +7,8 @@ from pathlib import Path
 
 import click
 
+from .prompt import PROMPT_FORMATS
+
 
 def llm_options(f):
     """The options every in-process LLM planner takes (plan and evaluate)."""
@@ -17,7 +19,7 @@ def llm_options(f):
         click.option("--device", default=None, help="LLM device: auto, cpu, cuda, cuda:N, mps."),
         click.option("--dtype", default=None, type=click.Choice(["auto", "float32", "bfloat16"]),
                      help="LLM number format (default auto: bfloat16 where the CPU or GPU has it)."),
-        click.option("--prompt-format", default=None, type=click.Choice(["compact", "paper"]),
+        click.option("--prompt-format", default=None, type=click.Choice(list(PROMPT_FORMATS)),
                      help="LLM prompt: compact (default) or the paper's (fine-tuned: as trained)."),
         click.option("--min-p", "min_p", default=None, type=click.FloatRange(0, 1),
                      help="llm-sort: refuse a model reading whose probability is below this [default 0.8]."),

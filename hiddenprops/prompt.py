@@ -104,9 +104,59 @@ def compact_user_prompt(boxes: Sequence[BoxObservation], stack: Sequence[str], p
             f"Stack (bottom to top): {', '.join(stack) if stack else 'empty'}")
 
 
-#: prompt formats: "compact" (one short line per box, fixed part first) and "paper" (the paper's
-#: prompt figure: one sentence per box, sizes in metres)
-PROMPT_FORMATS = ("compact", "paper")
+# --- the ranked format ----------------------------------------------------------------------------
+
+RANKED_INSTRUCTION = ("Stack boxes for a robot as the preference asks; the stack must not fall. "
+                      "Each line lists boxes from most to least. Answer with actions: stack boxN "
+                      "(on top), unstack boxN (off the top), wait (for a measurement).")
+RANKED_ONLINE = " Not measured yet: wait, or stack now and restack later."
+#: (line label, key) in the order the lines appear; "largest" is the volume (the ``size`` key)
+RANKED_LINES = (("heaviest first", "weight"), ("most stable first", "stability"),
+                ("largest first", "size"), ("widest base first", "footprint"))
+
+
+def _ranked_value(obs: BoxObservation, key: str) -> float | None:
+    if key == "weight":
+        return obs.weight_kg
+    if key == "stability":
+        return obs.stability
+    if obs.size_m is None:
+        return None
+    w, d, h = obs.size_m
+    return w * d * h if key == "size" else w * d
+
+
+def ranked_lines(boxes: Sequence[BoxObservation]) -> list[str]:
+    """One line per property, the boxes from the most to the least of it (ties keep the table's
+    order), e.g. ``heaviest first: box3 box1 box2``.  Boxes whose value is not known yet
+    (weight and stability before they are measured, size without a ``size_m``) follow as
+    ``not measured: box4 box5``.  The ranks are what a small model needs: it copies the line a
+    preference names (forwards for "most at the bottom", backwards for "least at the bottom")
+    instead of comparing numbers digit by digit."""
+    lines = []
+    for label, key in RANKED_LINES:
+        known = [(i, b) for i, b in enumerate(boxes) if _ranked_value(b, key) is not None]
+        order = [b.box for _, b in sorted(known, key=lambda ib: (-_ranked_value(ib[1], key), ib[0]))]
+        unknown = [b.box for b in boxes if _ranked_value(b, key) is None]
+        line = f"{label}: {' '.join(order) if order else 'none'}"
+        if unknown:
+            line += f"; not measured: {' '.join(unknown)}"
+        lines.append(line)
+    return lines
+
+
+def ranked_user_prompt(boxes: Sequence[BoxObservation], stack: Sequence[str], preference_text: str,
+                       online: bool = False) -> str:
+    """The user turn of the ranked format: the preference, one ranking line per property
+    (:func:`ranked_lines`), the stack bottom to top."""
+    return "\n".join([f"Preference: {preference_text}", *ranked_lines(boxes),
+                      f"Stack (bottom to top): {', '.join(stack) if stack else 'empty'}"])
+
+
+#: prompt formats: "compact" (one short line per box, fixed part first), "ranked" (one line per
+#: property with the boxes in order: no numbers to compare) and "paper" (the paper's prompt
+#: figure: one sentence per box, sizes in metres)
+PROMPT_FORMATS = ("compact", "ranked", "paper")
 
 
 # --- reading a preference (the llm-sort planner) ------------------------------------------------
@@ -135,6 +185,9 @@ def messages(boxes: Sequence[BoxObservation], stack: Sequence[str], preference_t
     elif fmt == "compact":
         system = COMPACT_INSTRUCTION + (COMPACT_ONLINE if online else "")
         user = compact_user_prompt
+    elif fmt == "ranked":
+        system = RANKED_INSTRUCTION + (RANKED_ONLINE if online else "")
+        user = ranked_user_prompt
     else:
         raise ValueError(f"unknown prompt format {fmt!r} (use {', '.join(PROMPT_FORMATS)})")
     out = [{"role": "system", "content": system}]

@@ -81,3 +81,34 @@ def test_prompt_contents():
 def test_fragment_matches_measure_output():
     assert box_fragment(BoxObservation("b", weight_kg=1.234, stability=0.5)) == \
         "b: weight 1.23 kg, stability 0.50"
+
+
+def test_ranked_lines_order_boxes_by_each_property():
+    from hiddenprops.prompt import messages, ranked_lines
+
+    boxes = [BoxObservation("box1", weight_kg=4.7, stability=0.1, size_m=(0.3, 0.2, 0.25)),
+             BoxObservation("box2", size_m=(0.1, 0.2, 0.3)),
+             BoxObservation("box3", weight_kg=6.8, stability=0.4, size_m=(0.2, 0.3, 0.3))]
+    lines = ranked_lines(boxes)
+    assert lines[0] == "heaviest first: box3 box1; not measured: box2"
+    assert lines[1] == "most stable first: box3 box1; not measured: box2"
+    # volumes 0.015 (box1), 0.006 (box2), 0.018 (box3); footprints 0.06, 0.02, 0.06 (tie: table order)
+    assert lines[2] == "largest first: box3 box1 box2"
+    assert lines[3] == "widest base first: box1 box3 box2"
+    m = messages(boxes, ["box3"], "heaviest at the bottom", online=True, example=False, fmt="ranked")
+    assert m[-1]["content"].splitlines()[0] == "Preference: heaviest at the bottom"
+    assert m[-1]["content"].splitlines()[-1] == "Stack (bottom to top): box3"
+    assert "Not measured yet" in m[0]["content"]
+    assert "Not measured yet" not in messages(boxes, [], "x", fmt="ranked", example=False)[0]["content"]
+
+
+def test_sample_cache_key_follows_the_prompt_wording(monkeypatch):
+    """Cached dataset samples are keyed by a hash of the prompt text: an edit of the wording
+    must not reuse samples written before it."""
+    import hiddenprops.prompt as prompt
+    from hiddenprops.sim.dataset import _format_fingerprint
+
+    before = _format_fingerprint("ranked")
+    assert before != _format_fingerprint("compact")
+    monkeypatch.setattr(prompt, "RANKED_INSTRUCTION", prompt.RANKED_INSTRUCTION + " Be careful.")
+    assert _format_fingerprint("ranked") != before

@@ -11,6 +11,7 @@ from pathlib import Path
 import click
 
 from ..cli_options import llm_option_values, llm_options
+from ..prompt import PROMPT_FORMATS
 
 EXECUTORS = click.Choice(["process", "ray"])
 
@@ -150,7 +151,7 @@ def dataset() -> None:
 @click.option("--cache", type=click.Path(path_type=Path), default=None,
               help="Simulation results folder (default: OUT's name + .cache); a rerun resumes from it.")
 @click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
-@click.option("--prompt-format", type=click.Choice(["compact", "paper"]), default="compact",
+@click.option("--prompt-format", type=click.Choice(list(PROMPT_FORMATS)), default="compact",
               show_default=True, help="Prompt format of the samples (the fine-tuned planner uses the "
                                       "one its adapter was trained on).")
 @click.option("--exhaustive", is_flag=True,

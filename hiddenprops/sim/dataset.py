@@ -25,6 +25,7 @@ training (or held-out) paraphrase.  No visual observations are included.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from collections import Counter
@@ -306,6 +307,17 @@ def build_dataset(scenes: list[Scene], results: list[OrdersResult], preferences:
 SAMPLES_VERSION = 1
 
 
+def _format_fingerprint(prompt_format: str) -> str:
+    """A hash of the prompt text ``prompt_format`` writes (offline and online, on the worked
+    example), so that cached samples from before an edit of the prompt wording are not reused."""
+    from ..prompt import EXAMPLE
+
+    boxes, stack, text, _ = EXAMPLE
+    rendered = [messages(boxes, stack, text, online=o, example=False, fmt=prompt_format)
+                for o in (False, True)]
+    return hashlib.sha256(json.dumps(rendered).encode()).hexdigest()[:12]
+
+
 def _scene_job(args) -> tuple[int, list[dict], dict, int]:
     """One scene's samples with a lazy :class:`Oracle` (worker process)."""
     from .orders import Oracle
@@ -332,7 +344,6 @@ def build_dataset_best_first(scenes: list[Scene], preferences: list[str], out, s
     orders best first until one stands (:func:`best_first`), placements shared through a
     per-scene :class:`~hiddenprops.sim.orders.Oracle`.  Scenes run in ``jobs`` worker processes;
     each finished scene's samples are kept in ``cache_dir``, so an interrupted build resumes."""
-    import hashlib
     import time
     from concurrent.futures import ProcessPoolExecutor
 
@@ -341,8 +352,8 @@ def build_dataset_best_first(scenes: list[Scene], preferences: list[str], out, s
     prefs = [canonical(p) for p in preferences]
     paraphrases(prefs[0], split)  # checks the split name before any work
     out = check_output(out, overwrite)
-    key = hashlib.sha256(json.dumps([prefs, split, int(seed), episodes, offline, prompt_format]).encode()
-                         ).hexdigest()[:12]
+    key = hashlib.sha256(json.dumps([prefs, split, int(seed), episodes, offline, prompt_format,
+                                     _format_fingerprint(prompt_format)]).encode()).hexdigest()[:12]
     cache = Path(cache_dir) if cache_dir is not None else None
     if cache is not None:
         try:

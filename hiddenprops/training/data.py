@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hiddenprops.errors import ParameterError
+from hiddenprops.prompt import PROMPT_FORMATS, READING_FORMAT
 
 ROLES = ("system", "user", "assistant")
 IGNORE = -100
@@ -103,7 +104,7 @@ def read_jsonl(path) -> list[Example]:
                     raise _row_error(path, n, f"not valid JSON ({exc.msg} at column {exc.colno})") from None
                 meta = obj.get("meta") if isinstance(obj.get("meta"), dict) else {}
                 fmt = meta.get("prompt_format", "paper")
-                if fmt not in ("compact", "paper", "reading"):
+                if fmt not in (*PROMPT_FORMATS, READING_FORMAT):
                     raise _row_error(path, n, f"unknown meta.prompt_format {fmt!r}")
                 examples.append(Example(n, check_messages(obj, path, n), fmt))
     except OSError as exc:
