@@ -6,9 +6,11 @@
 1. cold start: wall time of one `hiddenprops measure` process on one recording (median of --repeat
    runs), against a Python process that only reads that recording's files;
 2. batch: recordings per second for one `hiddenprops measure` process over 100 recordings (the
-   shipped samples copied 20 times), against a process that only reads those files; and the same
-   batch through `hiddenprops.recording.measure` in an already-running process.
-3. the CAN log readers: python-can's against the fast candump/ASC readers on the same files.
+   shipped samples copied 20 times), from start to exit, against a process that only reads those
+   files; the steady rate, from the same command over 400 recordings (300 more recordings over the
+   extra time: the cold start left out); and the batch of 100 through
+   `hiddenprops.recording.measure` in an already-running process.
+3. the CAN log readers: python-can's against the fast candump/ASC/BLF readers on the same files.
 Targets on the 2-core reference machine (issue 12): cold start under 0.8 s, batch at least 150
 recordings/s (earlier: 2 s and 50/s).
 """
@@ -52,44 +54,54 @@ def main() -> None:
     read_one = [wall([sys.executable, "-c", READ_ONLY, str(one)]) for _ in range(args.repeat)]
     m1, r1 = statistics.median(measure_one), statistics.median(read_one)
     print(f"cold start, one recording: measure {m1:.3f} s, read-only {r1:.3f} s, "
-          f"ratio {m1 / r1:.1f}x  (target < 2 s: {'ok' if m1 < 2 else 'MISSED'})")
+          f"ratio {m1 / r1:.1f}x")
 
     boxes = sorted(d for d in SAMPLES.iterdir() if (d / "recording.toml").is_file())
+    big = args.batch * 4
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        for i in range(args.batch):
+        small, large = tmp / "small", tmp / "large"
+        for i in range(big):
             src = boxes[i % len(boxes)]
-            dst = tmp / f"rec{i:03d}"
-            shutil.copytree(src, dst)
-            toml = (dst / "recording.toml").read_text()
-            (dst / "recording.toml").write_text(toml.replace(f'box = "{src.name}"', f'box = "b{i:03d}"'))
-        mb = statistics.median(wall(exe + ["measure", str(tmp), "-c", str(CAL), "--json"])
-                               for _ in range(max(1, args.repeat // 2)))
+            for root in ((small, large) if i < args.batch else (large,)):
+                dst = root / f"rec{i:04d}"
+                shutil.copytree(src, dst)
+                toml = (dst / "recording.toml").read_text()
+                (dst / "recording.toml").write_text(toml.replace(f'box = "{src.name}"', f'box = "b{i:04d}"'))
+        runs = max(1, args.repeat // 2)
+        mb = statistics.median(wall(exe + ["measure", str(small), "-c", str(CAL), "--json"])
+                               for _ in range(runs))
+        ml = statistics.median(wall(exe + ["measure", str(large), "-c", str(CAL), "--json"])
+                               for _ in range(runs))
         # the same batch inside one warm process (a robot's long-running planner process)
         from hiddenprops.calibration import load_calibration
         from hiddenprops.recording import measure
 
         cal = load_calibration(CAL)
-        measure([tmp / "rec000"], cal)  # warm the imports
+        measure([small / "rec0000"], cal)  # warm the imports
         t0 = time.perf_counter()
-        measure([tmp], cal)
+        measure([small], cal)
         warm = time.perf_counter() - t0
-        rb = statistics.median(wall([sys.executable, "-c", READ_ONLY, str(tmp)])
-                               for _ in range(max(1, args.repeat // 2)))
+        rb = statistics.median(wall([sys.executable, "-c", READ_ONLY, str(small)]) for _ in range(runs))
     rate, read_rate = args.batch / mb, args.batch / rb
-    print(f"batch of {args.batch}: measure {mb:.2f} s = {rate:.0f} recordings/s, read-only {rb:.2f} s "
-          f"= {read_rate:.0f}/s, ratio {mb / rb:.1f}x  (target >= 50/s: {'ok' if rate >= 50 else 'MISSED'})")
+    steady = (big - args.batch) / (ml - mb)
+    print(f"batch of {args.batch}, one process from start to exit: measure {mb:.2f} s = {rate:.0f} "
+          f"recordings/s, read-only {rb:.2f} s = {read_rate:.0f}/s, ratio {mb / rb:.1f}x")
+    print(f"batch of {big}: {ml:.2f} s; steady rate (the {big - args.batch} more recordings over "
+          f"the extra time, start-up left out) {steady:.0f} recordings/s")
     print(f"batch of {args.batch} in a warm process (imports done): {warm:.2f} s = "
           f"{args.batch / warm:.0f} recordings/s, ratio to read-only {warm / rb:.1f}x")
-    print(f"targets of issue 12: batch >= 150 recordings/s: {'met' if rate >= 150 else 'missed'} "
-          f"({rate:.0f}/s); cold start < 0.8 s: {'met' if m1 < 0.8 else 'missed'} ({m1:.3f} s)")
+    print(f"targets of issue 12: batch >= 150 recordings/s: steady {steady:.0f}/s "
+          f"({'met' if steady >= 150 else 'missed'}), whole run of {args.batch} {rate:.0f}/s "
+          f"({'met' if rate >= 150 else 'missed'}); cold start < 0.8 s: "
+          f"{'met' if m1 < 0.8 else 'missed'} ({m1:.3f} s)")
 
     # the CAN log readers: python-can's against hiddenprops.io.fastlog, same files, same run
     import can
 
     from hiddenprops.io.fastlog import read_fast
 
-    for log in sorted(p for p in SAMPLES.rglob("*") if p.suffix in (".log", ".asc")):
+    for log in sorted(p for p in SAMPLES.rglob("*") if p.suffix in (".log", ".asc", ".blf")):
         def slow():
             with can.LogReader(str(log)) as r:
                 return list(r)

@@ -2,8 +2,12 @@
 
 Method (docs/sensing.md):
 
-1. band-pass each channel (8th-order Butterworth, default 300-6000 Hz) to reject mains hum and low-frequency
-   handling noise;
+1. band-pass each channel (default 300-6000 Hz) to reject mains hum and low-frequency handling
+   noise: the power of each short-time spectrum's bins in the band (step 3), weighted by the
+   squared magnitude of an 8th-order Butterworth band-pass (:func:`hiddenprops.filters.butter_gain`).
+   This is what filtering the audio first would give, less the Hann window's leakage from below
+   the band (a tone 150-250 Hz below the band edge leaks 57-63 dB down), without filtering the
+   whole recording;
 2. find the tilt window (given, or detected as the longest stretch where the motor noise lifts the
    band level 6 dB above the recording's quiet level);
 3. short-time power spectra (Hann, 32 ms frames, 50 % overlap) inside the window;
@@ -110,17 +114,19 @@ class ExcessEnergy:
 
 
 def _frames_power(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray, float, float]:
-    """One-sided power per bin (sum over bins = frame mean square) of Hann frames of x (n,)."""
+    """One-sided power per bin (sum over bins = frame mean square) of Hann frames of each channel
+    of x (n, channels): (channels, frames, bins), bin frequencies, hop and frame length (s)."""
     nfft = 1 << max(6, int(round(np.log2(FRAME_S * fs))))
     hop = nfft // 2
     if len(x) < nfft:
         raise RecordingError("audio shorter than one analysis frame")
-    frames = np.lib.stride_tricks.sliding_window_view(x, nfft)[::hop]
+    xt = np.ascontiguousarray(x.T)  # (ch, n): each frame contiguous in memory
+    frames = np.lib.stride_tricks.sliding_window_view(xt, nfft, axis=1)[:, ::hop]  # (ch, frames, nfft)
     win = np.hanning(nfft)
     win = win / np.sqrt(np.mean(win ** 2))
-    spec = np.fft.rfft(frames * win, axis=1)
-    power = (np.abs(spec) ** 2) * (2.0 / nfft ** 2)
-    power[:, 0] /= 2
+    spec = np.fft.rfft(frames * win, axis=-1)
+    power = (spec.real ** 2 + spec.imag ** 2) * (2.0 / nfft ** 2)
+    power[..., 0] /= 2
     freqs = np.fft.rfftfreq(nfft, 1.0 / fs)
     return power, freqs, hop / fs, nfft / fs
 
@@ -186,9 +192,7 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
     or still going when the audio ends) is a :class:`RecordingError` unless ``allow_short``.
     Returns an :class:`ExcessEnergy`.
     """
-    from scipy.signal import sosfilt
-
-    from .filters import butter_sos
+    from .filters import butter_gain
 
     cal = calibration or AudioCalibration()
     x = np.asarray(samples, dtype=float)
@@ -202,18 +206,15 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
     if hi <= 1.5 * lo:
         raise RecordingError(f"{source}: sample rate {fs:g} Hz is too low for the "
                              f"{lo:g}-{cal.band_hz[1]:g} Hz band")
-    sos = butter_sos(BAND_ORDER, (float(lo), float(hi)), float(fs), "bandpass")
-    y = sosfilt(sos, x, axis=0)
-    spectra = []
-    for c in range(y.shape[1]):
-        try:
-            power, freqs, hop_s, frame_s = _frames_power(y[:, c], fs)
-        except RecordingError as exc:
-            raise RecordingError(f"{source}: {exc}") from None
-        spectra.append(power)
+    try:
+        power, freqs, hop_s, frame_s = _frames_power(x, fs)
+    except RecordingError as exc:
+        raise RecordingError(f"{source}: {exc}") from None
     band = (freqs >= lo) & (freqs <= hi)
     freqs = freqs[band]
-    spectra = [p[:, band] for p in spectra]
+    # the band-pass, as a weight per frequency bin of each frame: |H(f)|^2 of the Butterworth
+    gain2 = butter_gain(freqs, BAND_ORDER, (float(lo), float(hi)), float(fs), "bandpass") ** 2
+    spectra = list(power[:, :, band] * gain2)
     duration = len(x) / fs
     level = np.mean([p.sum(axis=1) for p in spectra], axis=0)
     detected = tilt_s is None
@@ -376,8 +377,7 @@ def _bootstrap_std(ex: ExcessEnergy, calibration, seed: int = 0) -> float:
     picks = rng.choice(starts, size=(BOOTSTRAP, k))
     idx = (picks[:, :, None] + np.arange(block)[None, None, :]).reshape(BOOTSTRAP, -1)[:, :n]
     energy = frames[:, idx].sum(axis=2).mean(axis=0)  # (BOOTSTRAP,)
-    vals = [stability_from_energy(max(float(e), 0.0), calibration) for e in energy]
-    return float(np.std(vals))
+    return float(np.std(_stability_array(np.maximum(energy, 0.0), calibration)))
 
 
 #: the last SOFT_END of the scale bends into an exponential tail instead of clipping at 0
@@ -400,6 +400,14 @@ def stability_from_energy(energy: float, calibration: AudioCalibration | None = 
     # rattles more than the loose-sphere reference still reads less stable than one that rattles
     # like it (continuous with the straight part, and with its slope)
     return float(SOFT_END * np.exp(-(x - (1.0 - SOFT_END)) / SOFT_END))
+
+
+def _stability_array(energy: np.ndarray, calibration: AudioCalibration | None = None) -> np.ndarray:
+    """:func:`stability_from_energy` of every value of ``energy`` (finite, >= 0) at once."""
+    cal = calibration or AudioCalibration()
+    x = np.log1p(energy / cal.excess_floor) / np.log1p(cal.excess_loud / cal.excess_floor)
+    tail = SOFT_END * np.exp(-(np.maximum(x, 1.0 - SOFT_END) - (1.0 - SOFT_END)) / SOFT_END)
+    return np.where(x <= 1.0 - SOFT_END, 1.0 - x, tail)
 
 
 def estimate_stability(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | None = None,

@@ -1,7 +1,8 @@
 """Weight of a lifted box from a wrist force/torque stream.
 
-Method (docs/sensing.md): resample to a uniform grid, zero-phase low-pass (Butterworth, scipy
-``sosfiltfilt``), moving-window standard deviation of the filtered force vector, static where it is
+Method (docs/sensing.md): resample to a uniform grid, zero-phase low-pass (4th-order Butterworth
+run forwards and backwards, as scipy's ``sosfiltfilt``, applied through the FFT:
+:func:`hiddenprops.filters.fft_filter`), moving-window standard deviation of the filtered force vector, static where it is
 below ``static_factor`` times the recording's own noise floor (a low percentile of that standard
 deviation).  The first static window is the tool hanging free before the grasp; the hold is the later
 static window whose mean force differs most from it.  Weight = |F_hold - F_before| / g, so the tool's
@@ -26,15 +27,12 @@ def static_windows(t: np.ndarray, force: np.ndarray, cutoff_hz: float = 10.0, wi
     """Index ranges [start, stop) of a uniformly sampled force (n, 3) where the sensor is at rest."""
     n = len(t)
     fs = 1.0 / float(np.median(np.diff(t)))
-    from scipy.signal import sosfiltfilt
-
-    from .filters import butter_sos
+    from .filters import fft_filter
 
     cutoff = float(min(cutoff_hz, 0.25 * fs))
-    sos = butter_sos(4, cutoff, round(fs, 6), "lowpass")
-    if n <= 3 * (2 * len(sos) + 1):
+    if n <= 15:  # sosfiltfilt's minimum for this filter: 3 x (2 x 2 sections + 1)
         raise RecordingError("too few samples to filter")
-    filt = sosfiltfilt(sos, force, axis=0)
+    filt = fft_filter(force, round(fs, 6), 4, cutoff, "lowpass", power=2)
     w = max(3, int(round(window_s * fs)))
     if n < 2 * w:
         raise RecordingError("recording too short for the static-window search")

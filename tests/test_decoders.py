@@ -74,3 +74,138 @@ def test_dbc_decoder_matches_sample(samples):
     assert np.all(np.diff(series.t) > 0)
     frames = read_can_log(samples / "box5" / "ft.log")
     assert len(frames) == 2 * len(series)  # one force and one torque frame per sample
+
+
+def _mutate(msgs, rng):
+    """One random damage of a driver's frame stream (what real logs get wrong)."""
+    import can
+
+    msgs = list(msgs)
+    i = int(rng.integers(len(msgs)))
+    m = msgs[i]
+    what = rng.integers(9)
+    if what == 0:
+        del msgs[i]                                   # a lost frame
+    elif what == 1:
+        msgs.insert(i, m)                             # a duplicated frame
+    elif what == 2 and len(m.data) == 8:              # the status error bit
+        msgs[i] = can.Message(timestamp=m.timestamp, arbitration_id=m.arbitration_id,
+                              data=bytes([m.data[0] | 0x80]) + bytes(m.data[1:]), is_extended_id=False)
+    elif what == 3 and len(m.data):                   # a short payload
+        msgs[i] = can.Message(timestamp=m.timestamp, arbitration_id=m.arbitration_id,
+                              data=bytes(m.data[:-1]), is_extended_id=False)
+    elif what == 4 and i > 0:                         # time goes backwards
+        msgs[i] = can.Message(timestamp=msgs[i - 1].timestamp - 0.5, arbitration_id=m.arbitration_id,
+                              data=m.data, is_extended_id=False)
+    elif what == 5:                                   # another device on the bus
+        msgs.insert(i, can.Message(timestamp=m.timestamp, arbitration_id=0x123, data=b"\x01\x02"))
+    elif what == 6:                                   # an error frame
+        msgs.insert(i, can.Message(timestamp=m.timestamp, is_error_frame=True))
+    elif what == 7:                                   # a matrix row request out of range
+        msgs.insert(i, can.Message(timestamp=m.timestamp, arbitration_id=0x202, data=bytes([7]),
+                                   is_extended_id=False))
+    else:                                             # the log stops early
+        msgs = msgs[:i]
+    return msgs
+
+
+def _outcome(fn, msgs):
+    from hiddenprops.errors import HiddenPropsError
+
+    try:
+        s = fn(msgs, "mem", calibration=CAL)
+    except HiddenPropsError as exc:
+        return type(exc).__name__, str(exc)
+    return s.t, s.force, s.torque
+
+
+@pytest.mark.parametrize("seed", range(80))
+def test_array_decoder_matches_the_frame_by_frame_protocol(seed):
+    """On damaged streams (lost, duplicated, short, foreign and error frames, error bits, time going
+    backwards, bad row requests, truncation: one to three at random) the array decoder gives the
+    frame-by-frame decoder's series, or the same error message."""
+    from ati_reference import decode_ati as reference
+
+    rng = np.random.default_rng(seed)
+    t, w = known_wrench(20, seed=seed)
+    msgs = ati_messages(t, w, CAL, include_calibration=bool(rng.integers(2)))
+    for _ in range(int(rng.integers(1, 4))):
+        if msgs:
+            msgs = _mutate(msgs, rng)
+    got, want = _outcome(decode_ati, msgs), _outcome(reference, msgs)
+    if isinstance(want[0], str):
+        assert got == want
+    else:
+        for a, b in zip(got, want):
+            np.testing.assert_array_equal(a, b)
+
+
+def _random_dbc(rng, path):
+    """Two messages of three signals each, at random bit positions, lengths (2-21 bits), byte
+    orders, signedness, scales and offsets, none overlapping (cantools checks that)."""
+    lines = ['VERSION ""', "", "NS_ :", "", "BS_:", "", "BU_: FT", ""]
+    layouts = {}
+    for fid, names in ((0x1A0, ("Fx", "Fy", "Fz")), (0x1A1, ("Tx", "Ty", "Tz"))):
+        lines.append(f"BO_ {fid} M{fid}: 8 FT")
+        used: set[tuple[int, int]] = set()
+        for name in names:
+            for _ in range(200):
+                length = int(rng.integers(2, 22))
+                little = bool(rng.integers(2))
+                p = int(rng.integers(0, 64 - length + 1))
+                # physical (byte, bit) of each bit: Intel counts from the LSB of byte 0 upwards,
+                # Motorola from the MSB of byte 0 (big-endian bit order)
+                bits = ({((p + k) // 8, (p + k) % 8) for k in range(length)} if little else
+                        {((p + k) // 8, 7 - (p + k) % 8) for k in range(length)})
+                if not bits & used:
+                    used |= bits
+                    break
+            else:
+                raise AssertionError("no free bits left for a signal")
+            start = p if little else 8 * (p // 8) + (7 - p % 8)
+            signed = bool(rng.integers(2))
+            scale = float(rng.choice([1, 0.5, 0.01, 0.001, 2.5]))
+            offset = float(rng.choice([0, -10, 3.25]))
+            lines.append(f" SG_ {name} : {start}|{length}@{1 if little else 0}{'-' if signed else '+'} "
+                         f"({scale:g},{offset:g}) [0|0] \"\" Vector__XXX")
+        lines.append("")
+        layouts[fid] = names
+    path.write_text("\n".join(lines) + "\n")
+    return layouts
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_dbc_array_decoder_matches_cantools(tmp_path, seed, monkeypatch):
+    """Random signal layouts of both byte orders and random payloads: the array decoder's series
+    equals the one cantools decodes frame by frame."""
+    import can
+
+    from hiddenprops.io.decoders import _decode_dbc_frames, _dbc_columns, _load_dbc, decode_dbc
+    from hiddenprops.io.fastlog import FrameArrays
+
+    rng = np.random.default_rng(seed)
+    dbc = tmp_path / "ft.dbc"
+    _random_dbc(rng, dbc)
+    msgs, t = [], 10.0
+    for _ in range(int(rng.integers(5, 40))):
+        fid = int(rng.choice([0x1A0, 0x1A1, 0x1A0, 0x1A1, 0x300]))  # 0x300: not in the DBC
+        t += float(rng.choice([0.0, 0.001, 0.002]))
+        msgs.append(can.Message(timestamp=t, arbitration_id=fid, is_extended_id=False,
+                                data=bytes(rng.integers(0, 256, 8, dtype=np.uint8).tolist())))
+    db = _load_dbc(dbc)
+    try:
+        want = _decode_dbc_frames(FrameArrays.from_messages(msgs), "mem", db, _dbc_columns(db, dbc), dbc)
+    except Exception as exc:  # no complete sample in this stream
+        with pytest.raises(type(exc), match="no frame matches"):
+            decode_dbc(msgs, "mem", dbc)
+        return
+    import hiddenprops.io.decoders as decoders
+
+    def no_fallback(*a, **k):
+        raise AssertionError("the array decoder fell back to cantools")
+
+    monkeypatch.setattr(decoders, "_decode_dbc_frames", no_fallback)
+    got = decode_dbc(msgs, "mem", dbc)
+    np.testing.assert_array_equal(got.t, want.t)
+    np.testing.assert_allclose(got.force, want.force, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(got.torque, want.torque, rtol=1e-12, atol=1e-12)

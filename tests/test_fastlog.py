@@ -11,11 +11,11 @@ import can
 import pytest
 
 from hiddenprops.io.can import read_can_log
-from hiddenprops.io.fastlog import read_asc, read_candump, read_fast
+from hiddenprops.io.fastlog import read_asc, read_blf, read_candump, read_fast
 
 ROOT = Path(__file__).resolve().parents[1]
 LOGS = sorted(p for d in ("sample_recordings", "calibration") for p in (ROOT / d).rglob("*")
-              if p.suffix in (".log", ".asc"))
+              if p.suffix in (".log", ".asc", ".blf"))
 FIELDS = ("timestamp", "arbitration_id", "dlc", "is_extended_id", "channel", "is_rx",
           "is_remote_frame", "is_error_frame")
 
@@ -34,7 +34,7 @@ def same(fast, ref):
 
 
 def test_there_are_logs_to_check():
-    assert {p.suffix for p in LOGS} == {".log", ".asc"} and len(LOGS) >= 3
+    assert {p.suffix for p in LOGS} == {".log", ".asc", ".blf"} and len(LOGS) >= 3
 
 
 @pytest.mark.parametrize("path", LOGS, ids=[str(p.relative_to(ROOT)) for p in LOGS])
@@ -65,26 +65,54 @@ def _messages(rng, n, remote=False, error=False):
 
 
 def _write(path, messages):
-    writer = can.ASCWriter(str(path)) if path.suffix == ".asc" else can.CanutilsLogWriter(str(path))
+    writer = {".asc": can.ASCWriter, ".blf": can.BLFWriter}.get(path.suffix, can.CanutilsLogWriter)(str(path))
     for m in messages:
         writer.on_message_received(m)
     writer.stop()
 
 
 @pytest.mark.parametrize("seed", range(6))
-@pytest.mark.parametrize("suffix", [".log", ".asc"])
+@pytest.mark.parametrize("suffix", [".log", ".asc", ".blf"])
 def test_random_logs_read_the_same(tmp_path, seed, suffix):
     path = tmp_path / f"r{seed}{suffix}"
-    _write(path, _messages(random.Random(seed), 400))
-    fast = read_candump(path) if suffix == ".log" else read_asc(path)
+    # BLF: more frames than one 128 KiB container holds, so objects span containers
+    _write(path, _messages(random.Random(seed), 4000 if suffix == ".blf" else 400))
+    fast = {".log": read_candump, ".asc": read_asc, ".blf": read_blf}[suffix](path)
     assert fast is not None
     same(fast, python_can(path))
     same(read_can_log(path), python_can(path))
 
 
-@pytest.mark.parametrize("suffix", [".log", ".asc"])
+@pytest.mark.parametrize("suffix", [".log", ".asc", ".blf"])
 def test_remote_and_error_frames_are_left_to_python_can(tmp_path, suffix):
     path = tmp_path / f"odd{suffix}"
     _write(path, _messages(random.Random(9), 300, remote=True, error=True))
     assert read_fast(path) is None
     same(read_can_log(path), python_can(path))
+
+
+def test_blf_remote_frames_read_the_same(tmp_path):
+    """Remote frames are CAN messages in BLF (a flag): the fast reader reads them like python-can."""
+    path = tmp_path / "remote.blf"
+    _write(path, _messages(random.Random(11), 500, remote=True))
+    fast = read_blf(path)
+    assert fast is not None and fast.is_remote_frame.any()
+    same(fast, python_can(path))
+
+
+def test_damaged_blf_is_left_to_python_can(tmp_path):
+    """A BLF cut short or with a flipped byte is never read by the fast path; python-can (through
+    read_can_log) names the problem."""
+    from hiddenprops.errors import RecordingError
+
+    path = tmp_path / "ok.blf"
+    _write(path, _messages(random.Random(12), 3000))
+    raw = path.read_bytes()
+    cut = tmp_path / "cut.blf"
+    cut.write_bytes(raw[:len(raw) * 2 // 3])
+    assert read_blf(cut) is None
+    with pytest.raises(RecordingError, match="cut.blf"):
+        read_can_log(cut)
+    flipped = tmp_path / "flipped.blf"
+    flipped.write_bytes(raw[:200] + bytes([raw[200] ^ 0xFF]) + raw[201:])
+    assert read_blf(flipped) is None

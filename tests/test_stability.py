@@ -137,3 +137,14 @@ def test_stability_falls_strictly_from_sparse_impacts_to_continuous_rattle(which
             assert max(row[-5:]) < min(row[:5]), row  # no rise again at high rates
         mean = np.mean(rows, axis=0)
         assert all(a > b for a, b in zip(mean, mean[1:])), (motor, mean.round(4))
+
+
+def test_stability_array_is_the_scalar_mapping():
+    """The bootstrap's vectorised mapping gives stability_from_energy's value for every energy,
+    on both sides of the soft end and past the loud reference."""
+    from hiddenprops.stability import AudioCalibration, _stability_array, stability_from_energy
+
+    cal = AudioCalibration()
+    energies = np.concatenate([[0.0], np.geomspace(cal.excess_floor * 1e-3, cal.excess_loud * 100, 200)])
+    want = [stability_from_energy(float(e), cal) for e in energies]
+    np.testing.assert_allclose(_stability_array(energies, cal), want, rtol=1e-12, atol=1e-15)

@@ -50,14 +50,13 @@ def read_can_log(path: str | Path) -> list:
     the equivalent :class:`~hiddenprops.io.fastlog.Frame`: :mod:`hiddenprops.io.fastlog`).  Raises :class:`RecordingError` naming the file when it
     is missing, empty, of an unknown format or cannot be parsed (a truncated or damaged file).
     """
-    import can
-
     from .fastlog import read_fast
 
     path = existing_file(path)
     fast = read_fast(path)  # candump and ASC in their common form; None: python-can reads it
     if fast:
         return fast
+    import can  # 50-70 ms to import: only for the files the fast readers leave to it
     try:
         with can.LogReader(str(path)) as reader:
             messages = list(reader)

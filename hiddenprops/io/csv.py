@@ -35,6 +35,34 @@ def read_ft_csv(path: str | Path) -> WrenchSeries:
         raise RecordingError(f"{path}: header lacks column(s) {', '.join(missing)} "
                              f"(need {', '.join(COLUMNS)})")
     idx = [header.index(c) for c in COLUMNS]
+    rows = _fast_rows([ln for _, ln in lines[1:]], len(header), idx) if '"' not in text else None
+    if rows is None:
+        rows = _checked_rows(path, lines, header, idx)
+    if len(rows) < 2:
+        raise RecordingError(f"{path}: fewer than two samples")
+    back = np.nonzero(np.diff(rows[:, 0]) <= 0)[0]
+    if back.size:
+        lineno = lines[back[0] + 2][0]
+        raise RecordingError(f"{path}: line {lineno}: timestamps do not increase "
+                             f"({rows[back[0] + 1, 0]} s after {rows[back[0], 0]} s)")
+    return WrenchSeries(rows[:, 0], rows[:, 1:4], rows[:, 4:7], source=str(path))
+
+
+def _fast_rows(body: list[str], width: int, idx: list[int]) -> np.ndarray | None:
+    """The (n, 7) columns of a plain numeric CSV body in one numpy conversion, or None when any
+    line is not plain (short, quoted, a field that is not a finite number): then
+    :func:`_checked_rows` finds and names it."""
+    try:
+        table = np.array([ln.split(",") for ln in body], dtype=float)
+    except ValueError:
+        return None
+    if table.ndim != 2 or table.shape[1] < width or not np.all(np.isfinite(table[:, idx])):
+        return None if body else np.empty((0, 7))
+    return table[:, idx]
+
+
+def _checked_rows(path: Path, lines: list[tuple[int, str]], header: list[str], idx: list[int]) -> np.ndarray:
+    """The (n, 7) columns, line by line, with an error naming the first bad line."""
     rows = np.empty((len(lines) - 1, 7))
     for k, (lineno, fields) in enumerate(zip((n for n, _ in lines[1:]),
                                              _csv.reader(ln for _, ln in lines[1:]))):
@@ -50,14 +78,7 @@ def read_ft_csv(path: str | Path) -> WrenchSeries:
             if not math.isfinite(v):
                 raise RecordingError(f"{path}: line {lineno}: {COLUMNS[j]} is {fields[col].strip()}")
             rows[k, j] = v
-    if len(rows) < 2:
-        raise RecordingError(f"{path}: fewer than two samples")
-    back = np.nonzero(np.diff(rows[:, 0]) <= 0)[0]
-    if back.size:
-        lineno = lines[back[0] + 2][0]
-        raise RecordingError(f"{path}: line {lineno}: timestamps do not increase "
-                             f"({rows[back[0] + 1, 0]} s after {rows[back[0], 0]} s)")
-    return WrenchSeries(rows[:, 0], rows[:, 1:4], rows[:, 4:7], source=str(path))
+    return rows
 
 
 def write_ft_csv(path: str | Path, series: WrenchSeries) -> None:

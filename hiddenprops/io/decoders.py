@@ -118,86 +118,118 @@ class in_time_order:
             raise RecordingError(f"{self.source}: the CAN log holds no frames")
 
 
+def _time_order(frames, source: str) -> tuple[int, str] | None:
+    """(frame index, message) where the timestamps of ``frames`` (:class:`FrameArrays`) first go
+    backwards, or None; :class:`RecordingError` when there are no frames (the messages of
+    :class:`in_time_order`)."""
+    t = frames.timestamp
+    if len(t) == 0:
+        raise RecordingError(f"{source}: the CAN log holds no frames")
+    back = np.nonzero(np.diff(t) < -1e-9)[0]
+    if not len(back):
+        return None
+    i = int(back[0]) + 1
+    return i, f"timestamps go backwards at frame {i + 1} ({t[i]:.6f} s after {t[i - 1]:.6f} s)"
+
+
+def _be16(data: np.ndarray, col: int, signed: bool = True) -> np.ndarray:
+    v = (data[:, col].astype(np.int32) << 8) | data[:, col + 1]
+    return np.where(v >= 0x8000, v - 0x10000, v) if signed else v
+
+
 def decode_ati(messages: Iterable, source: str, base_id: int = DEFAULT_BASE_ID,
                calibration: AtiCalibration | None = None) -> WrenchSeries:
-    """Decode python-can messages of an ATI F/T sensor into a :class:`WrenchSeries`.
+    """Decode the frames of an ATI F/T sensor into a :class:`WrenchSeries`.
 
-    The matrix and counts are taken from the log when it holds the replies (a driver reads them at
-    start-up), otherwise from ``calibration``.  Frames of other CAN ids are ignored, but a log with no
-    frame of the sensor at all is an error, as are status error bits, a reading whose second half is
-    missing and timestamps that go backwards.
+    messages: python-can messages or a :class:`~hiddenprops.io.fastlog.FrameArrays` (what the
+    fast log readers return); the decoding works on arrays either way.  The matrix and counts are
+    taken from the log when it holds the replies (a driver reads them at start-up), otherwise from
+    ``calibration``.  Frames of other CAN ids are ignored, but a log with no frame of the sensor
+    at all is an error, as are status error bits, a reading whose second half is missing and
+    timestamps that go backwards; the first of these in frame order is the one reported.
     """
-    times: list[float] = []
-    gauges: list[tuple[int, ...]] = []
-    pending = None  # (t, sg0, sg2, sg4)
+    from .fastlog import FrameArrays
+
+    fr = FrameArrays.from_messages(messages)
+    backwards = _time_order(fr, source)
+    t, aid, dlc, data = fr.timestamp, fr.arbitration_id, fr.length, fr.data  # dlc: data bytes
+    usable = ~(fr.is_error_frame | fr.is_remote_frame)
+    mine = usable & ((aid >> 4) == base_id) & ~fr.is_extended_id
+    other_ids = set(np.unique(aid[usable & ~mine]).tolist())
+    op = aid & 0xF
+    sg_idx = np.nonzero(mine & (((op == OP_SG0) & (dlc != 0)) | (op == OP_SG1)))[0]
+    kind = (op[sg_idx] == OP_SG1).astype(np.int8)  # 0: first half, 1: second half
+    n_sg = len(sg_idx)
+    pending_before = np.zeros(n_sg, dtype=bool)  # valid while every earlier frame was
+    pending_before[1:] = kind[:-1] == 0
+    d_sg = dlc[sg_idx]
+    # (frame index, order at that frame, message): the first one is raised, as a decoder reading
+    # frame by frame would (the time check comes before the frame's own checks)
+    problems: list[tuple[int, int, str]] = [(backwards[0], 0, backwards[1])] if backwards else []
+
+    first = kind == 0
+    bad_len0 = first & (d_sg != 8)
+    twice = first & ~bad_len0 & pending_before
+    status = np.where(first & (d_sg >= 2), _be16(data[sg_idx], 0, signed=False), 0) if n_sg else np.zeros(0, np.int64)
+    err_bit = first & ~bad_len0 & ~twice & ((status & STATUS_ERROR_BIT) != 0)
+    bad_len1 = ~first & (d_sg != 6)
+    orphan = ~first & ~bad_len1 & ~pending_before
+    for mask, text in ((bad_len0, lambda j, i: f"strain-gauge reply at {t[i]:.6f} s has {d_sg[j]} bytes, "
+                                               "expected 8"),
+                       (twice, lambda j, i: f"strain-gauge reading at {t[sg_idx[j - 1]]:.6f} s is missing "
+                                            "its second half (opcode 0x1 reply)"),
+                       (err_bit, lambda j, i: f"sensor reported an error at {t[i]:.6f} s (status "
+                                              f"0x{int(status[j]):04X})"),
+                       (bad_len1, lambda j, i: f"strain-gauge reply (opcode 0x1) at {t[i]:.6f} s has "
+                                               f"{d_sg[j]} bytes, expected 6"),
+                       (orphan, lambda j, i: f"strain-gauge reading at {t[i]:.6f} s is missing its first "
+                                             "half (opcode 0x0 reply)")):
+        hits = np.nonzero(mask)[0]
+        if len(hits):
+            j = int(hits[0])
+            problems.append((int(sg_idx[j]), 1, text(j, int(sg_idx[j]))))
+
+    # the few calibration frames, in order (a row request sets the row of the replies after it)
     rows: dict[int, list[float | None]] = {}
     requested_row: int | None = None
     counts: tuple[int, int] | None = None
-    other_ids: set[int] = set()
-    for t, msg in in_time_order(messages, source):
-        if getattr(msg, "is_error_frame", False) or getattr(msg, "is_remote_frame", False):
+    for i in np.nonzero(mine & (np.isin(op, OP_MATRIX) | (op == OP_COUNTS)))[0]:
+        o, n, payload = int(op[i]), int(dlc[i]), bytes(data[i, :dlc[i]])
+        if o == OP_COUNTS:
+            if n == 8:
+                counts = struct.unpack(">II", payload)
             continue
-        aid = msg.arbitration_id
-        if aid >> 4 != base_id or getattr(msg, "is_extended_id", False):
-            other_ids.add(aid)
+        if o == OP_MATRIX[0] and n == 1:
+            requested_row = payload[0]
             continue
-        op = aid & 0xF
-        data = bytes(msg.data)
-        if op == OP_SG0:
-            if len(data) == 0:
-                continue  # the request
-            if len(data) != 8:
-                raise RecordingError(f"{source}: strain-gauge reply at {t:.6f} s has {len(data)} "
-                                     "bytes, expected 8")
-            if pending is not None:
-                raise RecordingError(f"{source}: strain-gauge reading at {pending[0]:.6f} s is "
-                                     "missing its second half (opcode 0x1 reply)")
-            status, sg0, sg2, sg4 = struct.unpack(">Hhhh", data)
-            if status & STATUS_ERROR_BIT:
-                raise RecordingError(f"{source}: sensor reported an error at {t:.6f} s "
-                                     f"(status 0x{status:04X})")
-            pending = (t, sg0, sg2, sg4)
-        elif op == OP_SG1:
-            if len(data) != 6:
-                raise RecordingError(f"{source}: strain-gauge reply (opcode 0x1) at {t:.6f} s has "
-                                     f"{len(data)} bytes, expected 6")
-            if pending is None:
-                raise RecordingError(f"{source}: strain-gauge reading at {t:.6f} s is missing its "
-                                     "first half (opcode 0x0 reply)")
-            sg1, sg3, sg5 = struct.unpack(">hhh", data)
-            times.append(pending[0])
-            gauges.append((pending[1], sg1, pending[2], sg3, pending[3], sg5))
-            pending = None
-        elif op in OP_MATRIX:
-            if op == OP_MATRIX[0] and len(data) == 1:
-                requested_row = data[0]
-                continue
-            if len(data) != 8:
-                continue
-            row = requested_row if requested_row is not None else len(
-                [r for r in rows.values() if None not in r])
-            if not 0 <= row <= 5:
-                raise RecordingError(f"{source}: calibration matrix row {row} out of range 0-5")
-            cols = rows.setdefault(row, [None] * 6)
-            k = OP_MATRIX.index(op) * 2
-            cols[k:k + 2] = struct.unpack(">ff", data)
-        elif op == OP_COUNTS:
-            if len(data) == 8:
-                counts = struct.unpack(">II", data)
-        # other opcodes (serial number, unit codes, firmware...) carry nothing we need
-    if pending is not None:
-        raise RecordingError(f"{source}: strain-gauge reading at {pending[0]:.6f} s is missing its "
+        if n != 8:
+            continue
+        row = requested_row if requested_row is not None else len(
+            [r for r in rows.values() if None not in r])
+        if not 0 <= row <= 5:
+            problems.append((int(i), 1, f"calibration matrix row {row} out of range 0-5"))
+            break
+        cols = rows.setdefault(row, [None] * 6)
+        k = OP_MATRIX.index(o) * 2
+        cols[k:k + 2] = struct.unpack(">ff", payload)
+    if problems:
+        raise RecordingError(f"{source}: {min(problems)[2]}")
+    if n_sg and kind[-1] == 0:
+        raise RecordingError(f"{source}: strain-gauge reading at {t[sg_idx[-1]]:.6f} s is missing its "
                              "second half (opcode 0x1 reply); the log may be truncated")
-    if not gauges:
+    if not n_sg:
         if other_ids and not rows:
             ids = ", ".join(f"0x{i:X}" for i in sorted(other_ids)[:8])
             raise RecordingError(f"{source}: no frame of an ATI sensor with base id 0x{base_id:X}; "
                                  f"unknown CAN ids {ids} (set [ft] base_id in recording.toml?)")
         raise RecordingError(f"{source}: the log holds no strain-gauge frames (opcode 0x0/0x1 "
                              f"replies of base id 0x{base_id:X})")
+    a, b = data[sg_idx[0::2]], data[sg_idx[1::2]]
+    gauges = np.stack([_be16(a, 2), _be16(b, 0), _be16(a, 4), _be16(b, 2), _be16(a, 6), _be16(b, 4)],
+                      axis=1).astype(float)
     cal = _calibration_from_log(rows, counts, calibration, source)
-    wrench = cal.wrench(np.array(gauges, dtype=float))
-    return WrenchSeries(np.array(times), wrench[:, :3], wrench[:, 3:], source=source)
+    wrench = cal.wrench(gauges)
+    return WrenchSeries(t[sg_idx[0::2]].copy(), wrench[:, :3], wrench[:, 3:], source=source)
 
 
 def _calibration_from_log(rows, counts, calibration, source) -> AtiCalibration:
@@ -231,18 +263,19 @@ _DBC_FORCE = ("fx", "fy", "fz")
 _DBC_TORQUE = (("tx", "mx"), ("ty", "my"), ("tz", "mz"))
 
 
-def decode_dbc(messages: Iterable, source: str, dbc_path: str | Path) -> WrenchSeries:
-    """Decode frames with a DBC file (cantools).  A sample is emitted each time all six signals
-    have been updated, stamped with the time of the frame that completed it."""
+def _load_dbc(dbc_path: Path):
     import cantools
 
-    dbc_path = Path(dbc_path)
     try:
-        db = cantools.database.load_file(str(dbc_path))
+        return cantools.database.load_file(str(dbc_path))
     except FileNotFoundError:
         raise RecordingError(f"{dbc_path}: DBC file not found") from None
     except Exception as exc:  # cantools raises many parser error types
         raise RecordingError(f"{dbc_path}: cannot read DBC file: {_one_line(exc)}") from None
+
+
+def _dbc_columns(db, dbc_path: Path) -> dict[str, int]:
+    """Signal name -> wrench column (0-2 force, 3-5 torque)."""
     names: dict[str, int] = {}
     for m in db.messages:
         for s in m.signals:
@@ -255,19 +288,109 @@ def decode_dbc(messages: Iterable, source: str, dbc_path: str | Path) -> WrenchS
                     names[s.name] = 3 + i
     if sorted(set(names.values())) != list(range(6)):
         raise RecordingError(f"{dbc_path}: DBC needs signals Fx, Fy, Fz, Tx, Ty, Tz (or Mx, My, Mz)")
+    return names
+
+
+def _simple_signal(sig) -> bool:
+    """A signal the array decoder reads bit for bit as cantools does: an integer of 1-63 bits,
+    not multiplexed."""
+    return (not sig.is_float and 1 <= sig.length <= 63 and not sig.multiplexer_ids
+            and not sig.is_multiplexer)
+
+
+def _signal_values(sig, data: np.ndarray) -> np.ndarray:
+    """Physical values (raw * scale + offset) of integer signal ``sig`` in frames ``data`` (n, 8)."""
+    mask = np.uint64((1 << sig.length) - 1)
+    if sig.byte_order == "little_endian":
+        raw = (data.view("<u8")[:, 0] >> np.uint64(sig.start)) & mask
+    else:  # Motorola: the DBC start bit is the MSB, numbered within its byte from the LSB
+        msb = 8 * (sig.start // 8) + (7 - sig.start % 8)
+        shift = 64 - (msb + sig.length)
+        if shift < 0:
+            raise ValueError("signal runs past the 8 data bytes")
+        raw = (data.view(">u8")[:, 0].astype(np.uint64) >> np.uint64(shift)) & mask
+    value = raw.astype(np.int64)
+    if sig.is_signed:
+        value = np.where(value >= (1 << (sig.length - 1)), value - (1 << sig.length), value)
+    return value * float(sig.scale) + float(sig.offset)
+
+
+def decode_dbc(messages: Iterable, source: str, dbc_path: str | Path) -> WrenchSeries:
+    """Decode frames with a DBC file (cantools).  A sample is emitted each time all six signals
+    have been updated, stamped with the time of the frame that completed it.
+
+    Integer signals of classic (8-byte) messages without multiplexing are extracted from all
+    frames at once with numpy, bit for bit as cantools decodes them (``tests/test_decoders.py``
+    checks this on random layouts of both byte orders); anything else (float or multiplexed
+    signals, CAN FD, a frame shorter than its message) is decoded frame by frame by cantools."""
+    from .fastlog import FrameArrays
+
+    dbc_path = Path(dbc_path)
+    db = _load_dbc(dbc_path)
+    names = _dbc_columns(db, dbc_path)
+    fr = FrameArrays.from_messages(messages)
+    backwards = _time_order(fr, source)
+    by_id = {m.frame_id: m for m in db.messages}
+    relevant = np.isin(fr.arbitration_id, list(by_id)) & ~fr.is_error_frame
+    idx = np.nonzero(relevant)[0]
+    simple = fr.data.shape[1] == 8
+    for fid in np.unique(fr.arbitration_id[idx]).tolist():
+        m = by_id[fid]
+        rows = idx[fr.arbitration_id[idx] == fid]
+        if (m.length > 8 or m.is_multiplexed() or np.any(fr.length[rows] < m.length)
+                or not all(_simple_signal(sg) for sg in m.signals if sg.name in names)):
+            simple = False
+    if not simple:
+        return _decode_dbc_frames(fr, source, db, names, dbc_path)
+    if backwards is not None:
+        raise RecordingError(f"{source}: {backwards[1]}")
+    # per relevant frame: the columns it updates and their values
+    values = np.full((len(idx), 6), np.nan)
+    bits = np.zeros(len(idx), dtype=np.int64)
+    ids = fr.arbitration_id[idx]
+    for fid in np.unique(ids).tolist():
+        sel = ids == fid
+        data = fr.data[idx[sel]]
+        for sg in by_id[fid].signals:
+            if sg.name in names:
+                col = names[sg.name]
+                values[sel, col] = _signal_values(sg, data)
+                bits[sel] |= 1 << col
+    emit: list[int] = []
+    updated = 0
+    for k, b in enumerate(bits.tolist()):
+        updated |= b
+        if updated == 63:
+            emit.append(k)
+            updated = 0
+    if not emit:
+        raise RecordingError(f"{source}: no frame matches the force/torque messages of {dbc_path.name}")
+    # the latest value of each column at each emitting frame (forward fill per column)
+    pos = np.arange(len(idx))
+    out = np.empty((len(emit), 6))
+    for col in range(6):
+        have = ~np.isnan(values[:, col])
+        last = np.maximum.accumulate(np.where(have, pos, -1))
+        out[:, col] = values[last[emit], col]
+    t = fr.timestamp[idx[emit]]
+    return WrenchSeries(t.copy(), out[:, :3], out[:, 3:], source=source)
+
+
+def _decode_dbc_frames(frames, source: str, db, names: dict[str, int], dbc_path: Path) -> WrenchSeries:
+    """:func:`decode_dbc` frame by frame through cantools (every DBC feature, exact errors)."""
     ids = {m.frame_id for m in db.messages}
     latest = np.zeros(6)
     updated: set[int] = set()
     times: list[float] = []
     values: list[np.ndarray] = []
-    frames = in_time_order(messages, source)
-    for t, msg in frames:
-        if msg.arbitration_id not in ids or getattr(msg, "is_error_frame", False):
+    stream = in_time_order(frames, source)
+    for t, msg in stream:
+        if msg.arbitration_id not in ids or msg.is_error_frame:
             continue
         try:
             decoded = db.decode_message(msg.arbitration_id, bytes(msg.data), decode_choices=False)
         except Exception as exc:
-            raise RecordingError(f"{source}: frame {frames.count} (id 0x{msg.arbitration_id:X}) does not "
+            raise RecordingError(f"{source}: frame {stream.count} (id 0x{msg.arbitration_id:X}) does not "
                                  f"match the DBC: {_one_line(exc)}") from None
         for name, value in decoded.items():
             if name in names:

@@ -16,7 +16,11 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from itertools import repeat
 from pathlib import Path
+
+import numpy as np
+from struct import error as _struct_error
 
 
 @dataclass(slots=True)
@@ -35,64 +39,170 @@ class Frame:
     is_fd: bool = False
 
 
-_CANDUMP = re.compile(rb"^\((\d+(?:\.\d+)?)\)[ \t]+(\S+)[ \t]+([0-9A-Fa-f]{1,8})#((?:[0-9A-Fa-f]{2})*)"
+_CANDUMP = re.compile(rb"^\((\d+(?:\.\d+)?)\)[ \t]+(\S+)[ \t]+([0-9A-Fa-f]{1,8})#([0-9A-Fa-f]*)"
                       rb"(?:[ \t]+([RT]))?[ \t]*\r?$", re.MULTILINE)
 _CAN_ERR_FLAG = 0x20000000
 
 
+_NONBLANK = re.compile(rb"^[ \t\r\f\v]*[^\s]", re.MULTILINE)
+
+
+def _line_count(raw: bytes) -> int:
+    """Number of lines, blank or not (fast: the common file has no blank line)."""
+    return raw.count(b"\n") + (0 if raw.endswith(b"\n") or not raw else 1)
+
+
 def _lines(raw: bytes) -> int:
     """Number of non-blank lines."""
-    return sum(1 for line in raw.split(b"\n") if line.strip())
+    return len(_NONBLANK.findall(raw))
 
 
-def read_candump(path: str | Path) -> list[Frame] | None:
+@dataclass
+class FrameArrays:
+    """The frames of a CAN log as arrays, one row per frame (what the vectorised decoders read).
+
+    Iterating gives :class:`Frame` objects, so code written for python-can's messages works
+    unchanged.  ``data`` is (n, width) uint8: each frame's ``length`` data bytes, then zeros
+    (``length`` is ``dlc`` except for remote frames, which carry no data)."""
+
+    timestamp: np.ndarray        # (n,) float64, seconds
+    arbitration_id: np.ndarray   # (n,) int64
+    dlc: np.ndarray              # (n,) int64, data bytes
+    data: np.ndarray             # (n, width) uint8
+    is_extended_id: np.ndarray   # (n,) bool
+    channel: list                # (n,) int | str | None
+    is_rx: np.ndarray            # (n,) bool
+    is_remote_frame: np.ndarray  # (n,) bool
+    is_error_frame: np.ndarray   # (n,) bool
+    length: np.ndarray | None = None  # (n,) int64, data bytes (default: dlc, 0 for remote frames)
+
+    def __post_init__(self) -> None:
+        if self.length is None:
+            self.length = np.where(self.is_remote_frame, 0, self.dlc)
+
+    def __len__(self) -> int:
+        return len(self.timestamp)
+
+    def __iter__(self):
+        for i in range(len(self)):
+            yield self[i]
+
+    def __getitem__(self, i: int) -> Frame:
+        return Frame(float(self.timestamp[i]), int(self.arbitration_id[i]),
+                     bytes(self.data[i, :int(self.length[i])]), int(self.dlc[i]),
+                     bool(self.is_extended_id[i]), self.channel[i], bool(self.is_rx[i]),
+                     bool(self.is_remote_frame[i]), bool(self.is_error_frame[i]))
+
+    @classmethod
+    def from_messages(cls, messages) -> "FrameArrays":
+        """Arrays of any sequence of python-can messages (or :class:`Frame` objects)."""
+        if isinstance(messages, cls):
+            return messages
+        msgs = list(messages)
+        payloads = [bytes(m.data) if m.data is not None else b"" for m in msgs]
+        width = max([8] + [len(p) for p in payloads])
+        return cls(np.array([float(m.timestamp) for m in msgs], dtype=float),
+                   np.array([int(m.arbitration_id) for m in msgs], dtype=np.int64),
+                   np.array([int(m.dlc) for m in msgs], dtype=np.int64),
+                   _pad_rows(payloads, width),
+                   np.array([bool(m.is_extended_id) for m in msgs], dtype=bool),
+                   [m.channel for m in msgs],
+                   np.array([bool(getattr(m, "is_rx", True)) for m in msgs], dtype=bool),
+                   np.array([bool(getattr(m, "is_remote_frame", False)) for m in msgs], dtype=bool),
+                   np.array([bool(getattr(m, "is_error_frame", False)) for m in msgs], dtype=bool),
+                   np.array([len(p) for p in payloads], dtype=np.int64))
+
+
+def _pad_rows(payloads: list[bytes], width: int) -> np.ndarray:
+    """(n, width) uint8 of byte strings, zero-padded on the right."""
+    joined = b"".join(p.ljust(width, b"\0") for p in payloads)
+    return np.frombuffer(joined, dtype=np.uint8).reshape(len(payloads), width).copy()
+
+
+def _hex_rows(hexes: list[bytes], width: int = 8) -> np.ndarray | None:
+    """(n, width) uint8 of hex strings of at most ``width`` bytes (None if one is longer)."""
+    if not hexes:
+        return np.zeros((0, width), dtype=np.uint8)
+    if max(map(len, hexes)) > 2 * width:
+        return None
+    joined = b"".join(map(bytes.ljust, hexes, repeat(2 * width), repeat(b"0")))
+    return np.frombuffer(bytes.fromhex(joined.decode()), dtype=np.uint8).reshape(len(hexes), width).copy()
+
+
+def _floats(texts: list[bytes]) -> np.ndarray:
+    return np.array(texts, dtype=np.bytes_).astype(float) if texts else np.zeros(0)
+
+
+def read_candump(path: str | Path) -> FrameArrays | None:
     """Frames of a candump log, or None when the file is outside the fast subset (see module)."""
     raw = Path(path).read_bytes()
     found = _CANDUMP.findall(raw)
-    if len(found) != _lines(raw):
+    if not found or (len(found) != _line_count(raw) and len(found) != _lines(raw)):
         return None
-    out = []
-    channels: dict[bytes, int | str] = {}
-    for ts, ch, cid, data, rx in found:
-        can_id = int(cid, 16)
-        if can_id & _CAN_ERR_FLAG:
-            return None  # error frames: python-can's rules
-        channel = channels.get(ch)
-        if channel is None:
-            text = ch.decode()
-            channel = channels[ch] = int(text) if text.isdigit() else text
-        payload = bytes.fromhex(data.decode())
-        out.append(Frame(float(ts), can_id & 0x1FFFFFFF, payload, len(payload), len(cid) > 3, channel,
-                         rx != b"T"))
-    return out
+    ts, chans, cids, datas, rxs = zip(*found)
+    ids = np.array([int(c, 16) for c in cids], dtype=np.int64)
+    if np.any(ids & _CAN_ERR_FLAG):
+        return None  # error frames: python-can's rules
+    n = len(found)
+    sizes = np.fromiter(map(len, datas), np.int64, n)
+    if np.any(sizes % 2):
+        return None  # an odd number of hex digits: python-can's rules
+    data = _hex_rows(list(datas))
+    if data is None:
+        return None  # more than 8 data bytes: python-can's rules
+    names: dict[bytes, int | str] = {}
+    for ch in set(chans):
+        text = ch.decode()
+        names[ch] = int(text) if text.isdigit() else text
+    channel = [names[chans[0]]] * n if len(names) == 1 else [names[c] for c in chans]
+    return FrameArrays(_floats(list(ts)), ids & 0x1FFFFFFF, sizes // 2, data,
+                       np.fromiter(map(len, cids), np.int64, n) > 3, channel,
+                       np.array(rxs, dtype=np.bytes_) != b"T", np.zeros(n, dtype=bool),
+                       np.zeros(n, dtype=bool))
 
 
-_ASC_FRAME = re.compile(rb"^[ \t]*(\d+\.\d+)[ \t]+(\d+)[ \t]+([0-9A-Fa-f]{1,8})(x?)[ \t]+(Rx|Tx)[ \t]+d[ \t]+"
-                        rb"([0-8])((?:[ \t]+[0-9A-Fa-f]{2})*)[ \t]*\r?$", re.MULTILINE)
-_ASC_SKIP = re.compile(rb"^[ \t]*(?:date[ \t].*|base[ \t]+hex.*|(?:no[ \t]+)?internal[ \t]+events[ \t]+logged.*|"
-                       rb"//.*|Begin[ \t]+Triggerblock.*|End[ \t]+TriggerBlock.*|"
-                       rb"\d+\.\d+[ \t]+Start of measurement.*)[ \t]*\r?$", re.MULTILINE | re.IGNORECASE)
+_ASC_FRAME_BODY = (rb"[ \t]*(\d+\.\d+)[ \t]+(\d+)[ \t]+([0-9A-Fa-f]{1,8})(x?)[ \t]+(Rx|Tx)[ \t]+d[ \t]+"
+                   rb"([0-8])((?:[ \t]+[0-9A-Fa-f]{2})*)[ \t]*\r?")
+_ASC_SKIP_BODY = (rb"(?i:[ \t]*(?:date[ \t].*|base[ \t]+hex.*|(?:no[ \t]+)?internal[ \t]+events[ \t]+logged.*|"
+                  rb"//.*|Begin[ \t]+Triggerblock.*|End[ \t]+TriggerBlock.*|"
+                  rb"\d+\.\d+[ \t]+Start of measurement.*)[ \t]*\r?)")
+_ASC_FRAME = re.compile(rb"^" + _ASC_FRAME_BODY + rb"$", re.MULTILINE)
+#: every line of a file in the fast subset: a frame (groups filled), a header/comment line or a
+#: blank line (groups empty); one match per line, so a line that is neither shows as a missing match
+_ASC_LINE = re.compile(rb"^(?:" + _ASC_FRAME_BODY + rb"|" + _ASC_SKIP_BODY + rb"|[ \t\r\f\v]*)$",
+                       re.MULTILINE)
 
 
-def read_asc(path: str | Path) -> list[Frame] | None:
+def read_asc(path: str | Path) -> FrameArrays | None:
     """Frames of a Vector ASC log, or None when the file is outside the fast subset."""
     raw = Path(path).read_bytes()
-    if re.search(rb"^[ \t]*base[ \t]+dec", raw, re.MULTILINE | re.IGNORECASE):
+    first = _ASC_FRAME.search(raw)
+    if first is None or re.search(rb"^[ \t]*base[ \t]+dec", raw[:first.start()],
+                                  re.MULTILINE | re.IGNORECASE):
         return None
-    if _header_eats_a_frame(raw):
+    if _header_eats_a_frame(raw[:first.end() + 1]):
         return None
-    found = _ASC_FRAME.findall(raw)
-    if len(found) + len(_ASC_SKIP.findall(raw)) != _lines(raw):
+    lines = _ASC_LINE.findall(raw)
+    if len(lines) != raw.count(b"\n") + 1:
+        return None  # a line that is neither a frame nor a header line: python-can decides
+    found = [f for f in lines if f[0]]
+    ts, chans, cids, exts, dirs, dlcs, datas = zip(*found)
+    hexes = [d.translate(None, b" \t") for d in datas]
+    n = len(found)
+    dlc = np.array(dlcs, dtype=np.bytes_).astype(np.int64)
+    have = np.fromiter(map(len, hexes), np.int64, n) // 2
+    if np.any(have < dlc):
+        return None  # fewer bytes than the DLC: python-can's rules
+    data = _hex_rows(hexes)
+    if data is None:
         return None
-    out = []
-    for ts, ch, cid, ext, direction, dlc, data in found:
-        n = int(dlc)
-        payload = bytes.fromhex(data.decode())[:n]
-        if len(payload) < n:
-            return None  # fewer bytes than the DLC: python-can's rules
-        out.append(Frame(float(ts), int(cid, 16), payload, n, ext == b"x", int(ch) - 1,
-                         direction == b"Rx"))
-    return out
+    data[np.arange(8)[None, :] >= dlc[:, None]] = 0  # bytes past the DLC are dropped
+    names = {c: int(c) - 1 for c in set(chans)}
+    channel = [names[chans[0]]] * n if len(names) == 1 else [names[c] for c in chans]
+    return FrameArrays(_floats(list(ts)), np.array([int(c, 16) for c in cids], dtype=np.int64), dlc, data,
+                       np.array(exts, dtype=np.bytes_) == b"x", channel,
+                       np.array(dirs, dtype=np.bytes_) == b"Rx", np.zeros(n, dtype=bool),
+                       np.zeros(n, dtype=bool))
 
 
 def _header_eats_a_frame(raw: bytes) -> bool:
@@ -107,14 +217,87 @@ def _header_eats_a_frame(raw: bytes) -> bool:
     return False
 
 
-def read_fast(path: str | Path) -> list[Frame] | None:
-    """Frames of ``path`` by its suffix (.log candump, .asc), or None (use python-can)."""
+# --- BLF -----------------------------------------------------------------------------------------
+
+#: one CAN_MESSAGE (type 1) or CAN_MESSAGE2 (type 86) object with a version-1 object header, as
+#: python-can's BLF reader unpacks it (OBJ_HEADER_BASE, OBJ_HEADER_V1, CAN_MSG)
+_BLF_CAN = np.dtype([("sig", "S4"), ("header_size", "<u2"), ("header_version", "<u2"),
+                     ("obj_size", "<u4"), ("obj_type", "<u4"), ("flags", "<u4"), ("client", "<u2"),
+                     ("obj_version", "<u2"), ("timestamp", "<u8"), ("channel", "<u2"),
+                     ("msg_flags", "u1"), ("dlc", "u1"), ("can_id", "<u4"), ("data", "u1", (8,))])
+
+
+def read_blf(path: str | Path) -> FrameArrays | None:
+    """Frames of a Vector BLF log, or None when the file is outside the fast subset: every object
+    in its containers a classic CAN message of one object size (what python-can's writer and most
+    loggers write), no error frames, no CAN FD, no other object types, not truncated."""
+    import struct
+    import zlib
+
+    raw = Path(path).read_bytes()
+    if len(raw) < 144 or raw[:4] != b"LOGG":
+        return None
+    header = struct.unpack_from("<4sLBBBBBBBBQQLL8H8H", raw)
+    if len(raw) < header[10]:
+        return None  # truncated: python-can's path names it
+    pos, chunks = header[1], []
+    while pos + 16 <= len(raw):
+        sig, _, _, size, kind = struct.unpack_from("<4sHHLL", raw, pos)
+        if sig != b"LOBJ" or size < 32 or pos + size > len(raw):
+            return None
+        if kind == 10:  # LOG_CONTAINER: compression method, uncompressed size, then the data
+            method = struct.unpack_from("<H", raw, pos + 16)[0]
+            body = raw[pos + 32:pos + size]
+            if method == 2:
+                try:
+                    body = zlib.decompressobj().decompress(body)
+                except zlib.error:
+                    return None
+            elif method != 0:
+                return None
+            chunks.append(body)
+        pos += size + size % 4
+    if pos != len(raw):
+        return None
+    data = b"".join(chunks)
+    if not data:
+        return None
+    first = np.frombuffer(data[:_BLF_CAN.itemsize], dtype=_BLF_CAN) if len(data) >= _BLF_CAN.itemsize else None
+    if first is None:
+        return None
+    step = int(first["obj_size"][0])
+    if step < _BLF_CAN.itemsize or step % 4 or len(data) % step:
+        return None
+    rec = np.lib.stride_tricks.as_strided(np.frombuffer(data, dtype=_BLF_CAN, count=1),
+                                          shape=(len(data) // step,), strides=(step,))
+    if (np.any(rec["sig"] != b"LOBJ") or np.any(rec["obj_size"] != step)
+            or np.any(rec["header_version"] != 1) or np.any(rec["header_size"] != 32)
+            or np.any((rec["obj_type"] != 1) & (rec["obj_type"] != 86)) or np.any(rec["dlc"] > 8)):
+        return None
+    from can.io.blf import systemtime_to_timestamp
+
+    start = systemtime_to_timestamp(header[14:22])
+    ticks = rec["timestamp"].astype(float)
+    seconds = np.where(rec["flags"] == 1, ticks / 1e5, ticks / 1e9) + start
+    dlc = rec["dlc"].astype(np.int64)
+    payload = rec["data"].copy()
+    payload[np.arange(8)[None, :] >= dlc[:, None]] = 0
+    can_id = rec["can_id"].astype(np.int64)
+    return FrameArrays(seconds, can_id & 0x1FFFFFFF, dlc, payload, (can_id & 0x80000000) != 0,
+                       (rec["channel"].astype(np.int64) - 1).tolist(), (rec["msg_flags"] & 1) == 0,
+                       (rec["msg_flags"] & 0x80) != 0, np.zeros(len(rec), dtype=bool))
+
+
+def read_fast(path: str | Path) -> FrameArrays | None:
+    """Frames of ``path`` by its suffix (.log candump, .asc, .blf), or None (use python-can)."""
     suffix = Path(path).suffix.lower()
     try:
         if suffix == ".log":
             return read_candump(path)
         if suffix == ".asc":
             return read_asc(path)
-    except (OSError, ValueError):
+        if suffix == ".blf":
+            return read_blf(path)
+    except (OSError, ValueError, ArithmeticError, _struct_error):
         return None  # python-can names the problem
     return None
