@@ -71,12 +71,21 @@ class FineTunedPlanner(PromptTunedPlanner):
         from hiddenprops.prompt import PROMPT_FORMATS
 
         try:
-            fmt = json.loads((self.adapter / "training.json").read_text()).get("prompt_format", "paper")
+            fmt = json.loads(self._training_json().read_text()).get("prompt_format", "paper")
         except (OSError, ValueError, AttributeError):
             return "paper"
         if fmt not in PROMPT_FORMATS:
             raise PlannerError(f"{self.adapter}: training.json names an unknown prompt format {fmt!r}")
         return fmt
+
+    def _training_json(self) -> Path:
+        """The adapter's training.json; a checkpoint of `hiddenprops finetune`
+        (``OUT/checkpoint-<step>``) shares its run's."""
+        own = self.adapter / "training.json"
+        parent = self.adapter.parent / "training.json"
+        if not own.is_file() and self.adapter.name.startswith("checkpoint-") and parent.is_file():
+            return parent
+        return own
 
     def _check_base(self, model) -> None:
         """An adapter from `hiddenprops finetune` records its base model in training.json: refuse
@@ -86,7 +95,7 @@ class FineTunedPlanner(PromptTunedPlanner):
 
         from .llm import resolve_model
 
-        info = self.adapter / "training.json"
+        info = self._training_json()
         if not info.is_file():
             return  # an adapter from elsewhere: peft's shape check is all there is
         try:

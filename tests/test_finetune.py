@@ -12,7 +12,7 @@ from test_bad_input import assert_clean_error
 from test_llm import BOXES, make_tiny_model
 
 from hiddenprops.cli import main
-from hiddenprops.errors import HiddenPropsError, ParameterError
+from hiddenprops.errors import HiddenPropsError, ParameterError, PlannerError
 from hiddenprops.prompt import messages
 from hiddenprops.training.data import DatasetError, encode, read_jsonl, segments
 from hiddenprops.training.lora import checkpoints, finetune, read_log
@@ -180,6 +180,13 @@ def test_adapter_reloads_into_the_fine_tuned_planner(tiny, data, tmp_path):
             plain = base(**ids).logits
     assert torch.allclose(trained, loaded, atol=1e-5)
     assert not torch.allclose(trained, plain, atol=1e-4)  # the adapter was trained
+    # a checkpoint of the run loads with the run's base model and prompt format (its training.json)
+    fmt = json.loads((out / "training.json").read_text())["prompt_format"]
+    ckpt = FineTunedPlanner(adapter=str(out / "checkpoint-4"), model=str(tiny), device="cpu",
+                            dtype="float32")
+    assert ckpt.prompt_format == fmt
+    with pytest.raises(PlannerError, match="trained on base model"):
+        FineTunedPlanner(adapter=str(out / "checkpoint-4"), model="smollm2", device="cpu")
 
 
 def adapter_weights(folder):
