@@ -38,20 +38,22 @@ KEYS = ("weight", "stability", "size", "footprint")
 ADJECTIVES: dict[str, tuple[str, int]] = {}
 for _key, _hi, _lo in (
     ("weight",
-     "heavy heavier heaviest hefty heftier heftiest weighty weightier weightiest massive heavily",
-     "light lighter lightest lightweight feather-light featherlight featherweight"),
+     "heavy heavier heaviest hefty heftier heftiest weighty weightier weightiest massive heavily "
+     "ponderous heavyweight leaden",
+     "light lighter lightest lightweight light-weight feather-light featherlight featherweight"),
     ("stability",
      "stable stabler stablest steady steadier steadiest sturdy sturdier sturdiest solid rigid firm "
-     "firmer firmest secure",
+     "firmer firmest secure stout stouter stoutest robust rock-solid rattle-free",
      "unstable wobbly wobblier wobbliest rattling rattly rattlier rattliest rattle rattles loose "
-     "looser loosest shaky shakier shakiest flimsy flimsier flimsiest unsteady"),
+     "looser loosest shaky shakier shakiest flimsy flimsier flimsiest unsteady rickety wobbling "
+     "jiggly sloshing sloshy"),
     ("size",
      "big bigger biggest large larger largest bulky bulkier bulkiest chunky chunkier chunkiest "
-     "huge roomy roomier roomiest",
-     "small smaller smallest tiny tinier tiniest little compact"),
+     "huge roomy roomier roomiest voluminous hulking giant enormous oversized sizable sizeable",
+     "small smaller smallest tiny tinier tiniest little compact petite mini miniature"),
     ("footprint",
-     "wide wider widest broad broader broadest",
-     "narrow narrower narrowest"),
+     "wide wider widest broad broader broadest wide-based broad-based",
+     "narrow narrower narrowest slender slenderer slenderest skinny skinnier skinniest"),
 ):
     for _w in _hi.split():
         ADJECTIVES[_w] = (_key, 1)
@@ -61,12 +63,12 @@ for _key, _hi, _lo in (
 NOUNS = {"weight": "weight", "weights": "weight", "mass": "weight", "stability": "stability",
          "steadiness": "stability", "size": "size", "sizes": "size", "volume": "size",
          "footprint": "footprint", "footprints": "footprint", "basearea": "footprint",
-         "floorspace": "footprint"}
+         "floorspace": "footprint", "heft": "weight", "bulk": "size"}
 
 BOTTOM = {"bottom", "underneath", "beneath", "below", "under", "low", "lower", "lowest", "down",
-          "first", "base", "floor", "ground", "foundation", "bottommost"}
+          "first", "base", "floor", "ground", "foundation", "bottommost", "lowermost", "foot"}
 TOP = {"top", "above", "over", "up", "high", "higher", "highest", "last", "upper", "uppermost",
-       "topmost"}
+       "topmost", "summit", "peak", "apex", "pinnacle"}
 #: comparatives of degree: "most stable", "least stable"
 DEGREE = {"most": 1, "more": 1, "least": -1, "less": -1, "fewest": -1}
 #: words that cannot change the meaning
@@ -78,6 +80,10 @@ ordered ordering arrange arranged set sit sits lie lies end ends up_ let keep ke
 of in at on to from by as so all every each any rest others other remaining pile stay stays
 always make sure get gets come comes belong belongs position positioned contents content too also
 takes take has have want wanted then
+crate crates package packages parcel parcels carton cartons container containers item items thing
+things stuff object objects case cases tote totes bin bins goods load loads very everything layer
+layers level levels tier tiers row rows lay lays laid ride rides rest rests bury buries putting
+placing setting whichever whatever i'd we'd i'm like cover covers
 """.split())
 CARRY = {"carry", "carries", "support", "supports", "bear", "bears", "hold", "holds"}
 NEGATION = {"no", "not", "never", "don't", "dont", "avoid", "without", "nothing", "none", "nor",
@@ -102,13 +108,43 @@ class Reading:
 # --- multi-word expressions, rewritten before the words are read -----------------------------------
 
 _PHRASES = [
+    # where the stack starts and ends: "start (the stack) with", "finish the stack with", "crown
+    # the stack with" (the "with" stays for the noun phrases below), "X finish the stack"
+    (r"\b(?:start|starts|begin|begins) (?:(?:the|your) (?:stack|pile) )?with\b", "first with"),
+    (r"\b(?:end|ends|finish|finishes|crown|crowns|cap|caps|top off|tops off) (?:(?:the|your) (?:stack|pile) )?"
+     r"with\b", "last with"),
+    (r"\b(?:start|starts|begin|begins) (?:the|your) (?:stack|pile)\b", "first"),
+    (r"\b(?:end|ends|finish|finishes|crown|crowns|cap|caps) (?:the|your) (?:stack|pile)\b", "last"),
+    (r"\bmake the (foundation|base|bottom) (?:out )?of\b", r"at the \1 put"),
+    # orientation words and a trailing "bottom first" (the default order)
+    (r"\btop-down\b|\btop down\b", "top to bottom"), (r"\bbottom-up\b|\bbottom up\b", "bottom to top"),
+    (r"\s*[,;]?\s*(?:listed |read |going )?(?:from )?(?:the )?bottom (?:first|up)\s*$", ""),
+    # "from least to most stable": the degree goes with each end
+    (r"\b(least|most) to (least|most) ([a-z-]+)\b", r"\1 \3 to \2 \3"),
+    # "X-feeling", "small-footprint", "wide-based"
+    (r"\b([a-z]+)-(?:feeling|looking)\b", r"\1"),
+    (r"\b(?:small|little|tiny|narrow)-(?:footprint|based?)\b", "narrow"),
+    (r"\b(?:big|large|wide|broad)-(?:footprint|based?)\b", "wide"),
+    # "keep X off the bottom" = away from it
+    (r"\bkeep (.+?) off (?:of )?the (bottom|top|base|floor)\b", r"keep \1 away from the \2"),
+    # "under all the others" / "on top of the others": a position, not the carry construction
+    (r"\b(?:sits? |goes |go )?(?:under|beneath|below|underneath) (?:all )?(?:of )?(?:the )?"
+     r"(?:others|rest|other boxes)\b", " at the bottom"),
+    (r"\b(?:sits? |goes |go )?(?:on top of|above|over) (?:all )?(?:of )?(?:the )?(?:others|rest|other boxes)\b",
+     " on top"),
+    # tie-breaks: "among equals", "secondarily" start the next key
+    (r"\s*,?\s*(?:and )?(?:among|between) (?:equals|ties|equal boxes)\b|\s*,?\s*(?:and )?secondarily\b|"
+     r"\s*,?\s*(?:and )?as a tie-?break(?:er)?\b", " then "),
+    (r"\b(?:matters|counts|comes) (?:the )?(?:most|first)\b", ""),
     # noun phrases for the two ends of each key
-    (r"\b(?:that|which) weighs? the most\b|\bwith the most mass\b", "heaviest"),
-    (r"\b(?:that|which) weighs? the least\b|\bwith the least mass\b", "lightest"),
-    (r"\bwhose contents (?:do not|don't|never) move\b|\bwith (?:the )?(?:steadiest|fixed|still) contents\b",
-     "steadiest"),
-    (r"\bwhose contents (?:rattle|move|shift|slide)\b|\bwith (?:loose|rattling|moving) contents\b",
-     "loosest"),
+    (r"\b(?:that|which|whatever|whichever(?: box)?) weighs? (?:the )?most\b|\bwith the most mass\b",
+     "heaviest"),
+    (r"\b(?:that|which|whatever|whichever(?: box)?) weighs? (?:the )?least\b|\bwith the least mass\b",
+     "lightest"),
+    (r"\bwhose (?:contents|insides|innards) (?:do not|don't|never) move\b"
+     r"|\bwith (?:the )?(?:steadiest|fixed|still) contents\b", "steadiest"),
+    (r"\bwhose (?:contents|insides|innards) (?:rattle|move|shift|slide|slosh)(?: around| about)?\b"
+     r"|\bwith (?:loose|rattling|moving) contents\b", "loosest"),
     (r"\b(?:with|having) the (?:most|largest|biggest) (?:volume|space)\b|\b(?:that|which) takes? up the most (?:room|space)\b",
      "biggest"),
     (r"\b(?:with|having) the (?:least|smallest) (?:volume|space)\b|\b(?:that|which) takes? up the least (?:room|space)\b",
@@ -130,16 +166,41 @@ _PHRASES = [
 ]
 
 _CMP_MORE = {"weighs": ("weight", 1), "weigh": ("weight", 1), "mass": ("weight", 1),
+             "floor": ("footprint", 1),
              "rattles": ("stability", -1), "rattle": ("stability", -1), "moves": ("stability", -1),
              "volume": ("size", 1), "room": ("size", 1), "space": ("size", 1),
              "floorspace": ("footprint", 1)}
+
+
+_TREND_NOUN = {"weight": "weight", "mass": "weight", "heft": "weight", "stability": "stability",
+               "steadiness": "stability", "size": "size", "volume": "size", "bulk": "size",
+               "footprint": "footprint", "base area": "footprint"}
+_TREND = re.compile(
+    r"\b(weight|mass|heft|stability|steadiness|size|volume|bulk|footprint|base area)\s+"
+    r"(decreasing|decreases|falling|falls|dropping|drops|shrinking|shrinks|goes down|going down|"
+    r"increasing|increases|rising|rises|growing|grows|goes up|going up)\s+"
+    r"(as (?:you|it|we) go(?:es)? up|upwards?|going up|towards? the top|from (?:the )?bottom to (?:the )?top|"
+    r"as (?:you|it|we) go(?:es)? down|downwards?|going down|towards? the bottom|"
+    r"from (?:the )?top to (?:the )?bottom)\b")
+
+
+def _trend(text: str) -> str:
+    """Rewrite "mass decreasing from bottom to top", "volume increasing upward", "weight goes
+    down as you go up" into the key's canonical name ("weight", "size ascending")."""
+    def sub(m):
+        falls = re.match(r"decreas|fall|drop|shrink|goes down|going down", m.group(2)) is not None
+        upward = re.search(r"up|top$|bottom to", m.group(3)) is not None and "top to" not in m.group(3)
+        key = _TREND_NOUN[m.group(1)]
+        return key if falls == upward else f"{key} ascending"
+    return _TREND.sub(sub, text)
 
 
 def _comparative(text: str) -> tuple[str, list[Reading]]:
     """Rewrite "the more X ..., the lower/higher ..." into a placeholder and its reading."""
     found: list[Reading] = []
     pat = re.compile(r"\bthe (more|less|[a-z-]+er|most|least)\b([^,;]*?)[,;]?\s*\bthe (lower|higher|"
-                     r"closer to the bottom|closer to the top|nearer the bottom|nearer the top)\b"
+                     r"closer to the (?:bottom|floor|ground|base|top)|nearer (?:to )?the (?:bottom|floor|ground|base|top)|"
+                     r"further down|farther down|deeper|further up|farther up)\b"
                      r"(?: (?:it|they) (?:goes|go|sits|sit|stands|stand|belongs|belong|should go|must go)"
                      r"(?: in the stack)?)?")
 
@@ -162,7 +223,7 @@ def _comparative(text: str) -> tuple[str, list[Reading]]:
         unknown = [w for w in rest if w not in NEUTRAL and w not in ("is", "box", "a", "the", "gets")]
         if unknown or any(w in NEGATION for w in words):
             raise ReadError(f"cannot read the comparison {m.group(0)!r} (words: {', '.join(unknown) or 'not'})")
-        pos = 1 if ("lower" in b or "bottom" in b) else -1
+        pos = 1 if re.search(r"lower|bottom|floor|ground|base|down|deeper", b) else -1
         found.append(Reading(key, sign * pos > 0))
         return f" §{len(found) - 1} "
 
@@ -291,7 +352,7 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
         # "don't put heavy boxes on top", "avoid wobbly boxes at the bottom",
         # "keep the light boxes away from the bottom"
         ok = pos != 0 and len(neg) == 1 and (
-            (words[0] in ("don't", "dont", "never", "avoid") and neg[0] == words[0])
+            (words[0] in ("don't", "dont", "never", "avoid", "no", "nothing") and neg[0] == words[0])
             or (words[0] == "keep" and neg == ["away"] and "from" in ws))
         if not ok:
             raise ReadError(f"cannot read preference {full!r}: the negation in {clause!r}")
@@ -317,7 +378,11 @@ def read_preference(text: str) -> list[Reading]:
     check_text(text)
     t = text.lower().replace("\u2019", "'").replace("\u2018", "'").strip().rstrip(".!")
     t = re.sub(r"[()\"]", " ", t)
+    # "bottom layer: the heaviest; top: the lightest": a label, before ":" becomes a clause break
+    t = re.sub(r"(^|[;,]\s*)(?:the )?(bottom|top)(?: layer| level| row| tier)?\s*:\s*([^;,:]+)",
+               r"\1\3 at the \2", t)
     t = re.sub(r":", ",", t)
+    t = _trend(t)
     t = re.sub(r"\s+", " ", t)
     for pat, rep in _PHRASES:
         t = re.sub(pat, rep, t)

@@ -32,6 +32,7 @@ def main() -> None:
     ap.add_argument("--min-p", type=float, default=0.8)
     ap.add_argument("--mixed", type=int, default=200)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--only", default=None, help="only the sets whose name contains this")
     args = ap.parse_args()
 
     from test_parser_phrasings import CASES
@@ -41,9 +42,13 @@ def main() -> None:
     from planners.llm_sort import LLMSortPlanner
 
     outside = json.loads((ROOT / "tests" / "data" / "outside_lexicon.json").read_text())
+    fresh = json.loads((ROOT / "tests" / "data" / "fresh_phrasings.json").read_text())
     sets = {"generator, held out": heldout_cases(args.mixed),
             "hand-written": [(ph, t, w) for ph, cases in CASES.items() for t, w in cases if w is not None],
-            "outside the lexicon": [("outside the lexicon", c["text"], c["preference"]) for c in outside]}
+            "outside the lexicon": [("outside the lexicon", c["text"], c["preference"]) for c in outside],
+            "fresh": [("fresh", c["text"], c["preference"]) for c in fresh]}
+    if args.only:
+        sets = {k: v for k, v in sets.items() if args.only in k}
     t0 = time.perf_counter()
     planner = LLMSortPlanner(model=args.model, adapter=args.adapter, min_p=0.0)
     load_s = time.perf_counter() - t0

@@ -59,13 +59,13 @@ def test_llm_sort_reads_right_or_refuses_outside_the_lexicon(reader):
         wrong += name != c["preference"]
         model_right += source == "model" and name == c["preference"]
     assert right + wrong + refused == len(CASES) == 40
-    assert model_right >= 10      # the model reads texts the parser refuses (14-17 measured)
-    assert right >= 21            # 25-28 measured: 11 by the parser, the rest by the model
-    assert wrong <= 3             # 1 measured at min_p 0.8
+    assert model_right >= 2       # the model reads texts the parser refuses (4 measured)
+    assert right >= 32            # 35 measured: 31 by the parser (session 4), the rest by the model
+    assert wrong <= 2             # 1 measured at min_p 0.8
 
 
 def test_plan_for_a_text_only_the_model_reads(reader):
-    text = "the heaviest crate goes underneath everything"
+    text = "from the floor up, heavy to light"
     with pytest.raises(PreferenceError):
         parse_preference(text)
     scene = sample_scene(5, 424242)
