@@ -18,9 +18,12 @@ By default (``parser_first=True``) the rule parser's reading is taken when it ha
 misreads: it refuses what it cannot place), and the model reads only the texts the parser refuses:
 measured on phrasings neither had seen (docs/planning.md), the shipped 135M reader alone reads
 49-75 % of them right, the parser every one it reads.  ``parser_first=False`` lets the model read
-every text.  ``min_p`` (default 0.8) trades refusals for misreads: on texts outside the parser's
-lexicon, 0.8 kept 1 misread in 40 where 0.5 kept 7.  Readings are memoised per text, so an online
-episode asks the model once.
+every text.  ``min_p`` (default 0.97) trades refusals for misreads.  The 135M reader is often
+confidently wrong about the direction: on 60 phrasings it had not seen, its readings at p >= 0.8
+were wrong 11 times (30 right), at p >= 0.95 4 times (14 right), at p >= 0.97 once (11 right);
+with the parser first, 0.97 misread none of two further sets of 40 (docs/planning.md).  A refusal
+costs the user a rephrasing, a misread a fallen stack.  Readings are memoised per text, so an
+online episode asks the model once.
 """
 
 from __future__ import annotations
@@ -49,7 +52,7 @@ class ReadingRefused(PlannerError):
 class LLMSortPlanner(Planner):
     """An LLM reads the preference into one of the valid readings; the exact solver plans.
 
-    min_p: the lowest reading probability acted on (default 0.8).  parser_first: use the rule
+    min_p: the lowest reading probability acted on (default 0.97).  parser_first: use the rule
     parser's reading when it has one (default).  adapter: a reading adapter folder, None (the
     shipped one for SmolLM2, none for another model) or "none".
     """
@@ -61,7 +64,7 @@ class LLMSortPlanner(Planner):
     reads_text = True
 
     def __init__(self, model: str | None = None, adapter: str | None = None, device: str | None = "auto",
-                 dtype: str | None = "auto", min_p: float = 0.8, parser_first: bool = True,
+                 dtype: str | None = "auto", min_p: float = 0.97, parser_first: bool = True,
                  loaded=None):
         import time
 

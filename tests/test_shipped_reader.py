@@ -35,7 +35,7 @@ def test_the_reader_is_the_one_its_card_describes():
 
 @pytest.fixture(scope="module")
 def reader():
-    return LLMSortPlanner(device="cpu")  # SmolLM2 + the shipped reader, parser first, min_p 0.8
+    return LLMSortPlanner(device="cpu")  # SmolLM2 + the shipped reader, parser first, min_p 0.97
 
 
 def test_the_parser_never_misreads_these(reader):
@@ -59,19 +59,19 @@ def test_llm_sort_reads_right_or_refuses_outside_the_lexicon(reader):
         wrong += name != c["preference"]
         model_right += source == "model" and name == c["preference"]
     assert right + wrong + refused == len(CASES) == 40
-    assert model_right >= 2       # the model reads texts the parser refuses (4 measured)
-    assert right >= 32            # 35 measured: 31 by the parser (session 4), the rest by the model
-    assert wrong <= 2             # 1 measured at min_p 0.8
+    assert model_right >= 1       # the model reads texts the parser refuses (1 at min_p 0.97)
+    assert right >= 31            # 32 measured: 31 by the parser (session 4), 1 by the model
+    assert wrong <= 1             # 0 measured at min_p 0.97 (1 at 0.8)
 
 
 def test_plan_for_a_text_only_the_model_reads(reader):
-    text = "from the floor up, heavy to light"
+    text = "the weightiest box anchors the stack"
     with pytest.raises(PreferenceError):
         parse_preference(text)
     scene = sample_scene(5, 424242)
     boxes = list(scene.observations().values())
     plan = plan_offline(reader, boxes, None, text=text)
-    assert plan.reading == "weight" and plan.reading_p >= 0.8
+    assert plan.reading == "weight" and plan.reading_p >= 0.97
     want = RuleBasedPlanner().plan(PlanRequest(boxes, [], from_canonical("weight")))
     assert plan.final_stack == want.final_stack
 
