@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parent.parent
 README = ["heaviest at the bottom", "most stable first, then by weight", "weight & size"]
 PAPER = ["weight", "size", "footprint", "weight & size", "weight & stability"]
 FREE = ["whatever clinks when shaken goes near the top",
-        "I'd like the chunky stuff underneath",
+        "I'd like the chonky stuff underneath",
         "rattlers up top, bricks below",
         "boxes that clink when shaken go near the top"]
 
