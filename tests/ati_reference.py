@@ -10,29 +10,9 @@ import numpy as np
 
 from hiddenprops.errors import RecordingError
 from hiddenprops.io.decoders import (DEFAULT_BASE_ID, OP_COUNTS, OP_MATRIX, OP_SG0, OP_SG1,
-                                     STATUS_ERROR_BIT, AtiCalibration, _calibration_from_log)
+                                     STATUS_ERROR_BIT, AtiCalibration, _calibration_from_log,
+                                     in_time_order)
 from hiddenprops.records import WrenchSeries
-
-
-class in_time_order:
-    """Iterate (timestamp, message), raising :class:`RecordingError` when timestamps go backwards
-    and, at the end, when there was no frame at all.  ``count`` is the frames seen so far."""
-
-    def __init__(self, messages: Iterable, source: str):
-        self.messages, self.source, self.count = messages, source, 0
-
-    def __iter__(self):
-        last = -np.inf
-        for msg in self.messages:
-            self.count += 1
-            t = float(msg.timestamp)
-            if t < last - 1e-9:
-                raise RecordingError(f"{self.source}: timestamps go backwards at frame {self.count} "
-                                     f"({t:.6f} s after {last:.6f} s)")
-            last = t
-            yield t, msg
-        if self.count == 0:
-            raise RecordingError(f"{self.source}: the CAN log holds no frames")
 
 
 def decode_ati(messages: Iterable, source: str, base_id: int = DEFAULT_BASE_ID,
