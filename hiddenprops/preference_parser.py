@@ -172,9 +172,6 @@ _CMP_MORE = {"weighs": ("weight", 1), "weigh": ("weight", 1), "mass": ("weight",
              "floorspace": ("footprint", 1)}
 
 
-_TREND_NOUN = {"weight": "weight", "mass": "weight", "heft": "weight", "stability": "stability",
-               "steadiness": "stability", "size": "size", "volume": "size", "bulk": "size",
-               "footprint": "footprint", "base area": "footprint"}
 _TREND = re.compile(
     r"\b(weight|mass|heft|stability|steadiness|size|volume|bulk|footprint|base area)\s+"
     r"(decreasing|decreases|falling|falls|dropping|drops|shrinking|shrinks|goes down|going down|"
@@ -190,7 +187,7 @@ def _trend(text: str) -> str:
     def sub(m):
         falls = re.match(r"decreas|fall|drop|shrink|goes down|going down", m.group(2)) is not None
         upward = re.search(r"up|top$|bottom to", m.group(3)) is not None and "top to" not in m.group(3)
-        key = _TREND_NOUN[m.group(1)]
+        key = NOUNS[m.group(1).replace(" ", "")]  # "base area" is NOUNS' "basearea"
         return key if falls == upward else f"{key} ascending"
     return _TREND.sub(sub, text)
 
