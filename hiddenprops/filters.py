@@ -1,17 +1,13 @@
-"""Butterworth filters for the weight and stability code.
+"""Butterworth filters for the weight and stability code, without ``scipy.signal``.
 
-Two ways to run the same filter:
-
-- :func:`butter_sos`: second-order sections from ``scipy.signal.butter`` (cached: designing a
-  filter costs more than running it on a short recording), for ``scipy.signal.sosfilt`` and
-  ``sosfiltfilt``;
-- :func:`butter_gain` and :func:`fft_filter`: the same filter's exact magnitude response applied
-  in the frequency domain with numpy's FFT, zero-phase.  ``hiddenprops measure`` uses these:
-  importing ``scipy.signal`` takes 0.6 s (it loads scipy.stats, interpolate, optimize ...), three
-  quarters of a cold ``hiddenprops measure``, while the analysis needs only a magnitude response.
-  ``fft_filter(x, fs, butter_gain(..), power=2)`` is ``sosfiltfilt`` (the filter run forwards and
-  backwards is its squared magnitude at zero phase); ``power=1`` has the energy per frequency of
-  ``sosfilt`` without its phase delay.  ``tests/test_filters.py`` checks both against scipy.
+:func:`butter_gain` is the exact magnitude response of ``scipy.signal.butter``'s design, and
+:func:`fft_filter` applies it in the frequency domain with numpy's FFT, zero-phase.
+``hiddenprops measure`` uses these instead of ``sosfilt`` / ``sosfiltfilt``: importing
+``scipy.signal`` takes 0.6 s (it loads scipy.stats, interpolate, optimize ...), three quarters of
+a cold ``hiddenprops measure``, while the analysis needs only a magnitude response.
+``fft_filter(x, fs, order, cutoff, btype, power=2)`` is ``sosfiltfilt`` (the filter run forwards
+and backwards is its squared magnitude at zero phase); ``power=1`` has the energy per frequency
+of ``sosfilt`` without its phase delay.  ``tests/test_filters.py`` checks both against scipy.
 """
 
 from __future__ import annotations
@@ -19,19 +15,6 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
-
-
-@lru_cache(maxsize=32)
-def _design(order: int, cutoff_hz: float | tuple[float, float], fs: float, btype: str) -> np.ndarray:
-    from scipy.signal import butter
-
-    return butter(order, cutoff_hz, btype=btype, fs=fs, output="sos")
-
-
-def butter_sos(order: int, cutoff_hz: float | tuple[float, float], fs: float, btype: str) -> np.ndarray:
-    """Second-order sections of a Butterworth filter (a fresh copy: scipy's filters need a
-    writable array)."""
-    return _design(order, cutoff_hz, fs, btype).copy()
 
 
 def butter_gain(freqs_hz: np.ndarray, order: int, cutoff_hz: float | tuple[float, float], fs: float,

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.signal import butter, sosfilt, sosfiltfilt, sosfreqz
 
-from hiddenprops.filters import butter_gain, butter_sos, fft_filter
+from hiddenprops.filters import butter_gain, fft_filter
 
 
 @pytest.mark.parametrize("args", [(4, 10.0, 500.0, "lowpass"), (2, 3.0, 1000.0, "lowpass"),
@@ -24,7 +24,7 @@ def test_lowpass_power_2_is_sosfiltfilt():
     rng = np.random.default_rng(3)
     t = np.arange(4000) / 1000.0
     x = np.cumsum(rng.normal(size=(4000, 3)), axis=0) * 0.05 + 5 * np.sin(2 * np.pi * t)[:, None]
-    ref = sosfiltfilt(butter_sos(4, 10.0, 1000.0, "lowpass"), x, axis=0)
+    ref = sosfiltfilt(butter(4, 10.0, btype="lowpass", fs=1000.0, output="sos"), x, axis=0)
     got = fft_filter(x, 1000.0, 4, 10.0, "lowpass", power=2)
     assert got.shape == x.shape
     mid = slice(200, -200)
@@ -41,7 +41,7 @@ def test_bandpass_energy_is_sosfilts():
     rng = np.random.default_rng(4)
     fs = 16000.0
     x = rng.normal(size=(64000, 2))
-    ref = sosfilt(butter_sos(8, (250.0, 5000.0), fs, "bandpass"), x, axis=0)
+    ref = sosfilt(butter(8, (250.0, 5000.0), btype="bandpass", fs=fs, output="sos"), x, axis=0)
     got = fft_filter(x, fs, 8, (250.0, 5000.0), "bandpass")
     np.testing.assert_allclose((got ** 2).sum(axis=0), (ref ** 2).sum(axis=0), rtol=0.01)
     f = np.fft.rfftfreq(len(x), 1 / fs)
