@@ -153,10 +153,31 @@ def ranked_user_prompt(boxes: Sequence[BoxObservation], stack: Sequence[str], pr
                       f"Stack (bottom to top): {', '.join(stack) if stack else 'empty'}"])
 
 
+#: the ranked format whose answer is the whole stack wanted, bottom to top ("stack box3, stack
+#: box1, ..."), not the moves to it: the planner works out the unstacking.  A restack after a
+#: reveal is then the same copy of a ranking line as a first stack, instead of a longest common
+#: bottom part to find and unstack above, which a 135M model got wrong (it put each newly measured
+#: box at the bottom).
+RANKED_STACK_INSTRUCTION = ("Stack boxes for a robot as the preference asks; the stack must not fall. "
+                            "Each line lists boxes from most to least. Answer with the whole stack "
+                            "you want, bottom to top: stack boxN, stack boxM, ... (the robot "
+                            "restacks to reach it), or wait (for a measurement).")
+RANKED_STACK_ONLINE = " Not measured yet: wait, or stack the measured boxes now and restack later."
+
 #: prompt formats: "compact" (one short line per box, fixed part first), "ranked" (one line per
-#: property with the boxes in order: no numbers to compare) and "paper" (the paper's prompt
-#: figure: one sentence per box, sizes in metres)
-PROMPT_FORMATS = ("compact", "ranked", "paper")
+#: property with the boxes in order: no numbers to compare), "ranked-stack" (ranked, answered
+#: with the whole stack instead of moves) and "paper" (the paper's prompt figure: one sentence
+#: per box, sizes in metres)
+PROMPT_FORMATS = ("compact", "ranked", "ranked-stack", "paper")
+#: formats whose answer is the whole stack (bottom to top) rather than the actions to reach it
+WHOLE_STACK_FORMATS = ("ranked-stack",)
+
+
+def whole_stack_answer(fmt: str) -> bool:
+    """True when prompt format ``fmt`` is answered with the whole stack wanted, bottom to top
+    (:data:`WHOLE_STACK_FORMATS`), which the planner turns into moves
+    (:func:`hiddenprops.stacking.moves`)."""
+    return fmt in WHOLE_STACK_FORMATS
 
 
 # --- reading a preference (the llm-sort planner) ------------------------------------------------
@@ -187,6 +208,9 @@ def messages(boxes: Sequence[BoxObservation], stack: Sequence[str], preference_t
         user = compact_user_prompt
     elif fmt == "ranked":
         system = RANKED_INSTRUCTION + (RANKED_ONLINE if online else "")
+        user = ranked_user_prompt
+    elif fmt == "ranked-stack":
+        system = RANKED_STACK_INSTRUCTION + (RANKED_STACK_ONLINE if online else "")
         user = ranked_user_prompt
     else:
         raise ValueError(f"unknown prompt format {fmt!r} (use {', '.join(PROMPT_FORMATS)})")

@@ -222,8 +222,38 @@ class PromptTunedPlanner(Planner):
         from hiddenprops.preferences import known_boxes
 
         known = known_boxes(request.boxes, request.preference)
-        return AnswerRules.for_question([b.box for b in request.boxes], request.stack, known,
-                                        request.online)
+        rules = AnswerRules.for_question([b.box for b in request.boxes], request.stack, known,
+                                         request.online)
+        if self.whole_stack:
+            # the answer builds the whole stack from the floor: stacks of the known boxes only
+            # (the current stack's boxes among them), or wait where the real rules allow it
+            return AnswerRules(self.answer_state(request), rules.targets, rules.stackable, rules.wait_ok)
+        return rules
+
+    # --- whole-stack answers ---------------------------------------------------------------------
+    @property
+    def whole_stack(self) -> bool:
+        """Whether this planner's prompt format is answered with the whole stack, bottom to top
+        (:func:`hiddenprops.prompt.whole_stack_answer`), rather than with the moves to it."""
+        from hiddenprops.prompt import whole_stack_answer
+
+        return whole_stack_answer(self.prompt_format)
+
+    def answer_state(self, request: PlanRequest):
+        """The stack state a model's answer is read against: the request's, or an empty stack
+        for whole-stack answers."""
+        return new_state([b.box for b in request.boxes], [] if self.whole_stack else request.stack)
+
+    def to_moves(self, actions, request: PlanRequest) -> list:
+        """The robot's actions for a parsed answer: the answer itself, or for a whole-stack answer
+        the shortest moves from the current stack to the stack it names (``wait`` when it names
+        the current stack)."""
+        from hiddenprops.records import Action
+        from hiddenprops.stacking import moves
+
+        if not self.whole_stack or actions[0].kind == "wait":
+            return actions
+        return moves(request.stack, [a.box for a in actions if a.kind == "stack"]) or [Action("wait")]
 
     def constraint(self, request: PlanRequest, prompt_text: str, prompt_length: int = 0):
         """An :class:`~planners.constrained.ActionConstraint` for ``request`` (usable with
@@ -263,10 +293,10 @@ class PromptTunedPlanner(Planner):
         rules = self.rules(request)
         choices = legal_answers(rules) if self.constrained else None
         def legal(answer: str):
-            actions = parse_actions(answer, state)
+            actions = parse_actions(answer, rules.state)
             if not rules.is_legal(actions):
                 raise PlannerOutputError(f"{answer_text(actions)!r} is not a legal, complete answer here")
-            return actions
+            return self.to_moves(actions, request)
 
         return self._with_retry(
             self.chat(request), lambda chat: self.remote.answer(chat, choices, 8 * rules.max_actions + 16),
@@ -297,9 +327,11 @@ class PromptTunedPlanner(Planner):
         if self.remote is not None:
             return self.plan_remote(request)
         state = new_state([b.box for b in request.boxes], request.stack)
+        read_state = self.answer_state(request)
         if self.constrained:
             answer = self.decide_constrained(request)
-            actions = parse_actions(answer, state)  # validated again, like every answer
+            # validated again, like every answer
+            actions = self.to_moves(parse_actions(answer, read_state), request)
             return Plan(actions, list(apply_all(state, actions).stack), raw=answer)
         chat = self.chat(request)
         from hiddenprops.preferences import known_boxes
@@ -310,15 +342,15 @@ class PromptTunedPlanner(Planner):
 
         def done(text: str) -> bool:
             try:
-                acts = parse_actions(text.rstrip(" ,;"), state)
+                acts = parse_actions(text.rstrip(" ,;"), read_state)
             except PlannerOutputError:
                 return False
-            return acts[0].kind == "wait" or known <= set(apply_all(state, acts).stack)
+            return acts[0].kind == "wait" or known <= set(apply_all(read_state, acts).stack)
 
         budget = min(self.max_new_tokens, 8 * (len(request.stack) + len(known)) + 16)
         return self._with_retry(chat, lambda c: self.generate(c, done, budget),
-                                lambda answer: parse_actions(answer, state), state,
-                                "the model's answer never parsed to legal actions")
+                                lambda answer: self.to_moves(parse_actions(answer, read_state), request),
+                                state, "the model's answer never parsed to legal actions")
 
 
 def _flag(value) -> bool:

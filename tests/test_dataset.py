@@ -134,6 +134,32 @@ def test_samples_are_chat_messages_whose_answers_are_legal(scenes_and_orders):
     assert n_restack > 0
 
 
+def test_whole_stack_samples_name_the_stack_the_moves_build(scenes_and_orders):
+    """ranked-stack: the same episodes as ranked (same seed), each answer the whole stack that the
+    ranked answer's moves build from the sample's current stack; waits stay waits."""
+    scenes, results = scenes_and_orders
+    changed = 0
+    for scene, res in zip(scenes, results):
+        moves_, _ = scene_samples(scene, res, list(TEMPLATES), "train", np.random.default_rng(1),
+                                  episodes=2, prompt_format="ranked")
+        whole, _ = scene_samples(scene, res, list(TEMPLATES), "train", np.random.default_rng(1),
+                                 episodes=2, prompt_format="ranked-stack")
+        assert len(moves_) == len(whole)
+        for m, w in zip(moves_, whole):
+            assert m.messages[1] == w.messages[1] and "whole stack" in w.messages[0]["content"]
+            before = m.meta.get("stack", [])
+            built = apply_all(new_state(scene.names, before),
+                              parse_actions(m.messages[-1]["content"], new_state(scene.names, before)))
+            answer = w.messages[-1]["content"]
+            if answer == "wait":
+                assert m.messages[-1]["content"] == "wait"
+                continue
+            acts = parse_actions(answer, new_state(scene.names, []))
+            assert all(a.kind == "stack" for a in acts) and [a.box for a in acts] == list(built.stack)
+            changed += answer != m.messages[-1]["content"]
+    assert changed > 0
+
+
 def test_dataset_file_and_card(tmp_path, scenes_and_orders):
     scenes, results = scenes_and_orders
     out = tmp_path / "d.jsonl"

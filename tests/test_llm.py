@@ -247,3 +247,45 @@ def test_fine_tuned_planner_uses_the_prompt_format_it_was_trained_on(tiny, tmp_p
         FineTunedPlanner(adapter=str(tmp_path / "new"), model=str(tiny), device="cpu", prompt_format="paper")
     plan = new.plan(req)  # constrained: legal and complete whatever the adapter learned
     assert sorted(plan.final_stack) == ["box1", "box2", "box3"]
+
+
+def test_whole_stack_answers_become_the_shortest_moves(tiny, monkeypatch):
+    """ranked-stack: the model names the whole stack bottom to top; the planner unstacks down to the
+    common bottom part and stacks the rest, and a stack equal to the current one is a wait."""
+    from hiddenprops.planning import plan_online
+
+    p = PromptTunedPlanner(model=str(tiny), device="cpu", prompt_format="ranked-stack", constrained=False)
+    assert "whole stack" in p.chat(request())[0]["content"]
+    cur = ["box2", "box1"]
+    req = request(stack=cur)
+    monkeypatch.setattr(p, "generate", lambda chat, done=None, max_new_tokens=None:
+                        "stack box2, stack box3, stack box1")
+    plan = p.plan(req)
+    assert [str(a) for a in plan.actions] == ["unstack box1", "stack box3", "stack box1"]
+    assert plan.final_stack == ["box2", "box3", "box1"]
+    monkeypatch.setattr(p, "generate", lambda chat, done=None, max_new_tokens=None: "stack box2, stack box1")
+    assert [a.kind for a in p.plan(req).actions] == ["wait"]
+    # an unstack cannot appear in a whole-stack answer: it is read against an empty stack
+    answers = iter(["unstack box1, stack box3, stack box1", "stack box2, stack box3, stack box1"])
+    monkeypatch.setattr(p, "generate", lambda chat, done=None, max_new_tokens=None: next(answers))
+    assert p.plan(req).final_stack == ["box2", "box3", "box1"]
+    # the online loop with whole stacks: each reveal restates the stack it wants
+    answers = iter(["wait", "stack box2, stack box1", "stack box2, stack box3, stack box1"])
+    monkeypatch.setattr(p, "generate", lambda chat, done=None, max_new_tokens=None: next(answers))
+    steps = plan_online(p, BOXES, parse_preference("heaviest at the bottom"))
+    assert steps[-1]["final_stack"] == ["box2", "box3", "box1"]
+    assert [str(a) for a in steps[-1]["actions"]] == ["unstack box1", "stack box3", "stack box1"]
+
+
+@pytest.mark.parametrize("stack", [(), ("box2",), ("box2", "box1")])
+def test_constrained_whole_stack_answers_are_complete_and_legal(tiny, stack):
+    from hiddenprops.answers import AnswerRules
+    from hiddenprops.stacking import apply_all, new_state
+
+    p = PromptTunedPlanner(model=str(tiny), device="cpu", prompt_format="ranked-stack")
+    req = request(stack=stack)
+    plan = p.plan(req)
+    real = AnswerRules.for_question([b.box for b in BOXES], list(stack), [b.box for b in BOXES], False)
+    assert real.is_legal(plan.actions) and sorted(plan.final_stack) == ["box1", "box2", "box3"]
+    assert plan.final_stack == list(apply_all(new_state([b.box for b in BOXES], list(stack)),
+                                              plan.actions).stack)

@@ -36,7 +36,7 @@ from typing import Iterable
 import numpy as np
 
 from ..preferences import JointPreference, from_canonical, known_boxes, phi, reading
-from ..prompt import messages
+from ..prompt import messages, whole_stack_answer
 from ..records import BoxObservation
 from ..stacking import moves
 from .orders import OrdersResult
@@ -165,12 +165,28 @@ def scene_samples(scene: Scene, orders: OrdersResult, preferences: list[str], sp
             reasons: list[str] = []
             steps = online_episode(physics, pref, truth, reveal, text, reasons)
             for j, ((obs, current, actions), why) in enumerate(zip(steps, reasons)):
+                if whole_stack_answer(prompt_format) and actions != ["wait"]:
+                    actions = [f"stack {b}" for b in _after(current, actions)]
                 samples.append(Sample(messages(obs, current, text, online=True, example=False, fmt=prompt_format)
                                       + [{"role": "assistant", "content": ", ".join(actions)}],
                                       {**meta, "mode": "online", "episode": e, "step": j, "answer": why,
                                        "revealed": reveal[:j + 1], "stack": current,
                                        "preference_text": text}))
     return samples, skipped
+
+
+def _after(stack: list[str], actions: list[str]) -> list[str]:
+    """The stack (bottom to top) after answer ``actions`` ("stack B" / "unstack B") on ``stack``."""
+    out = list(stack)
+    for a in actions:
+        kind, box = a.split()
+        if kind == "stack":
+            out.append(box)
+        else:
+            if not out or out[-1] != box:
+                raise ValueError(f"{a!r} on stack {stack}: not the top box")
+            out.pop()
+    return out
 
 
 @dataclass
