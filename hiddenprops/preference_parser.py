@@ -39,14 +39,14 @@ ADJECTIVES: dict[str, tuple[str, int]] = {}
 for _key, _hi, _lo in (
     ("weight",
      "heavy heavier heaviest hefty heftier heftiest weighty weightier weightiest massive heavily "
-     "ponderous heavyweight leaden",
+     "ponderous heavyweight leaden dense denser densest",
      "light lighter lightest lightweight light-weight feather-light featherlight featherweight"),
     ("stability",
      "stable stabler stablest steady steadier steadiest sturdy sturdier sturdiest solid rigid firm "
      "firmer firmest secure stout stouter stoutest robust rock-solid rattle-free",
      "unstable wobbly wobblier wobbliest rattling rattly rattlier rattliest rattle rattles loose "
      "looser loosest shaky shakier shakiest flimsy flimsier flimsiest unsteady rickety wobbling "
-     "jiggly sloshing sloshy"),
+     "jiggly sloshing sloshy clattery clattering clatter clatters clanking noisy noisier noisiest"),
     ("size",
      "big bigger biggest large larger largest bulky bulkier bulkiest chunky chunkier chunkiest "
      "huge roomy roomier roomiest voluminous hulking giant enormous oversized sizable sizeable",
@@ -84,7 +84,15 @@ crate crates package packages parcel parcels carton cartons container containers
 things stuff object objects case cases tote totes bin bins goods load loads very everything layer
 layers level levels tier tiers row rows lay lays laid ride rides rest rests bury buries putting
 placing setting whichever whatever i'd we'd i'm like cover covers
+tower towers column columns heap heaps toward towards near nearest close closer closest
+for reserve reserved reserving save saved saving prefer prefers preferred preferably ideally
+possible try trying aim aiming kindly okay ok now robot stand stands standing sitting resting
+lying made built build building consist consists consisting composed generally usually
+prioritize prioritise prioritized prioritised priority prioritizing prioritising primarily mainly
+mostly chiefly based according considering regarding terms respect
 """.split())
+#: hyphenated words the lexicon knows as one word ("feather-light", "rock-solid")
+_HYPHENATED = {w for w in ADJECTIVES if "-" in w}
 CARRY = {"carry", "carries", "support", "supports", "bear", "bears", "hold", "holds"}
 NEGATION = {"no", "not", "never", "don't", "dont", "avoid", "without", "nothing", "none", "nor",
             "cannot", "can't", "shouldn't", "mustn't", "isn't", "aren't", "away"}
@@ -108,6 +116,42 @@ class Reading:
 # --- multi-word expressions, rewritten before the words are read -----------------------------------
 
 _PHRASES = [
+    # "from the most stable at the bottom to the least stable at the top": two positioned ends
+    (r"\bfrom (.+?) ((?:at|on|near) the (?:bottom|base|top|floor|ground)|on top|up top) to (.+?) "
+     r"((?:at|on|near) the (?:bottom|base|top|floor|ground)|on top|up top)\b", r"\1 \2, \3 \4"),
+    # "bottom-most", "topmost": a position, not a degree
+    (r"\b(bottom|top|lower|upper)(?:-| )most\b", r"\1"),
+    # "above all", "most important(ly)": emphasis, not a position or a degree
+    (r"\babove all(?: else)?\b|\b(?:is )?(?:the )?most important(?:ly)?\b|\bfirst and foremost\b", ""),
+    # "tiebreaker: stability", "the tie-breaker is size"
+    (r"\s*[,;]?\s*(?:and )?(?:the |as (?:a |the ))?tie-?break(?:er)?s?(?: is| are)?\b", " then "),
+    # "boxes that weigh more", "weigh a lot", "weigh little"
+    (r"\b(?:that|which|who) weighs? (?:more|a lot|the most)\b", "heavier"),
+    (r"\b(?:that|which|who) weighs? (?:less|little|the least)\b", "lighter"),
+    # packing: "well packed" contents do not move, "loosely packed" ones do
+    (r"\b(?:well|tightly|firmly|snugly|securely)[- ]packed\b|\bpacked (?:tight|tightly|firmly|securely|snugly)\b",
+     "stable"),
+    (r"\b(?:loosely|poorly|badly)[- ]packed\b|\bpacked loosely\b", "loose"),
+    # "the largest base" is the footprint, not the volume
+    (r"\b(largest|biggest|widest|broadest|greatest) bases?\b(?! of| area)", "widest"),
+    (r"\b(smallest|tiniest|narrowest|littlest) bases?\b(?! of| area)", "narrowest"),
+    # "end up" is "go"; "when tilted": when the contents are heard, not where the box goes
+    (r"\b(?:end|ends|ending) up\b", "go"),
+    (r"\b(?:when|while|if) (?:it is |they are |it's |they're )?(?:tilted|tipped|tilting|tipping|shaken|"
+     r"shaking|moved|moving|turned|handled)\b", ""),
+    # tie-breaks named with a key: "break ties with stability", "ties broken by size"
+    (r"\s*[,;]?\s*(?:and )?(?:break|breaking|settle|settling) (?:any )?ties (?:with|by|on|using)\b"
+     r"|\s*[,;]?\s*(?:and )?(?:with )?ties (?:broken|settled|decided) (?:by|with|on)\b", " then "),
+    # contents that do (not) move: "the box that doesn't rattle", "boxes that clatter"
+    (r"\b(?:that|which|who|whose contents|whose insides) (?:do not|does not|don't|doesn't|never|won't|will not) "
+     r"(?:rattle|clatter|move|shift|slide|slosh|jiggle|wobble|shake|budge|make (?:a |any )?(?:sound|noise))"
+     r"(?: around| about| inside)?(?: at all)?\b", "steadiest"),
+    (r"\b(?:that|which|who) (?:rattle|rattles|clatter|clatters|move|moves|shift|shifts|slide|slides|slosh|"
+     r"sloshes|jiggle|jiggles|wobble|wobbles|shake|shakes|clank|clanks|make (?:a |the most )?(?:sound|noise))"
+     r"(?: around| about| inside)?(?: the most| a lot| most)?\b", "loosest"),
+    # "sort by stability first and weight second (and size third)"
+    (r"\b(?:by )?([a-z]+) first,? (?:and |then )?(?:by )?([a-z]+) second(?:,? (?:and |then )?(?:by )?([a-z]+) third)?\b",
+     lambda m: " then ".join(g for g in m.groups() if g) if all(g in NOUNS for g in m.groups() if g) else m.group(0)),
     # where the stack starts and ends: "start (the stack) with", "finish the stack with", "crown
     # the stack with" (the "with" stays for the noun phrases below), "X finish the stack"
     (r"\b(?:start|starts|begin|begins) (?:(?:the|your) (?:stack|pile) )?with\b", "first with"),
@@ -116,8 +160,18 @@ _PHRASES = [
     (r"\b(?:start|starts|begin|begins) (?:the|your) (?:stack|pile)\b", "first"),
     (r"\b(?:end|ends|finish|finishes|crown|crowns|cap|caps) (?:the|your) (?:stack|pile)\b", "last"),
     (r"\bmake the (foundation|base|bottom) (?:out )?of\b", r"at the \1 put"),
+    # a box that anchors / forms the base of the stack
+    (r"\b(?:anchors?|grounds?) (?:the |your )?(?:stack|pile|tower|column)\b", "at the bottom"),
+    (r"\b(?:forms?|makes?|is|are) (?:up )?(?:the )?(base|bottom|foundation|top)(?: of (?:the )?(?:stack|pile|tower))?\b",
+     r"at the \1"),
     # orientation words and a trailing "bottom first" (the default order)
-    (r"\btop-down\b|\btop down\b", "top to bottom"), (r"\bbottom-up\b|\bbottom up\b", "bottom to top"),
+    (r"\btop-down\b|\btop down(?:wards?)?\b", "top to bottom"),
+    (r"\bbottom-up\b|\b(?:bottom|ground|floor|base) up(?:wards?)?\b", "bottom to top"),
+    # a trailing orientation holds for the whole text: "lightest first, from top to bottom"
+    (r"^(.+?)\s*[,;]?\s*(?:going |read |listed |counted |ordered )?(?:from )?(?:the )?top to (?:the )?bottom\s*$",
+     r"top to bottom, \1"),
+    (r"^(.+?)\s*[,;]?\s*(?:going |read |listed |counted |ordered )?(?:from )?(?:the )?bottom to (?:the )?top\s*$",
+     r"\1"),
     (r"\s*[,;]?\s*(?:listed |read |going )?(?:from )?(?:the )?bottom (?:first|up)\s*$", ""),
     # "from least to most stable": the degree goes with each end
     (r"\b(least|most) to (least|most) ([a-z-]+)\b", r"\1 \3 to \2 \3"),
@@ -125,6 +179,8 @@ _PHRASES = [
     (r"\b([a-z]+)-(?:feeling|looking)\b", r"\1"),
     (r"\b(?:small|little|tiny|narrow)-(?:footprint|based?)\b", "narrow"),
     (r"\b(?:big|large|wide|broad)-(?:footprint|based?)\b", "wide"),
+    # "heaviest-first", "lightest-on-top": a hyphenated run the lexicon does not know reads as words
+    (r"\b[a-z]+(?:-[a-z]+)+\b", lambda m: m.group(0) if m.group(0) in _HYPHENATED else m.group(0).replace("-", " ")),
     # "keep X off the bottom" = away from it
     (r"\bkeep (.+?) off (?:of )?the (bottom|top|base|floor)\b", r"keep \1 away from the \2"),
     # "under all the others" / "on top of the others": a position, not the carry construction
@@ -149,6 +205,9 @@ _PHRASES = [
      "biggest"),
     (r"\b(?:with|having) the (?:least|smallest) (?:volume|space)\b|\b(?:that|which) takes? up the least (?:room|space)\b",
      "smallest"),
+    (r"\b(?:with|having) (?:the |a )?([a-z]+) (?:base area|footprint|base|bottom face|bottoms?|floor area)\b",
+     lambda m: (("widest" if ADJECTIVES[m.group(1)][1] > 0 else "narrowest")
+                if ADJECTIVES.get(m.group(1), ("",))[0] in ("size", "footprint") else m.group(0))),
     (r"\b(?:with|having) (?:the |a )?(?:largest|biggest|widest|broadest|most) (?:base area|footprint|base)\b"
      r"|\b(?:that|which) takes? up the most floor space\b|\b(?:largest|biggest|widest|broadest) (?:base area|footprint)\b",
      "widest"),
@@ -174,19 +233,50 @@ _CMP_MORE = {"weighs": ("weight", 1), "weigh": ("weight", 1), "mass": ("weight",
 
 _TREND = re.compile(
     r"\b(weight|mass|heft|stability|steadiness|size|volume|bulk|footprint|base area)\s+"
-    r"(decreasing|decreases|falling|falls|dropping|drops|shrinking|shrinks|goes down|going down|"
-    r"increasing|increases|rising|rises|growing|grows|goes up|going up)\s+"
-    r"(as (?:you|it|we) go(?:es)? up|upwards?|going up|towards? the top|from (?:the )?bottom to (?:the )?top|"
-    r"as (?:you|it|we) go(?:es)? down|downwards?|going down|towards? the bottom|"
-    r"from (?:the )?top to (?:the )?bottom)\b")
+    r"(?:should |must |has to |needs to |will |ought to |is to |to )?"
+    r"(decreasing|decreases|decrease|falling|falls|fall|dropping|drops|drop|shrinking|shrinks|shrink|"
+    r"goes down|going down|go down|reducing|reduces|reduce|diminishing|diminishes|diminish|"
+    r"increasing|increases|increase|rising|rises|rise|growing|grows|grow|goes up|going up|go up)\s+"
+    r"(as (?:you|it|we) go(?:es)? up|as (?:you|it|we) go(?:es)? higher|upwards?|going up|up the (?:stack|pile)|"
+    r"towards? the top|from (?:the )?bottom to (?:the )?top|with height|"
+    r"as the (?:stack|pile|tower) (?:grows|rises|gets taller|goes up|builds up|climbs)|"
+    r"as (?:you|it|we) go(?:es)? down|as (?:you|it|we) go(?:es)? lower|downwards?|going down|down the (?:stack|pile)|"
+    r"towards? the bottom|from (?:the )?top to (?:the )?bottom)\b")
+
+
+_ORDER_NOUN = r"(weight|weights|mass|heft|stability|steadiness|size|sizes|volume|bulk|footprint|footprints|base area|floor space)"
+_ORDER_DIR = r"(ascending|descending|increasing|decreasing)"
+_ORDER_AT = (r"(?:\s*,?\s*(?:going |read |listed |counted |starting )?(?:(from|at) (?:the )?(bottom|top|ground|floor|base)"
+             r"(?: (?:up|upwards?|down|downwards?)| to (?:the )?(?:top|bottom))?|(toward|towards) the (top|bottom)))?")
+_ORDER = re.compile(rf"\b(?:in )?{_ORDER_DIR}(?: order)?(?: of| by)? {_ORDER_NOUN}{_ORDER_AT}\b"
+                    rf"|\b{_ORDER_NOUN},? (?:in |by )?{_ORDER_DIR}(?: order)?{_ORDER_AT}\b")
+
+
+def _sort_order(text: str) -> str:
+    """Rewrite "mass in descending order from the bottom", "ascending weight from bottom to top",
+    "weight, increasing toward the top" into the key's canonical name.  Ascending means the
+    smallest value first at the end the order starts from: the bottom unless "from the top" (or
+    "toward the bottom") says otherwise; "increasing" and "decreasing" must say where they start
+    or end."""
+    def sub(m):
+        g = m.groups()
+        direction, noun, frm, end, toward, t_end = (g[0], g[1], *g[2:6]) if g[0] else (g[7], g[6], *g[8:12])
+        if direction in ("increasing", "decreasing") and frm is None and toward is None:
+            return m.group(0)  # "weight decreasing": which way up is not said (refused later)
+        rising = direction in ("ascending", "increasing")
+        starts_at_top = (frm is not None and end == "top") or (toward is not None and t_end == "bottom")
+        key = NOUNS[noun.replace(" ", "")]
+        return f"{key} ascending" if rising != starts_at_top else key
+    return _ORDER.sub(sub, text)
 
 
 def _trend(text: str) -> str:
     """Rewrite "mass decreasing from bottom to top", "volume increasing upward", "weight goes
     down as you go up" into the key's canonical name ("weight", "size ascending")."""
     def sub(m):
-        falls = re.match(r"decreas|fall|drop|shrink|goes down|going down", m.group(2)) is not None
-        upward = re.search(r"up|top$|bottom to", m.group(3)) is not None and "top to" not in m.group(3)
+        falls = re.match(r"decreas|fall|drop|shrink|goes down|going down|go down|reduc|dimin", m.group(2)) is not None
+        upward = (re.search(r"up|top$|bottom to|higher|height|grows|rises|taller|climbs", m.group(3)) is not None
+                  and "top to" not in m.group(3))
         key = NOUNS[m.group(1).replace(" ", "")]  # "base area" is NOUNS' "basearea"
         return key if falls == upward else f"{key} ascending"
     return _TREND.sub(sub, text)
@@ -320,7 +410,11 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
             raise ReadError(f"cannot read preference {full!r}: {clause!r}")
         pos = -1 if r[0] in ("onto", "on", "above", "over") else 1  # position of the first adjective
         if neg:
-            if not (words[0] in ("no", "never", "don't", "dont", "avoid") and len(neg) == 1):
+            # one negation, before the relation: "no heavy box on a light one", "a wobbly box
+            # should never go under a steady one"
+            at = words.index(r[0], adjs[0][2])
+            if not (len(neg) == 1 and neg[0] in ("no", "never", "don't", "dont", "avoid", "not")
+                    and words.index(neg[0]) < at):
                 raise ReadError(f"cannot read preference {full!r}: the negation in {clause!r}")
             pos = -pos
         return [(adjs[0][0], adjs[0][1])], pos, "relation"
@@ -376,10 +470,11 @@ def read_preference(text: str) -> list[Reading]:
     t = text.lower().replace("\u2019", "'").replace("\u2018", "'").strip().rstrip(".!")
     t = re.sub(r"[()\"]", " ", t)
     # "bottom layer: the heaviest; top: the lightest": a label, before ":" becomes a clause break
-    t = re.sub(r"(^|[;,]\s*)(?:the )?(bottom|top)(?: layer| level| row| tier)?\s*:\s*([^;,:]+)",
+    t = re.sub(r"(^|[;,]\s*)(?:the )?(bottom|top)(?:-?most| most)?(?: layer| level| row| tier)?\s*:\s*([^;,:]+)",
                r"\1\3 at the \2", t)
     t = re.sub(r":", ",", t)
     t = _trend(t)
+    t = _sort_order(t)
     t = re.sub(r"\s+", " ", t)
     for pat, rep in _PHRASES:
         t = re.sub(pat, rep, t)
@@ -393,8 +488,21 @@ def read_preference(text: str) -> list[Reading]:
     pending: list[tuple[str, int]] = []
     orient = 0  # +1 after "bottom to top", -1 after "top to bottom": first/last follow it
     group, group_start = -1, 0
+    group_pos: dict[int, int] = {}  # the position the last positioned clause of a group stated
+    pending_group = -1
+
+    def inherit() -> None:
+        # "largest footprint first, then heaviest": a tie-break with no position of its own takes
+        # the position of the key before it
+        nonlocal pending
+        if pending and pending_group - 1 in group_pos and pending_group not in group_pos:
+            for key, sign in pending:
+                out.append(Reading(key, sign * group_pos[pending_group - 1] > 0))
+            pending = []
+
     for g, c, (adjs, pos, kind) in clauses:
         if g != group:  # an orientation holds until the next "then"
+            inherit()
             group, orient, group_start = g, 0, len(out)
         if kind == "empty":
             continue
@@ -416,11 +524,16 @@ def read_preference(text: str) -> list[Reading]:
             out.append(placeholders[int(kind[1:])])
             continue
         if pos == 0:
+            if not pending:
+                pending_group = g
             pending.extend(adjs)
             continue
+        if kind not in ("noun",):
+            group_pos[g] = pos
         for key, sign in pending + adjs:
             out.append(Reading(key, sign * pos > 0))
         pending = []
+    inherit()
     if pending:
         raise ReadError(f"cannot read preference {text!r}: it does not say where the "
                         f"{' and '.join(dict.fromkeys(k for k, _ in pending))} boxes go (try {EXAMPLES})")
