@@ -74,7 +74,7 @@ DEGREE = {"most": 1, "more": 1, "least": -1, "less": -1, "fewest": -1}
 #: words that cannot change the meaning
 NEUTRAL = set("""
 the a an box boxes one ones it its them they their those these that this which who i we you me us
-is are be being been should must shall will would can could may might please want wants like
+is are be being been should must shall will would please want wants like
 need needs go goes going gone put puts place placed stack stacked stacking stacks sort sorted order
 ordered ordering arrange arranged set sit sits lie lies end ends up_ let keep kept have has with
 of in at on to from by as so all every each any rest others other remaining pile stay stays
@@ -85,12 +85,24 @@ things stuff object objects case cases tote totes bin bins goods load loads very
 layers level levels tier tiers row rows lay lays laid ride rides rest rests bury buries putting
 placing setting whichever whatever i'd we'd i'm like cover covers
 tower towers column columns heap heaps toward towards near nearest close closer closest
-for reserve reserved reserving save saved saving prefer prefers preferred preferably ideally
-possible try trying aim aiming kindly okay ok now robot stand stands standing sitting resting
+for reserve reserved reserving save saved saving preferably ideally
+try trying aim aiming kindly now robot stand stands standing sitting resting
 lying made built build building consist consists consisting composed generally usually
-prioritize prioritise prioritized prioritised priority prioritizing prioritising primarily mainly
-mostly chiefly based according considering regarding terms respect
+based according considering regarding terms respect ever
 """.split())
+#: words an adjective stands next to when it describes the stack or is a verb ("make the stack
+#: stable", "a solid foundation", "secure the boxes"): such a clause refuses
+_STACK_NOUNS = {"stack", "stacks", "tower", "towers", "pile", "piles", "column", "columns", "heap",
+                "heaps", "structure", "sort", "order", "arrangement", "foundation", "base", "bottom",
+                "top", "it", "them", "everything", "result", "layout"}
+_DETERMINERS = {"the", "a", "an", "your", "all", "every", "each", "this", "these", "those", "them",
+                "it", "everything", "our", "my"}
+_KEEP = {"keep", "keeps", "kept", "make", "makes", "made", "get", "gets", "leave", "leaves", "hold", "holds"}
+_RELATION = ("onto", "on", "above", "over", "under", "below", "beneath", "underneath")
+#: words that may stand before a negation inside a clause ("heavy boxes should never go on top",
+#: "I don't want ...", "try not to put ...")
+_NEG_AFTER = {"should", "must", "shall", "will", "would", "are", "is", "do", "does", "to", "try", "i",
+              "we", "you", "please"}
 #: hyphenated words the lexicon knows as one word ("feather-light", "rock-solid")
 _HYPHENATED = {w for w in ADJECTIVES if "-" in w}
 CARRY = {"carry", "carries", "support", "supports", "bear", "bears", "hold", "holds"}
@@ -103,6 +115,21 @@ EXAMPLES = '"heaviest at the bottom" or "most stable first, then by weight"'
 
 class ReadError(ValueError):
     """The text cannot be read for sure (the message says why)."""
+
+
+class _Refuse(ReadError):
+    """Raised by a rewrite: the reason only; :func:`read_preference` adds the text."""
+
+
+def _refuse(reason: str):
+    def raise_(m):
+        raise _Refuse(reason.format(m.group(0)))
+    return raise_
+
+
+def _key_before(m) -> bool:
+    """Whether a key word comes before match ``m`` in its text (a tie-break needs a main key)."""
+    return any(w in ADJECTIVES or w in NOUNS for w in re.findall(r"[a-z][a-z'-]*", m.string[:m.start()]))
 
 
 @dataclass(frozen=True)
@@ -122,9 +149,12 @@ _PHRASES = [
     # "bottom-most", "topmost": a position, not a degree
     (r"\b(bottom|top|lower|upper)(?:-| )most\b", r"\1"),
     # "above all", "most important(ly)": emphasis, not a position or a degree
-    (r"\babove all(?: else)?\b|\b(?:is )?(?:the )?most important(?:ly)?\b|\bfirst and foremost\b", ""),
+    (r"(?:^|(?<=,) ?)above all(?: else)?(?=\s*,)|\b(?:is )?(?:the )?most important(?:ly)?\b|\bfirst and foremost\b", ""),
+    (r"\s*[,;]?\s*(?:with |and )?([a-z]+(?: [a-z]+)?) as (?:a|the) (?:secondary |second )?(?:tie-?break(?:er)?|secondary key|second key)\b",
+     lambda m: f" then {m.group(1)}" if _key_before(m) else _refuse("a tie-break before the main key: {!r}")(m)),
     # "tiebreaker: stability", "the tie-breaker is size"
-    (r"\s*[,;]?\s*(?:and )?(?:the |as (?:a |the ))?tie-?break(?:er)?s?(?: is| are)?\b", " then "),
+    (r"\s*[,;]?\s*(?:and )?(?:the )?tie-?break(?:er)?s?(?: is| are)?\b",
+     lambda m: " then " if _key_before(m) else _refuse("a tie-break before the main key: {!r}")(m)),
     # "boxes that weigh more", "weigh a lot", "weigh little"
     (r"\b(?:that|which|who) weighs? (?:more|a lot|the most)\b", "heavier"),
     (r"\b(?:that|which|who) weighs? (?:less|little|the least)\b", "lighter"),
@@ -133,22 +163,28 @@ _PHRASES = [
      "stable"),
     (r"\b(?:loosely|poorly|badly)[- ]packed\b|\bpacked loosely\b", "loose"),
     # "the largest base" is the footprint, not the volume
-    (r"\b(largest|biggest|widest|broadest|greatest) bases?\b(?! of| area)", "widest"),
-    (r"\b(smallest|tiniest|narrowest|littlest) bases?\b(?! of| area)", "narrowest"),
+    (r"\b(largest|biggest|widest|broadest|greatest) bases?\b(?!\s*-?\s*(?:of|area|first|last)\b)", "widest"),
+    (r"\b(smallest|tiniest|narrowest|littlest) bases?\b(?!\s*-?\s*(?:of|area|first|last)\b)", "narrowest"),
     # "end up" is "go"; "when tilted": when the contents are heard, not where the box goes
     (r"\b(?:end|ends|ending) up\b", "go"),
     (r"\b(?:when|while|if) (?:it is |they are |it's |they're )?(?:tilted|tipped|tilting|tipping|shaken|"
      r"shaking|moved|moving|turned|handled)\b", ""),
     # tie-breaks named with a key: "break ties with stability", "ties broken by size"
     (r"\s*[,;]?\s*(?:and )?(?:break|breaking|settle|settling) (?:any )?ties (?:with|by|on|using)\b"
-     r"|\s*[,;]?\s*(?:and )?(?:with )?ties (?:broken|settled|decided) (?:by|with|on)\b", " then "),
+     r"|\s*[,;]?\s*(?:and )?(?:with )?ties (?:broken|settled|decided) (?:by|with|on)\b",
+     lambda m: " then " if _key_before(m) else _refuse("a tie-break before the main key: {!r}")(m)),
     # contents that do (not) move: "the box that doesn't rattle", "boxes that clatter"
     (r"\b(?:that|which|who|whose contents|whose insides) (?:do not|does not|don't|doesn't|never|won't|will not) "
      r"(?:rattle|clatter|move|shift|slide|slosh|jiggle|wobble|shake|budge|make (?:a |any )?(?:sound|noise))"
-     r"(?: around| about| inside)?(?: at all)?\b", "steadiest"),
+     r"(?: around| about| inside)?(?: at all| much)?\b", "steadiest"),
+    (r"\b(?:that|which|who) (?:hardly |barely |rarely |seldom )(?:ever )?(?:rattles?|clatters?|moves?|shifts?|slides?|"
+     r"slosh(?:es)?|jiggles?|wobbles?|shakes?)\b(?! first| last| next)"
+     r"|\b(?:that|which|who) (?:rattles?|clatters?|moves?|shifts?|slides?|slosh(?:es)?|jiggles?|wobbles?|shakes?)"
+     r"(?: around| about| inside)? (?:very little|little|less|the least|least|hardly at all|not at all)\b"
+     r"|\b(?:that|which|who) (?:make|makes) (?:no|the least) (?:sound|noise)\b", "steadiest"),
     (r"\b(?:that|which|who) (?:rattle|rattles|clatter|clatters|move|moves|shift|shifts|slide|slides|slosh|"
      r"sloshes|jiggle|jiggles|wobble|wobbles|shake|shakes|clank|clanks|make (?:a |the most )?(?:sound|noise))"
-     r"(?: around| about| inside)?(?: the most| a lot| most)?\b", "loosest"),
+     r"(?: around| about| inside)?(?: the most| a lot| most)?\b(?! first| last| next| little| less| least| very)", "loosest"),
     # "sort by stability first and weight second (and size third)"
     (r"\b(?:by )?([a-z]+) first,? (?:and |then )?(?:by )?([a-z]+) second(?:,? (?:and |then )?(?:by )?([a-z]+) third)?\b",
      lambda m: " then ".join(g for g in m.groups() if g) if all(g in NOUNS for g in m.groups() if g) else m.group(0)),
@@ -172,6 +208,8 @@ _PHRASES = [
      r"top to bottom, \1"),
     (r"^(.+?)\s*[,;]?\s*(?:going |read |listed |counted |ordered )?(?:from )?(?:the )?bottom to (?:the )?top\s*$",
      r"\1"),
+    (r"^(.+? to .+?)\s*[,;]?\s*(?:going up(?:wards?)?|upwards?|as you go up)\s*$", r"\1"),
+    (r"^(.+? to .+?)\s*[,;]?\s*(?:going down(?:wards?)?|downwards?|as you go down)\s*$", r"top to bottom, \1"),
     (r"\s*[,;]?\s*(?:listed |read |going )?(?:from )?(?:the )?bottom (?:first|up)\s*$", ""),
     # "from least to most stable": the degree goes with each end
     (r"\b(least|most) to (least|most) ([a-z-]+)\b", r"\1 \3 to \2 \3"),
@@ -190,8 +228,28 @@ _PHRASES = [
      " on top"),
     # tie-breaks: "among equals", "secondarily" start the next key
     (r"\s*,?\s*(?:and )?(?:among|between) (?:equals|ties|equal boxes)\b|\s*,?\s*(?:and )?secondarily\b|"
-     r"\s*,?\s*(?:and )?as a tie-?break(?:er)?\b", " then "),
-    (r"\b(?:matters|counts|comes) (?:the )?(?:most|first)\b", ""),
+     r"\s*,?\s*(?:and )?(?:in case of|in the case of|if there is|if there's|on|for) (?:a |any )?ties?\b",
+     lambda m: " then " if _key_before(m) else _refuse("a tie-break before the main key: {!r}")(m)),
+    (r"\b(?:matters|counts) (?:the )?(?:most|first)\b", ""),
+    # degrees the parser cannot place, permissions, preference verbs with a comparison
+    (r"\ba little\b|\bat (?:least|most)\b|\ba (?:bit|tad)\b|\bslightly\b|\bsomewhat\b",
+     _refuse("cannot place the degree {!r}")),
+    (r"\b(?:it is|it's|is it) (?:okay|ok|fine|alright|allowed)\b|\b(?:can|could|may|might) (?:go|be|sit|stay|end)\b",
+     _refuse("{!r} allows, it does not ask")),
+    (r"^\s*(?:please )?(?:can|could|would|will) you(?: please)?\b", ""),
+    (r"^\s*(?:i|we)(?:'d| would)? (?:prefer|like)(?: it| that| to have| having| to see)?\b",
+     lambda m: _refuse("a preference of one over another is not a stacking order: {!r}")(m)
+     if re.search(r"\b(?:over|than|rather|instead|to)\b", m.string[m.end():]) else ""),
+    (r"\b(?:prefer|prefers|preferred|prioriti[sz]e[sd]?|prioriti[sz]ing|priority|priorities|primarily|"
+     r"mainly|mostly|chiefly|favou?r|favou?rs)\b", _refuse("cannot tell which key comes first from {!r}")),
+    # "pile up", "stack up": not a position
+    (r"\b(pile|piles|stack|stacks|build|builds|line|lines|stacking|piling) up\b", r"\1"),
+    (r"\bon top of (?:the |your )?(?:stack|pile|tower|column)\b", "on top"),
+    # amounts of a key: "most weight at the bottom", "the least mass on top"
+    (r"\b(?:the )?(most|more|greatest|highest|biggest|largest|least|less|lowest|smallest) (weight|mass|volume|stability|steadiness)\b",
+     lambda m: {("weight", 1): "heaviest", ("weight", -1): "lightest", ("size", 1): "biggest",
+                ("size", -1): "smallest", ("stability", 1): "steadiest", ("stability", -1): "loosest"}[
+         (NOUNS[m.group(2)], 1 if m.group(1) in ("most", "more", "greatest", "highest", "biggest", "largest") else -1)]),
     # noun phrases for the two ends of each key
     (r"\b(?:that|which|whatever|whichever(?: box)?) weighs? (?:the )?most\b|\bwith the most mass\b",
      "heaviest"),
@@ -199,7 +257,8 @@ _PHRASES = [
      "lightest"),
     (r"\bwhose (?:contents|insides|innards) (?:do not|don't|never) move\b"
      r"|\bwith (?:the )?(?:steadiest|fixed|still) contents\b", "steadiest"),
-    (r"\bwhose (?:contents|insides|innards) (?:rattle|move|shift|slide|slosh)(?: around| about)?\b"
+    (r"\bwhose (?:contents|insides|innards) (?:rattle|move|shift|slide|slosh)(?: around| about)? (?:very little|little|less|the least|least|hardly at all|not at all)\b", "steadiest"),
+    (r"\bwhose (?:contents|insides|innards) (?:rattle|move|shift|slide|slosh)(?: around| about)?\b(?! very| little| less| least| hardly| not)"
      r"|\bwith (?:loose|rattling|moving) contents\b", "loosest"),
     (r"\b(?:with|having) the (?:most|largest|biggest) (?:volume|space)\b|\b(?:that|which) takes? up the most (?:room|space)\b",
      "biggest"),
@@ -215,15 +274,23 @@ _PHRASES = [
      r"|\b(?:that|which) takes? up the least floor space\b|\b(?:smallest|narrowest) (?:base area|footprint)\b",
      "narrowest"),
     (r"\bbase area\b", "basearea"), (r"\bfloor space\b", "floorspace"),
+    # "weight comes first" is a priority, "the sturdiest comes first" a position
+    (r"\b([a-z]+) (?:comes|come|goes|go) first\b",
+     lambda m: m.group(1) if m.group(1) in NOUNS else f"{m.group(1)} first"),
+    (r"\b(?:by )?([a-z]+) first(?=\s*,?\s*(?:and )?then\b)",
+     lambda m: m.group(0).replace(" first", "") if m.group(1) in NOUNS else m.group(0)),
     (r"\bon top of\b", "onto"), (r"\bon to\b", "onto"),
     (r"\bdo not\b", "don't"), (r"\bdon t\b", "don't"), (r"\bnever ever\b", "never"),
     (r"\bat the very\b", "at the"), (r"\bas (?:low|high) as possible\b", lambda m: m.group(0).split()[1]),
     (r"\bup high\b", "high"), (r"\bdown low\b", "low"), (r"\bon the floor\b", "floor"),
-    (r"\bon the ground\b", "ground"), (r"\bat the base\b", "base"), (r"\bhigher up\b", "higher"),
+    (r"\bon the ground\b", "ground"), (r"\bat the base\b", "at base"), (r"\bhigher up\b", "higher"),
     (r"\blower down\b", "lower"), (r"\bfurther down\b", "lower"), (r"\bfurther up\b", "higher"),
     (r"\bthe others\b|\bthe rest\b|\bthe other boxes\b|\bthe remaining boxes\b", "others"),
 ]
 
+#: comparatives that say "more" or "less" of whatever key the noun names
+_GENERIC_CMP = {"bigger": 1, "larger": 1, "greater": 1, "higher": 1, "smaller": -1, "lesser": -1,
+                "lower": -1}
 _CMP_MORE = {"weighs": ("weight", 1), "weigh": ("weight", 1), "mass": ("weight", 1),
              "floor": ("footprint", 1),
              "rattles": ("stability", -1), "rattle": ("stability", -1), "moves": ("stability", -1),
@@ -266,7 +333,7 @@ def _sort_order(text: str) -> str:
         rising = direction in ("ascending", "increasing")
         starts_at_top = (frm is not None and end == "top") or (toward is not None and t_end == "bottom")
         key = NOUNS[noun.replace(" ", "")]
-        return f"{key} ascending" if rising != starts_at_top else key
+        return f"{key} ascending" if rising != starts_at_top else f"{key} descending"
     return _ORDER.sub(sub, text)
 
 
@@ -278,7 +345,7 @@ def _trend(text: str) -> str:
         upward = (re.search(r"up|top$|bottom to|higher|height|grows|rises|taller|climbs", m.group(3)) is not None
                   and "top to" not in m.group(3))
         key = NOUNS[m.group(1).replace(" ", "")]  # "base area" is NOUNS' "basearea"
-        return key if falls == upward else f"{key} ascending"
+        return f"{key} descending" if falls == upward else f"{key} ascending"
     return _TREND.sub(sub, text)
 
 
@@ -302,8 +369,16 @@ def _comparative(text: str) -> tuple[str, list[Reading]]:
                 raise ReadError(f"cannot tell what {m.group(0)!r} compares")
             key, s = hits[0]
             sign *= s
-        elif a in ADJECTIVES:
-            key, sign = ADJECTIVES[a]
+        elif a in ADJECTIVES or a in _GENERIC_CMP:
+            key, sign = ADJECTIVES.get(a, (None, 0))
+            named = {NOUNS[w] for w in words if w in NOUNS}
+            if named and named != {key}:
+                # "the bigger the footprint": a generic comparative of a named key
+                if len(named) != 1 or a not in _GENERIC_CMP:
+                    raise ReadError(f"cannot tell what {m.group(0)!r} compares")
+                key, sign = named.pop(), _GENERIC_CMP[a]
+            elif key is None:
+                raise ReadError(f"cannot tell what {m.group(0)!r} compares")
         else:
             raise ReadError(f"cannot read the comparison {m.group(0)!r}: unknown word {a!r}")
         rest = [w for w in words if w not in ADJECTIVES and w not in _CMP_MORE and w not in NOUNS]
@@ -319,19 +394,23 @@ def _comparative(text: str) -> tuple[str, list[Reading]]:
 
 # --- clauses -----------------------------------------------------------------------------------------
 
-def _split(text: str) -> list[tuple[int, str]]:
+def _split(text: str) -> tuple[list[tuple[int, str]], set[int]]:
     """(group, clause) pairs: groups are separated by the connectives ("then", "after that"),
-    clauses within a group by , ; & + and "and"."""
+    clauses within a group by , ; & + and "and"; and the groups that start with "then" (a
+    tie-break: it may take the previous key's position)."""
     t = text
     for c in CONNECTIVES:
-        t = re.sub(rf"\b{c}\b", " | ", t)
+        t = re.sub(rf"\b{c}\b", " |^ " if c in ("then", "and then") else " | ", t)
     t = re.sub(r"^\s*first\b(?=\s+\S)(?!\s*(?:,|$))(?=.*\|)", " ", t)  # "first A, then B"
-    out = []
+    out, tie = [], set()
     for g, group in enumerate(t.split("|")):
+        if group.startswith("^"):
+            tie.add(g)
+            group = group[1:]
         for p in re.split(r"\s*(?:[,;&+]|\band\b)\s*", group):
             if p.strip():
                 out.append((g, p.strip()))
-    return out
+    return out, tie
 
 
 def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple[str, int]], int, str]:
@@ -340,7 +419,7 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
     words = re.findall(r"§\d+|[a-z][a-z'-]*", clause)
     if len(words) == 1 and words[0].startswith("§"):
         return [], 0, words[0]
-    m = re.fullmatch(r"(?:from |stack |order |read |listed )?(top to bottom|bottom to top)", clause)
+    m = re.fullmatch(r"(?:from |stack |order |read |listed )?(?:the )?(top to bottom|bottom to top)", clause)
     if m:
         return [], 1 if m.group(1) == "bottom to top" else -1, "orient"
     if any(w.startswith("§") for w in words):
@@ -363,6 +442,26 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
     dangling = [w for i, w in enumerate(words) if w in DEGREE and not (i + 1 < len(words) and words[i + 1] in ADJECTIVES)]
     if dangling:
         raise ReadError(f"cannot read preference {full!r}: {dangling[0]!r} without an adjective after it")
+    for _, _, i in adjs:
+        # "make the stack stable", "a solid foundation", "secure the boxes", "keep it steady": the
+        # adjective describes the stack or is a verb, not a box to place
+        nxt = words[i + 1] if i + 1 < len(words) else None
+        prev = words[i - 1] if i > 0 else None
+        prev2 = words[i - 2] if i > 1 else None
+        if (nxt in _STACK_NOUNS or nxt in _DETERMINERS
+                or prev in _STACK_NOUNS - {"base", "bottom", "top", "foundation", "it", "them", "everything"}
+                or (prev in ("it", "them", "everything") and prev2 in _KEEP)):
+            raise ReadError(f"cannot read preference {full!r}: {words[i]!r} describes "
+                            f"{'the ' + (nxt if nxt in _STACK_NOUNS else prev) if (nxt in _STACK_NOUNS or prev in _STACK_NOUNS) else 'an action'}, "
+                            f"not where a box goes (try {EXAMPLES})")
+        # "nothing below the heaviest box": a box named after a preposition is where the others
+        # go, not where it goes; only the two-adjective relation below reads it
+        j = i - 1
+        while j >= 0 and words[j] in ("the", "a", "an", "any", "each", "every"):
+            j -= 1
+        if j >= 0 and words[j] in _RELATION and not (len(adjs) == 2 and adjs[1][2] == i):
+            raise ReadError(f"cannot read preference {full!r}: {words[i]!r} after {words[j]!r} names the box "
+                            f"the others go {words[j]} (try {EXAMPLES})")
     nouns = [(NOUNS[w], i) for i, w in enumerate(words) if w in NOUNS]
     neg = [w for w in words if w in NEGATION]
     ws = set(words)
@@ -371,8 +470,12 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
     if not adjs and nouns:
         if len({k for k, _ in nouns}) > 1 or neg or ws & (BOTTOM | TOP | CARRY | {"onto", "others"}):
             raise ReadError(f"cannot read preference {full!r}: {clause!r}")
-        desc = "ascending" not in ws and "reverse" not in ws and "reversed" not in ws
-        return [(nouns[0][0], 1 if desc else -1)], 1, "noun"
+        named = ws & {"ascending", "descending", "reverse", "reversed"}
+        if len(named) > 1:
+            raise ReadError(f"cannot read preference {full!r}: {' and '.join(sorted(named))} in {clause!r}")
+        desc = not named & {"ascending", "reverse", "reversed"}
+        # a bare key name ("by weight") gives way to a stated direction; a named one does not
+        return [(nouns[0][0], 1 if desc else -1)], 1, "named" if named else "noun"
     if not adjs:
         if not (ws - NEUTRAL - {"by"}):
             return [], 0, "empty"
@@ -402,11 +505,18 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
         # "heavy stable boxes at the bottom": several keys share the position
         pass
     # relations: "heavy boxes under light ones", "no heavy box on a light one"
-    rel = [w for w in words if w in ("onto", "on", "above", "over", "under", "below", "beneath", "underneath")]
+    rel = [w for w in words if w in _RELATION]
+    if len(adjs) == 2 and rel and words[adjs[0][2] + 1:adjs[1][2]] and \
+            any(w in _RELATION for w in words[adjs[0][2] + 1:adjs[1][2]]) and \
+            not (len(keys) == 1 and adjs[0][1] != adjs[1][1]):
+        # "heavy boxes under small ones": two keys in a relation (or one key the same way round)
+        raise ReadError(f"cannot read preference {full!r}: a relation between {words[adjs[0][2]]!r} and "
+                        f"{words[adjs[1][2]]!r} (try {EXAMPLES})")
     if len(adjs) == 2 and len(keys) == 1 and adjs[0][1] != adjs[1][1] and rel:
         between = words[adjs[0][2] + 1:adjs[1][2]]
-        r = [w for w in between if w in ("onto", "on", "above", "over", "under", "below", "beneath", "underneath")]
-        if len(r) != 1 or ws & ({"top", "bottom", "first", "last", "high", "low", "up", "down"} - set(between)):
+        r = [w for w in between if w in _RELATION]
+        others = [w for w in words if (w in BOTTOM or w in TOP) and w not in r]
+        if len(r) != 1 or others:
             raise ReadError(f"cannot read preference {full!r}: {clause!r}")
         pos = -1 if r[0] in ("onto", "on", "above", "over") else 1  # position of the first adjective
         if neg:
@@ -437,14 +547,24 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
         raise ReadError(f"cannot read preference {full!r}: {clause!r} says both top and bottom")
     pos = 1 if bottom else -1 if top else 0
     ordinal = bool(bottom or top) and set(bottom + top) <= {"first", "last"}
+    if set(bottom + top) & {"first", "last"} and set(bottom + top) - {"first", "last"}:
+        # "lightest last from the top": first/last count from an end that the clause also names
+        raise ReadError(f"cannot read preference {full!r}: first/last and a position in {clause!r}")
     if len(adjs) > 1 and len(keys) == 1 and len({s for _, s, _ in adjs}) > 1:
         raise ReadError(f"cannot read preference {full!r}: {clause!r} names both ends of {adjs[0][0]}")
     if neg:
         # "don't put heavy boxes on top", "avoid wobbly boxes at the bottom",
         # "keep the light boxes away from the bottom"
+        at = words.index(neg[0]) if len(neg) == 1 else -1
+        first_pos = min((i for i, w in enumerate(words) if w in BOTTOM or w in TOP), default=-1)
         ok = pos != 0 and len(neg) == 1 and (
-            (words[0] in ("don't", "dont", "never", "avoid", "no", "nothing") and neg[0] == words[0])
-            or (words[0] == "keep" and neg == ["away"] and "from" in ws))
+            (words[0] in ("don't", "dont", "never", "avoid", "no", "nothing", "none") and neg[0] == words[0])
+            or (words[0] == "keep" and neg == ["away"] and "from" in ws)
+            # "heavy boxes should never go on top", "I don't want heavy boxes on top", "try not
+            # to put ...": one negation after a subject or a modal, before the position
+            or (0 < at < first_pos and (neg[0] in ("never", "shouldn't", "mustn't", "can't", "cannot",
+                                                    "won't", "don't", "doesn't", "isn't", "aren't")
+                                         or (neg[0] == "not" and words[at - 1] in _NEG_AFTER))))
         if not ok:
             raise ReadError(f"cannot read preference {full!r}: the negation in {clause!r}")
         pos = -pos
@@ -476,48 +596,65 @@ def read_preference(text: str) -> list[Reading]:
     t = _trend(t)
     t = _sort_order(t)
     t = re.sub(r"\s+", " ", t)
-    for pat, rep in _PHRASES:
-        t = re.sub(pat, rep, t)
+    try:
+        for pat, rep in _PHRASES:
+            t = re.sub(pat, rep, t)
+    except _Refuse as exc:
+        raise ReadError(f"cannot read preference {text!r}: {exc} (try {EXAMPLES})") from None
     t, placeholders = _comparative(t)
     if re.search(r"[^a-z0-9 ,;&+|§'\-]", t):
         bad = sorted(set(re.findall(r"[^a-z0-9 ,;&+|§'\-]", t)))
         raise ReadError(f"cannot read preference {text!r}: unexpected {' '.join(bad)!r}")
-    clauses = [(g, c, _clause(c, placeholders, text)) for g, c in _split(t)]
+    split, tie_groups = _split(t)
+    clauses = [(g, c, _clause(c, placeholders, text)) for g, c in split]
     out: list[Reading] = []
     weak: set[int] = set()  # indices in out of bare key names ("sort by weight")
     pending: list[tuple[str, int]] = []
     orient = 0  # +1 after "bottom to top", -1 after "top to bottom": first/last follow it
-    group, group_start = -1, 0
-    group_pos: dict[int, int] = {}  # the position the last positioned clause of a group stated
+    group = -1
+    #: per group, the positions its clauses stated and whether it can hand its position on to a
+    #: tie-break: only one order-like clause (first/last, a range, a sort), no negation
+    group_pos: dict[int, set[int]] = {}
+    group_ordinal: dict[int, bool] = {}
     pending_group = -1
 
     def inherit() -> None:
         # "largest footprint first, then heaviest": a tie-break with no position of its own takes
-        # the position of the key before it
+        # the position of the key before it, when that key was an order (first/last, a range)
         nonlocal pending
-        if pending and pending_group - 1 in group_pos and pending_group not in group_pos:
+        if not pending:
+            return
+        prev = pending_group - 1
+        if (pending_group in tie_groups and pending_group not in group_pos and group_ordinal.get(prev)
+                and len(group_pos.get(prev, ())) == 1):
+            (p,) = group_pos[prev]
             for key, sign in pending:
-                out.append(Reading(key, sign * group_pos[pending_group - 1] > 0))
+                out.append(Reading(key, sign * p > 0))
             pending = []
+            return
+        raise ReadError(f"cannot read preference {text!r}: it does not say where the "
+                        f"{' and '.join(dict.fromkeys(k for k, _ in pending))} boxes go (try {EXAMPLES})")
 
     for g, c, (adjs, pos, kind) in clauses:
-        if g != group:  # an orientation holds until the next "then"
+        if g != group:  # a key waiting for a position never takes one from after a "then"
             inherit()
-            group, orient, group_start = g, 0, len(out)
+            group = g
         if kind == "empty":
             continue
         if kind == "orient":
-            if orient or len(out) > group_start or pending:
+            # the orientation comes first and holds for the whole text
+            if orient or out or pending:
                 raise ReadError(f"cannot read preference {text!r}: 'top to bottom' / 'bottom to top' must come first")
             orient = pos
             continue
         if kind in ("ordinal", "range") and orient:
             pos *= orient
-        elif orient and kind not in ("noun",) and not kind.startswith("§"):
+        elif orient < 0 and kind in ("noun", "named"):
+            raise ReadError(f"cannot read preference {text!r}: a key name after 'top to bottom' "
+                            "(say the order with first/last or a range)")
+        elif orient and kind not in ("noun", "named") and not kind.startswith("§"):
             raise ReadError(f"cannot read preference {text!r}: after {'top to bottom' if orient < 0 else 'bottom to top'} "
                             "say the order with first/last or a range")
-        if kind == "noun":
-            weak.add(len(out))
         if kind.startswith("§"):
             if pending:
                 raise ReadError(f"cannot read preference {text!r}: no position for {pending[0][0]}")
@@ -528,15 +665,24 @@ def read_preference(text: str) -> list[Reading]:
                 pending_group = g
             pending.extend(adjs)
             continue
-        if kind not in ("noun",):
-            group_pos[g] = pos
+        if pending and pending_group > 0 and pending_group == g:
+            # "..., then widest, lightest on top": after a "then" a key with no position of its
+            # own is a tie-break or a new layer; which one is not said
+            raise ReadError(f"cannot read preference {text!r}: it does not say where the "
+                            f"{' and '.join(dict.fromkeys(k for k, _ in pending))} boxes go (try {EXAMPLES})")
+        if kind in ("noun", "named") and pending:
+            raise ReadError(f"cannot read preference {text!r}: it does not say where the "
+                            f"{' and '.join(dict.fromkeys(k for k, _ in pending))} boxes go (try {EXAMPLES})")
+        if kind == "noun":
+            weak.add(len(out))
+        negated = any(w in NEGATION for w in re.findall(r"[a-z][a-z'-]*", c))
+        group_pos.setdefault(g, set()).add(pos)
+        order_like = kind in ("ordinal", "range", "named", "noun", "position") and not negated
+        group_ordinal[g] = order_like and group_ordinal.get(g, True)
         for key, sign in pending + adjs:
             out.append(Reading(key, sign * pos > 0))
         pending = []
     inherit()
-    if pending:
-        raise ReadError(f"cannot read preference {text!r}: it does not say where the "
-                        f"{' and '.join(dict.fromkeys(k for k, _ in pending))} boxes go (try {EXAMPLES})")
     if not out:
         raise ReadError(f"cannot read preference {text!r}: it names no property ({', '.join(KEYS)}; "
                         f"try {EXAMPLES})")

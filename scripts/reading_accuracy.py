@@ -44,11 +44,13 @@ def main() -> None:
     outside = json.loads((ROOT / "tests" / "data" / "outside_lexicon.json").read_text())
     fresh = json.loads((ROOT / "tests" / "data" / "fresh_phrasings.json").read_text())
     fresh2 = json.loads((ROOT / "tests" / "data" / "fresh_phrasings_2.json").read_text())
+    fresh3 = json.loads((ROOT / "tests" / "data" / "fresh_phrasings_3.json").read_text())
     sets = {"generator, held out": heldout_cases(args.mixed),
             "hand-written": [(ph, t, w) for ph, cases in CASES.items() for t, w in cases if w is not None],
             "outside the lexicon": [("outside the lexicon", c["text"], c["preference"]) for c in outside],
             "fresh": [("fresh", c["text"], c["preference"]) for c in fresh],
-            "fresh 2": [("fresh 2", c["text"], c["preference"]) for c in fresh2]}
+            "fresh 2": [("fresh 2", c["text"], c["preference"]) for c in fresh2],
+            "fresh 3": [("fresh 3", c["text"], c["preference"]) for c in fresh3]}
     if args.only:
         sets = {k: v for k, v in sets.items() if args.only in k}
     t0 = time.perf_counter()

@@ -2,7 +2,9 @@
 vocabulary: each is read right or refused, never read wrong.  ``None`` marks texts that must be
 refused (they are ambiguous, or their words are outside the grammar)."""
 
+import json
 from collections import Counter
+from pathlib import Path
 
 import pytest
 
@@ -193,6 +195,23 @@ CASES = {
         ("I'd prefer the heaviest at the bottom, ideally", W), ("reserve the top for the lightest", W),
         ("the base should be made of the widest boxes", F), ("prioritize weight, then size", "weight & size"),
         ("heaviest at the bottom unless the robot is tired", None), ("rattly boxes when possible on top", None),
+        ("heavy boxes should never be on top", W), ("I don't want heavy boxes on top", W),
+        ("try not to put heavy boxes on top", W), ("heavy boxes not on top", None),
+        ("put the lightest box on top of the stack", W), ("heaviest comes first", W),
+        ("sort by weight first, then by size", "weight & size"), ("from the bottom up: heaviest first", W),
+        ("from the top down: lightest first", W), ("most weight at the bottom", W),
+        ("boxes that rattle the least at the bottom", S), ("boxes that make no noise at the bottom", S),
+        ("boxes that don't move much at the bottom", S), ("none of the heavy boxes on top", W),
+        ("no heavy box should ever go under a light one", WA),
+        ("heaviest at the bottom, in case of a tie by size", "weight & size"),
+        ("in case of a tie, by size", None), ("heaviest to lightest going up", W),
+        ("make the stack stable, heaviest at the bottom", None), ("nothing below the heaviest box", None),
+        ("heavy boxes under small ones", None), ("prefer heavy over light", None),
+        ("stability as the tiebreaker, heaviest at the bottom", None),
+        ("heaviest at the bottom, with stability as the tiebreaker", "weight & stability"),
+        ("weight ascending, top to bottom", None), ("weight ascending, heaviest at the bottom", None),
+        ("heaviest, then smallest at the top", None), ("the bigger the footprint, the lower it goes", F),
+        ("boxes that are a little heavier go lower", None), ("light boxes can go at the bottom", None),
     ],
     "bad text": [
         ("", None), ("   ", None), ("x" * 501, None), ("\x00\x01\x02 binary", None),
@@ -227,3 +246,26 @@ def test_most_readable_phrasings_are_read():
     readable = [(t, w) for _, t, w in ALL if w is not None]
     got = Counter(read(t) == w for t, w in readable)
     assert got[True] >= 0.95 * len(readable), [t for t, w in readable if read(t) != w]
+
+
+ADVERSARIAL = json.loads((Path(__file__).parent / "data" / "adversarial_phrasings.json").read_text())
+
+
+def test_adversarial_phrasings_are_read_right_or_refused():
+    """280 phrasings written (session 5, by a reviewer reading the grammar) to trick the parser:
+    stack adjectives ("make the stack stable"), boxes named after a preposition ("nothing below
+    the heaviest"), relations between two keys, tie-breaks before the main key, orientations
+    against a key name, "a little", permissions, preference verbs.  "preference": the reading
+    (null: only a refusal is right); "acceptable": readings that are not wrong."""
+    wrong = []
+    for case in ADVERSARIAL:
+        got = read(case["text"])
+        if got is None:
+            continue
+        ok = case["acceptable"] if "acceptable" in case else [case["preference"]]
+        if got not in ok:
+            wrong.append((case["text"], got, ok))
+    assert not wrong, wrong
+    # and the grammar still reads most of those it should
+    readable = [c for c in ADVERSARIAL if c.get("preference")]
+    assert sum(read(c["text"]) == c["preference"] for c in readable) >= 0.6 * len(readable)
