@@ -38,7 +38,7 @@ KEYS = ("weight", "stability", "size", "footprint")
 ADJECTIVES: dict[str, tuple[str, int]] = {}
 for _key, _hi, _lo in (
     ("weight",
-     "heavy heavier heaviest hefty heftier heftiest weighty weightier weightiest massive heavily "
+     "heavy heavier heaviest hefty heftier heftiest weighty weightier weightiest heavily "
      "ponderous heavyweight leaden dense denser densest",
      "light lighter lightest lightweight light-weight feather-light featherlight featherweight"),
     ("stability",
@@ -77,24 +77,33 @@ the a an box boxes one ones it its them they their those these that this which w
 is are be being been should must shall will would please want wants like
 need needs go goes going gone put puts place placed stack stacked stacking stacks sort sorted order
 ordered ordering arrange arranged set sit sits lie lies end ends up_ let keep kept have has with
-of in at on to from by as so all every each any rest others other remaining pile stay stays
-always make sure get gets come comes belong belongs position positioned contents content too also
+of in at on to from by as all every each any others other pile stay stays
+make sure get gets come comes belong belongs position positioned contents content also
 takes take has have want wanted then
 crate crates package packages parcel parcels carton cartons container containers item items thing
-things stuff object objects case cases tote totes bin bins goods load loads very everything layer
-layers level levels tier tiers row rows lay lays laid ride rides rest rests bury buries putting
+things stuff object objects case cases tote totes bin bins goods very everything layer
+layers level levels tier tiers row rows lay lays laid ride rides rests bury buries putting
 placing setting whichever whatever i'd we'd i'm like cover covers
 tower towers column columns heap heaps toward towards near nearest close closer closest
 for reserve reserved reserving save saved saving preferably ideally
 try trying aim aiming kindly now robot stand stands standing sitting resting
 lying made built build building consist consists consisting composed generally usually
-based according considering regarding terms respect ever
+based according considering regarding terms respect ever move use
 """.split())
+#: the nouns for a box, and what may stand in a clause that waits for the next clause's position
+#: ("heavy, stable boxes at the bottom")
+BOX_NOUNS = set("""box boxes one ones crate crates package packages parcel parcels carton cartons
+container containers item items thing things stuff object objects case cases tote totes bin bins
+goods""".split())
+_WAITING_OK = BOX_NOUNS | {"the", "a", "an", "all", "very", "and", "put", "place", "stack", "set", "load", "have"}
+#: adjectives that are also verbs; at the start of a clause before another adjective they are
+#: the verb ("secure heavy boxes at the bottom")
+_VERB_ADJECTIVES = {"secure", "steady", "firm", "level", "still", "settle", "stable", "solid", "light"}
 #: words an adjective stands next to when it describes the stack or is a verb ("make the stack
 #: stable", "a solid foundation", "secure the boxes"): such a clause refuses
 _STACK_NOUNS = {"stack", "stacks", "tower", "towers", "pile", "piles", "column", "columns", "heap",
                 "heaps", "structure", "sort", "order", "arrangement", "foundation", "base", "bottom",
-                "top", "it", "them", "everything", "result", "layout"}
+                "top", "it", "them", "everything", "result", "layout", "content", "contents"}
 _DETERMINERS = {"the", "a", "an", "your", "all", "every", "each", "this", "these", "those", "them",
                 "it", "everything", "our", "my"}
 _KEEP = {"keep", "keeps", "kept", "make", "makes", "made", "get", "gets", "leave", "leaves", "hold", "holds"}
@@ -165,10 +174,25 @@ _PHRASES = [
     # "the largest base" is the footprint, not the volume
     (r"\b(largest|biggest|widest|broadest|greatest) bases?\b(?!\s*-?\s*(?:of|area|first|last)\b)", "widest"),
     (r"\b(smallest|tiniest|narrowest|littlest) bases?\b(?!\s*-?\s*(?:of|area|first|last)\b)", "narrowest"),
+    # meanings the grammar must not read: not required, complaints, questions, packing inside a box
+    (r"\b(?:don't|do not|doesn't|does not|shouldn't|should not|mustn't|must not|not|never|needn't|won't)\s+"
+     r"(?:really |necessarily )?(?:need|needs|have|has|always|all|necessarily|required|necessary)\b",
+     _refuse("{!r} says what is not required, not where boxes go")),
+    (r"\blittle by little\b|\bbit by bit\b|\bone by one\b", _refuse("cannot place {!r}")),
+    (r"\b(?:bottom|top|base) of (?:each|every|the|a|its|their|one) (?:box|boxes|crate|carton|package|parcel|container)\b",
+     _refuse("{!r} is about packing inside a box")),
+    (r"^\s*(?:should|shall|is|are|was|were|will|would|must|can|could|may|might|do(?!\s+not)|does|did)\b(?! you)",
+     _refuse("a question ({!r}...), not a preference")),
+    (r"\bkeep\b(?!.*\baway\b)(?=.*\bfrom\b)", _refuse("'keep ... from' (what it keeps from where is not said for sure)")),
+    (r"\bfor (?:the sake of |a |more |better |extra )?(?:stability|steadiness|safety|balance|support|security)\b"
+     r"|\b(?:so|so that) (?:it|they|the stack|the boxes|everything) (?:stays?|is|are|remains?|keeps?)\b"
+     r"|\bto (?:be|stay|remain|keep|feel|look|make|steady|stabili[sz]e|balance|secure)\b(?! (?:at|on|in|under|below|above)\b)",
+     _refuse("a purpose ({!r}), not a position")),
     # "end up" is "go"; "when tilted": when the contents are heard, not where the box goes
     (r"\b(?:end|ends|ending) up\b", "go"),
-    (r"\b(?:when|while|if) (?:it is |they are |it's |they're )?(?:tilted|tipped|tilting|tipping|shaken|"
-     r"shaking|moved|moving|turned|handled)\b", ""),
+    (r"\b(rattles?|rattling|clatters?|clattering|moves?|shifts?|slosh(?:es)?|sloshing|jiggles?|wobbles?|shakes?|"
+     r"clanks?|noise|sound|noisy|rattly|clattery) (?:when|while|if) (?:it is |they are |it's |they're |being )?"
+     r"(?:tilted|tipped|tilting|tipping|shaken|shaking|moved|moving|turned|handled)\b", r"\1"),
     # tie-breaks named with a key: "break ties with stability", "ties broken by size"
     (r"\s*[,;]?\s*(?:and )?(?:break|breaking|settle|settling) (?:any )?ties (?:with|by|on|using)\b"
      r"|\s*[,;]?\s*(?:and )?(?:with )?ties (?:broken|settled|decided) (?:by|with|on)\b",
@@ -178,13 +202,13 @@ _PHRASES = [
      r"(?:rattle|clatter|move|shift|slide|slosh|jiggle|wobble|shake|budge|make (?:a |any )?(?:sound|noise))"
      r"(?: around| about| inside)?(?: at all| much)?\b", "steadiest"),
     (r"\b(?:that|which|who) (?:hardly |barely |rarely |seldom )(?:ever )?(?:rattles?|clatters?|moves?|shifts?|slides?|"
-     r"slosh(?:es)?|jiggles?|wobbles?|shakes?)\b(?! first| last| next)"
+     r"slosh(?:es)?|jiggles?|wobbles?|shakes?)\b(?! first| last| next| to| up| down| onto| into| toward| over| under)"
      r"|\b(?:that|which|who) (?:rattles?|clatters?|moves?|shifts?|slides?|slosh(?:es)?|jiggles?|wobbles?|shakes?)"
      r"(?: around| about| inside)? (?:very little|little|less|the least|least|hardly at all|not at all)\b"
      r"|\b(?:that|which|who) (?:make|makes) (?:no|the least) (?:sound|noise)\b", "steadiest"),
     (r"\b(?:that|which|who) (?:rattle|rattles|clatter|clatters|move|moves|shift|shifts|slide|slides|slosh|"
      r"sloshes|jiggle|jiggles|wobble|wobbles|shake|shakes|clank|clanks|make (?:a |the most )?(?:sound|noise))"
-     r"(?: around| about| inside)?(?: the most| a lot| most)?\b(?! first| last| next| little| less| least| very)", "loosest"),
+     r"(?: around| about| inside)?(?: the most| a lot| most)?\b(?! first| last| next| little| less| least| very| to\b| up\b| down\b| onto| into| toward| over| under)", "loosest"),
     # "sort by stability first and weight second (and size third)"
     (r"\b(?:by )?([a-z]+) first,? (?:and |then )?(?:by )?([a-z]+) second(?:,? (?:and |then )?(?:by )?([a-z]+) third)?\b",
      lambda m: " then ".join(g for g in m.groups() if g) if all(g in NOUNS for g in m.groups() if g) else m.group(0)),
@@ -215,8 +239,13 @@ _PHRASES = [
     (r"\b(least|most) to (least|most) ([a-z-]+)\b", r"\1 \3 to \2 \3"),
     # "X-feeling", "small-footprint", "wide-based"
     (r"\b([a-z]+)-(?:feeling|looking)\b", r"\1"),
-    (r"\b(?:small|little|tiny|narrow)-(?:footprint|based?)\b", "narrow"),
-    (r"\b(?:big|large|wide|broad)-(?:footprint|based?)\b", "wide"),
+    (r"\b(?:small|smaller|smallest|little|tiny|tinier|tiniest|narrow|narrower|narrowest)-(?:footprint|based?)\b",
+     lambda m: {"er": "narrower", "st": "narrowest"}.get(m.group(0).split("-")[0][-2:], "narrow")),
+    (r"\b(?:big|bigger|biggest|large|larger|largest|wide|wider|widest|broad|broader|broadest)-(?:footprint|based?)\b",
+     lambda m: {"er": "wider", "st": "widest"}.get(m.group(0).split("-")[0][-2:], "wide")),
+    # a compound with a position or a negation in it ("low-rattle", "non-heavy"): not read
+    (r"\b(?:low|high|top|bottom|up|down|under|over|non|no|not|less|least|most|more)-[a-z-]+\b|\b[a-z]+-(?:less|ish|free)\b",
+     lambda m: m.group(0) if m.group(0) in _HYPHENATED else _refuse("cannot read the compound {!r}")(m)),
     # "heaviest-first", "lightest-on-top": a hyphenated run the lexicon does not know reads as words
     (r"\b[a-z]+(?:-[a-z]+)+\b", lambda m: m.group(0) if m.group(0) in _HYPHENATED else m.group(0).replace("-", " ")),
     # "keep X off the bottom" = away from it
@@ -246,7 +275,7 @@ _PHRASES = [
     (r"\b(pile|piles|stack|stacks|build|builds|line|lines|stacking|piling) up\b", r"\1"),
     (r"\bon top of (?:the |your )?(?:stack|pile|tower|column)\b", "on top"),
     # amounts of a key: "most weight at the bottom", "the least mass on top"
-    (r"\b(?:the )?(most|more|greatest|highest|biggest|largest|least|less|lowest|smallest) (weight|mass|volume|stability|steadiness)\b",
+    (r"(?<!the )(?<!\bthe)\b(?:the )?(most|more|greatest|highest|biggest|largest|least|less|lowest|smallest) (weight|mass|volume|stability|steadiness)\b(?! a box| the box| it)",
      lambda m: {("weight", 1): "heaviest", ("weight", -1): "lightest", ("size", 1): "biggest",
                 ("size", -1): "smallest", ("stability", 1): "steadiest", ("stability", -1): "loosest"}[
          (NOUNS[m.group(2)], 1 if m.group(1) in ("most", "more", "greatest", "highest", "biggest", "largest") else -1)]),
@@ -274,6 +303,8 @@ _PHRASES = [
      r"|\b(?:that|which) takes? up the least floor space\b|\b(?:smallest|narrowest) (?:base area|footprint)\b",
      "narrowest"),
     (r"\bbase area\b", "basearea"), (r"\bfloor space\b", "floorspace"),
+    (r"\b(at the bottom|at the top|on top|on the bottom|underneath|at the base|down low|up high) (?:and )?with (?=(?:the |a )?[a-z]+est\b)",
+     r"\1, "),
     # "weight comes first" is a priority, "the sturdiest comes first" a position
     (r"\b([a-z]+) (?:comes|come|goes|go) first\b",
      lambda m: m.group(1) if m.group(1) in NOUNS else f"{m.group(1)} first"),
@@ -328,6 +359,12 @@ def _sort_order(text: str) -> str:
     def sub(m):
         g = m.groups()
         direction, noun, frm, end, toward, t_end = (g[0], g[1], *g[2:6]) if g[0] else (g[7], g[6], *g[8:12])
+        # "weight and size in ascending order", "ascending weight, then size": one direction for
+        # several keys, or for one of them; which is not said
+        before, after = m.string[:m.start()], m.string[m.end():]
+        if re.search(_ORDER_NOUN + r"\s*(?:,|and|&|then|,\s*then|and then)?\s*(?:by\s+)?$", before) or \
+                re.match(r"\s*(?:,|and|&|then|,\s*then|and then)\s*(?:by\s+)?" + _ORDER_NOUN, after):
+            raise _Refuse(f"one direction for several keys in {m.group(0).strip()!r}")
         if direction in ("increasing", "decreasing") and frm is None and toward is None:
             return m.group(0)  # "weight decreasing": which way up is not said (refused later)
         rising = direction in ("ascending", "increasing")
@@ -355,7 +392,7 @@ def _comparative(text: str) -> tuple[str, list[Reading]]:
     pat = re.compile(r"\bthe (more|less|[a-z-]+er|most|least)\b([^,;]*?)[,;]?\s*\bthe (lower|higher|"
                      r"closer to the (?:bottom|floor|ground|base|top)|nearer (?:to )?the (?:bottom|floor|ground|base|top)|"
                      r"further down|farther down|deeper|further up|farther up)\b"
-                     r"(?: (?:it|they) (?:goes|go|sits|sit|stands|stand|belongs|belong|should go|must go)"
+                     r"(?: (?:it|they) (?:goes|go|sits|sit|stands|stand|belongs|belong|should go|must go|should be|must be|is|are)"
                      r"(?: in the stack)?)?")
 
     def sub(m):
@@ -401,7 +438,15 @@ def _split(text: str) -> tuple[list[tuple[int, str]], set[int]]:
     t = text
     for c in CONNECTIVES:
         t = re.sub(rf"\b{c}\b", " |^ " if c in ("then", "and then") else " | ", t)
-    t = re.sub(r"^\s*first\b(?=\s+\S)(?!\s*(?:,|$))(?=.*\|)", " ", t)  # "first A, then B"
+    # "first A, then B": a leading "first" orders the groups, when A is one clause or says its
+    # own position ("first the heaviest at the bottom, then ...")
+    m0 = re.match(r"^\s*first\b(?=\s+\S)(?!\s*(?:,|$))(?=[^|]*\|)", t)
+    if m0:
+        head = t[m0.end():t.index("|")]
+        first_clause = re.split(r"[,;]", head)[0]
+        own = [w for w in re.findall(r"[a-z]+", first_clause) if (w in BOTTOM or w in TOP) and w not in ("first", "last")]
+        if not re.search(r"[,;]", head) or own:
+            t = " " + t[m0.end():]
     out, tie = [], set()
     for g, group in enumerate(t.split("|")):
         if group.startswith("^"):
@@ -442,6 +487,35 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
     dangling = [w for i, w in enumerate(words) if w in DEGREE and not (i + 1 < len(words) and words[i + 1] in ADJECTIVES)]
     if dangling:
         raise ReadError(f"cannot read preference {full!r}: {dangling[0]!r} without an adjective after it")
+    for i, w in enumerate(words):
+        # "heavy boxes that are not stable": a negated adjective (the position's negation rules
+        # below flip a whole clause, not one adjective)
+        if w in NEGATION and w not in ("no", "nothing", "none", "away"):
+            j = i + 1
+            while j < len(words) and words[j] in ("be", "is", "are", "very", "so", "that", "at", "all", "too"):
+                j += 1
+            if j < len(words) and (words[j] in ADJECTIVES or words[j] in DEGREE) and i > 0:
+                raise ReadError(f"cannot read preference {full!r}: a negated adjective ({w} {words[j]}) "
+                                f"(try {EXAMPLES})")
+    if adjs and set(words) & {"reverse", "reversed"}:
+        raise ReadError(f"cannot read preference {full!r}: 'reverse' with {words[adjs[0][2]]!r} (try {EXAMPLES})")
+    if adjs and adjs[0][2] == 0 and words[0] in _VERB_ADJECTIVES and len(words) > 1 and \
+            (words[1] in ADJECTIVES or words[1] in DEGREE):
+        raise ReadError(f"cannot read preference {full!r}: {words[0]!r} reads as a verb here (try {EXAMPLES})")
+    for i, w in enumerate(words):
+        if w == "from" and "to" not in words[i + 1:] and (i == 0 or words[i - 1] != "away"):
+            j = i + 1
+            while j < len(words) and words[j] in ("the", "a", "an", "very"):
+                j += 1
+            if j < len(words) and (words[j] in BOTTOM or words[j] in TOP):
+                # "take the heavy boxes from the top": where they come from, not where they go
+                raise ReadError(f"cannot read preference {full!r}: 'from the {words[j]}' without a 'to'")
+        if w == "for" and not set(words) & {"reserve", "reserved", "reserving", "save", "saved", "saving"}:
+            j = i + 1
+            while j < len(words) and words[j] in ("the", "a", "an", "more", "most", "better", "extra"):
+                j += 1
+            if j < len(words) and (words[j] in ADJECTIVES or words[j] in NOUNS):
+                raise ReadError(f"cannot read preference {full!r}: 'for {words[j]}' is a purpose, not a position")
     for _, _, i in adjs:
         # "make the stack stable", "a solid foundation", "secure the boxes", "keep it steady": the
         # adjective describes the stack or is a verb, not a box to place
@@ -449,7 +523,8 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
         prev = words[i - 1] if i > 0 else None
         prev2 = words[i - 2] if i > 1 else None
         if (nxt in _STACK_NOUNS or nxt in _DETERMINERS
-                or prev in _STACK_NOUNS - {"base", "bottom", "top", "foundation", "it", "them", "everything"}
+                or (prev in _STACK_NOUNS - {"base", "bottom", "top", "foundation", "it", "them", "everything"}
+                    and prev2 in _DETERMINERS | {"keep", "make", "build", "get", "leave"})
                 or (prev in ("it", "them", "everything") and prev2 in _KEEP)):
             raise ReadError(f"cannot read preference {full!r}: {words[i]!r} describes "
                             f"{'the ' + (nxt if nxt in _STACK_NOUNS else prev) if (nxt in _STACK_NOUNS or prev in _STACK_NOUNS) else 'an action'}, "
@@ -495,6 +570,9 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
         if not adjs[0][2] < i_to < adjs[1][2] or neg:
             raise ReadError(f"cannot read preference {full!r}: {clause!r}")
         flip = -1 if re.search(r"\btop to bottom\b", clause) else 1
+        if flip < 0:
+            # "heaviest to lightest from top to bottom": the first end is at the top
+            return [(adjs[0][0], adjs[0][1])], -1, "range"
         if re.search(r"\b(?:bottom to top|top to bottom)\b", clause) is None and ws & (BOTTOM | TOP) - {"first", "last"}:
             raise ReadError(f"cannot read preference {full!r}: a range and a position in {clause!r}")
         return [(adjs[0][0], adjs[0][1] * flip)], 1, "range"
@@ -589,14 +667,15 @@ def read_preference(text: str) -> list[Reading]:
     check_text(text)
     t = text.lower().replace("\u2019", "'").replace("\u2018", "'").strip().rstrip(".!")
     t = re.sub(r"[()\"]", " ", t)
+    t = re.sub(r"\.\s+(?=[a-z])", "; ", t)  # "heaviest at the bottom. lightest on top"
     # "bottom layer: the heaviest; top: the lightest": a label, before ":" becomes a clause break
     t = re.sub(r"(^|[;,]\s*)(?:the )?(bottom|top)(?:-?most| most)?(?: layer| level| row| tier)?\s*:\s*([^;,:]+)",
                r"\1\3 at the \2", t)
     t = re.sub(r":", ",", t)
-    t = _trend(t)
-    t = _sort_order(t)
     t = re.sub(r"\s+", " ", t)
     try:
+        t = _trend(t)
+        t = _sort_order(t)
         for pat, rep in _PHRASES:
             t = re.sub(pat, rep, t)
     except _Refuse as exc:
@@ -619,8 +698,8 @@ def read_preference(text: str) -> list[Reading]:
     pending_group = -1
 
     def inherit() -> None:
-        # "largest footprint first, then heaviest": a tie-break with no position of its own takes
-        # the position of the key before it, when that key was an order (first/last, a range)
+        # "sort by footprint, then heaviest": a tie-break with no position of its own takes the
+        # position of the sort key before it
         nonlocal pending
         if not pending:
             return
@@ -661,10 +740,20 @@ def read_preference(text: str) -> list[Reading]:
             out.append(placeholders[int(kind[1:])])
             continue
         if pos == 0:
+            cw = re.findall(r"[a-z][a-z'-]*", c)
+            extra = [w for w in cw if w not in ADJECTIVES and w not in DEGREE and w not in _WAITING_OK]
+            if extra:
+                raise ReadError(f"cannot read preference {text!r}: {c!r} names no position "
+                                f"(try {EXAMPLES})")
             if not pending:
                 pending_group = g
             pending.extend(adjs)
             continue
+        if pending:
+            cw = [w for w in re.findall(r"[a-z][a-z'-]*", c) if w not in ("the", "a", "an", "all", "very")]
+            if not cw or (cw[0] not in ADJECTIVES and cw[0] not in DEGREE):
+                raise ReadError(f"cannot read preference {text!r}: it does not say where the "
+                                f"{' and '.join(dict.fromkeys(k for k, _ in pending))} boxes go (try {EXAMPLES})")
         if pending and pending_group > 0 and pending_group == g:
             # "..., then widest, lightest on top": after a "then" a key with no position of its
             # own is a tie-break or a new layer; which one is not said
@@ -677,7 +766,9 @@ def read_preference(text: str) -> list[Reading]:
             weak.add(len(out))
         negated = any(w in NEGATION for w in re.findall(r"[a-z][a-z'-]*", c))
         group_pos.setdefault(g, set()).add(pos)
-        order_like = kind in ("ordinal", "range", "named", "noun", "position") and not negated
+        # only a sort key hands its position on: after "heaviest at the bottom" or "widest first",
+        # "then the most stable" may be a tie-break or the next layer up, which is not said
+        order_like = kind in ("named", "noun") and not negated
         group_ordinal[g] = order_like and group_ordinal.get(g, True)
         for key, sign in pending + adjs:
             out.append(Reading(key, sign * pos > 0))
