@@ -78,7 +78,7 @@ is are be being been should must shall will would please want wants like
 need needs go goes going gone put puts place placed stack stacked stacking stacks sort sorted order
 ordered ordering arrange arranged set sit sits lie lies end ends up_ let keep kept have has with
 of in at on to from by as all every each any others other pile stay stays
-make sure get gets come comes belong belongs position positioned contents content also
+make sure get gets come comes belong belongs position positioned also always
 takes take has have want wanted then
 crate crates package packages parcel parcels carton cartons container containers item items thing
 things stuff object objects case cases tote totes bin bins goods very everything layer
@@ -103,7 +103,16 @@ _VERB_ADJECTIVES = {"secure", "steady", "firm", "level", "still", "settle", "sta
 #: stable", "a solid foundation", "secure the boxes"): such a clause refuses
 _STACK_NOUNS = {"stack", "stacks", "tower", "towers", "pile", "piles", "column", "columns", "heap",
                 "heaps", "structure", "sort", "order", "arrangement", "foundation", "base", "bottom",
-                "top", "it", "them", "everything", "result", "layout", "content", "contents"}
+                "top", "it", "them", "everything", "result", "layout", "content", "contents", "robot",
+                "robots", "arm", "gripper", "wants", "want", "says", "asks", "needs", "thing"}
+#: linking verbs: an adjective after one of them (not in a "that is" clause) says how something
+#: is or becomes ("the stack is top heavy", "heavy boxes make the top unstable"), not where a
+#: box goes
+_LINKING = {"is", "are", "was", "were", "be", "been", "gets", "get", "got", "becomes", "become",
+            "make", "makes", "made", "keep", "keeps", "kept", "seems", "seem", "looks", "look",
+            "feels", "feel", "stays", "stay", "remains", "remain", "leave", "leaves", "render", "renders"}
+#: words of nearness: an adjective after one of them names a box the others go next to
+_NEAR = {"near", "nearer", "nearest", "close", "closer", "closest", "beside", "next", "by", "cover", "covers"}
 _DETERMINERS = {"the", "a", "an", "your", "all", "every", "each", "this", "these", "those", "them",
                 "it", "everything", "our", "my"}
 _KEEP = {"keep", "keeps", "kept", "make", "makes", "made", "get", "gets", "leave", "leaves", "hold", "holds"}
@@ -179,8 +188,11 @@ _PHRASES = [
      r"(?:really |necessarily )?(?:need|needs|have|has|always|all|necessarily|required|necessary)\b",
      _refuse("{!r} says what is not required, not where boxes go")),
     (r"\blittle by little\b|\bbit by bit\b|\bone by one\b", _refuse("cannot place {!r}")),
-    (r"\b(?:bottom|top|base) of (?:each|every|the|a|its|their|one) (?:box|boxes|crate|carton|package|parcel|container)\b",
-     _refuse("{!r} is about packing inside a box")),
+    (r"\b(?:bottom|top|base) of (?:each|every|the|a|its|their|one) (?:box|boxes|crate|carton|package|parcel|container|bin|tote)\b"
+     r"|\bin (?:each|every|the|a|any|one) (?:box|crate|carton|package|parcel|container|bin|tote|case)\b"
+     r"|\bin (?:the )?(?:bottom|top|lowest|highest|upper|lower) (?:box|crate|carton|package|parcel|container|bin|tote|case)\b"
+     r"|\b(?:bottom|top) (?:box|crate|carton|package|parcel|container|bin|tote|case)\b",
+     _refuse("{!r} is about packing inside a box, or one box, not the order")),
     (r"^\s*(?:should|shall|is|are|was|were|will|would|must|can|could|may|might|do(?!\s+not)|does|did)\b(?! you)",
      _refuse("a question ({!r}...), not a preference")),
     (r"\bkeep\b(?!.*\baway\b)(?=.*\bfrom\b)", _refuse("'keep ... from' (what it keeps from where is not said for sure)")),
@@ -222,7 +234,8 @@ _PHRASES = [
     (r"\bmake the (foundation|base|bottom) (?:out )?of\b", r"at the \1 put"),
     # a box that anchors / forms the base of the stack
     (r"\b(?:anchors?|grounds?) (?:the |your )?(?:stack|pile|tower|column)\b", "at the bottom"),
-    (r"\b(?:forms?|makes?|is|are) (?:up )?(?:the )?(base|bottom|foundation|top)(?: of (?:the )?(?:stack|pile|tower))?\b",
+    (r"\b(?:(?:forms?|makes? up|makes?) (?:the )?|(?:is|are) the )(base|bottom|foundation|top)(?: of (?:the )?(?:stack|pile|tower))?"
+     r"(?=\s*(?:[,;]|$|\band\b|\bthen\b))",
      r"at the \1"),
     # orientation words and a trailing "bottom first" (the default order)
     (r"\btop-down\b|\btop down(?:wards?)?\b", "top to bottom"),
@@ -268,7 +281,8 @@ _PHRASES = [
     (r"^\s*(?:please )?(?:can|could|would|will) you(?: please)?\b", ""),
     (r"^\s*(?:i|we)(?:'d| would)? (?:prefer|like)(?: it| that| to have| having| to see)?\b",
      lambda m: _refuse("a preference of one over another is not a stacking order: {!r}")(m)
-     if re.search(r"\b(?:over|than|rather|instead|to)\b", m.string[m.end():]) else ""),
+     if re.search(r"\b(?:over|than|rather|instead)\b", m.string[m.end():]) or
+        any(w in ADJECTIVES for w in re.findall(r"\bto (?:the |a )?([a-z-]+)", m.string[m.end():])) else ""),
     (r"\b(?:prefer|prefers|preferred|prioriti[sz]e[sd]?|prioriti[sz]ing|priority|priorities|primarily|"
      r"mainly|mostly|chiefly|favou?r|favou?rs)\b", _refuse("cannot tell which key comes first from {!r}")),
     # "pile up", "stack up": not a position
@@ -370,6 +384,9 @@ def _sort_order(text: str) -> str:
         rising = direction in ("ascending", "increasing")
         starts_at_top = (frm is not None and end == "top") or (toward is not None and t_end == "bottom")
         key = NOUNS[noun.replace(" ", "")]
+        if starts_at_top and re.search(r"\b(?:first|last|then|next)\b", after):
+            # "size ascending from the top, then lightest first": does the rest count from the top too?
+            raise _Refuse(f"{m.group(0).strip()!r} counts from the top; what follows it is not said to")
         return f"{key} ascending" if rising != starts_at_top else f"{key} descending"
     return _ORDER.sub(sub, text)
 
@@ -418,6 +435,9 @@ def _comparative(text: str) -> tuple[str, list[Reading]]:
                 raise ReadError(f"cannot tell what {m.group(0)!r} compares")
         else:
             raise ReadError(f"cannot read the comparison {m.group(0)!r}: unknown word {a!r}")
+        if set(words) & {"stack", "pile", "tower", "column", "heap", "on", "onto", "above", "below", "under"}:
+            # "the wider the stack, the lower": about the stack; "weight ... on it": the load on a box
+            raise ReadError(f"cannot tell what {m.group(0)!r} compares")
         rest = [w for w in words if w not in ADJECTIVES and w not in _CMP_MORE and w not in NOUNS]
         unknown = [w for w in rest if w not in NEUTRAL and w not in ("is", "box", "a", "the", "gets")]
         if unknown or any(w in NEGATION for w in words):
@@ -517,6 +537,25 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
             if j < len(words) and (words[j] in ADJECTIVES or words[j] in NOUNS):
                 raise ReadError(f"cannot read preference {full!r}: 'for {words[j]}' is a purpose, not a position")
     for _, _, i in adjs:
+        nxt = words[i + 1] if i + 1 < len(words) else None
+        attributive = nxt is not None and (nxt in BOX_NOUNS or nxt in ADJECTIVES or nxt in NOUNS)
+        j = i - 1
+        skipped_noun = False
+        while j >= 0 and (words[j] in ("the", "a", "an", "more", "less", "very", "so", "too", "quite")
+                          or (not skipped_noun and words[j] in _STACK_NOUNS | {"things", "everything"})):
+            skipped_noun = skipped_noun or words[j] in _STACK_NOUNS | {"things", "everything"}
+            j -= 1
+        if (not attributive and j >= 0 and words[j] in _LINKING
+                and not (j > 0 and words[j - 1] in ("that", "which", "who"))):
+            raise ReadError(f"cannot read preference {full!r}: '{words[j]} ... {words[i]}' says how something "
+                            f"is, not where a box goes (try {EXAMPLES})")
+        k = i - 1
+        while k >= 0 and words[k] in ("the", "a", "an", "to"):
+            k -= 1
+        if k >= 0 and words[k] in _NEAR:
+            raise ReadError(f"cannot read preference {full!r}: {words[i]!r} after {words[k]!r} names the box "
+                            f"the others go near (try {EXAMPLES})")
+    for _, _, i in adjs:
         # "make the stack stable", "a solid foundation", "secure the boxes", "keep it steady": the
         # adjective describes the stack or is a verb, not a box to place
         nxt = words[i + 1] if i + 1 < len(words) else None
@@ -567,6 +606,8 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
     # ranges: "heaviest to lightest", "from light to heavy", "top to bottom: small to big"
     if "to" in ws and len(adjs) == 2 and len(keys) == 1 and adjs[0][1] != adjs[1][1]:
         i_to = words.index("to")
+        if ws & (_NEAR | {"move", "use", "belong", "belongs", "cover", "covers", "against", "attach"}):
+            raise ReadError(f"cannot read preference {full!r}: {clause!r} (try {EXAMPLES})")
         if not adjs[0][2] < i_to < adjs[1][2] or neg:
             raise ReadError(f"cannot read preference {full!r}: {clause!r}")
         flip = -1 if re.search(r"\btop to bottom\b", clause) else 1
@@ -669,8 +710,15 @@ def read_preference(text: str) -> list[Reading]:
     t = re.sub(r"[()\"]", " ", t)
     t = re.sub(r"\.\s+(?=[a-z])", "; ", t)  # "heaviest at the bottom. lightest on top"
     # "bottom layer: the heaviest; top: the lightest": a label, before ":" becomes a clause break
-    t = re.sub(r"(^|[;,]\s*)(?:the )?(bottom|top)(?:-?most| most)?(?: layer| level| row| tier)?\s*:\s*([^;,:]+)",
-               r"\1\3 at the \2", t)
+    t = re.sub(r"^(\s*(?:please\s+)?(?:can|could|would|will)\s+you\b.*?)\s*\?\s*$", r"\1", t)
+    if re.search(r"\d", t):
+        raise ReadError(f"cannot read preference {text!r}: numbers are not read (try {EXAMPLES})")
+
+    def label(m):
+        parts = [p.strip() for p in re.split(r",", m.group(3)) if p.strip()]
+        return m.group(1) + ", ".join(f"{p} at the {m.group(2)}" for p in parts)
+    t = re.sub(r"(^|[;,]\s*)(?:(?:on|at) )?(?:the )?(bottom|top)(?:-?most| most)?(?: layer| level| row| tier)?\s*:\s*([^;:]+?)"
+               r"(?=;|$|,\s*(?:(?:on|at) )?(?:the )?(?:bottom|top)\b[^,;]*:)", label, t)
     t = re.sub(r":", ",", t)
     t = re.sub(r"\s+", " ", t)
     try:
@@ -739,6 +787,10 @@ def read_preference(text: str) -> list[Reading]:
                 raise ReadError(f"cannot read preference {text!r}: no position for {pending[0][0]}")
             out.append(placeholders[int(kind[1:])])
             continue
+        if pos == 0 and g in group_pos:
+            # "heaviest at the bottom, sturdy ones, and lightest on top": which position?
+            raise ReadError(f"cannot read preference {text!r}: it does not say where the "
+                            f"{' and '.join(dict.fromkeys(k for k, _, in adjs))} boxes go (try {EXAMPLES})")
         if pos == 0:
             cw = re.findall(r"[a-z][a-z'-]*", c)
             extra = [w for w in cw if w not in ADJECTIVES and w not in DEGREE and w not in _WAITING_OK]
