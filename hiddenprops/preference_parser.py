@@ -38,7 +38,7 @@ KEYS = ("weight", "stability", "size", "footprint")
 ADJECTIVES: dict[str, tuple[str, int]] = {}
 for _key, _hi, _lo in (
     ("weight",
-     "heavy heavier heaviest hefty heftier heftiest weighty weightier weightiest heavily "
+     "heavy heavier heaviest hefty heftier heftiest weighty weightier weightiest massive heavily "
      "ponderous heavyweight leaden dense denser densest",
      "light lighter lightest lightweight light-weight feather-light featherlight featherweight"),
     ("stability",
@@ -74,7 +74,7 @@ DEGREE = {"most": 1, "more": 1, "least": -1, "less": -1, "fewest": -1}
 #: words that cannot change the meaning
 NEUTRAL = set("""
 the a an box boxes one ones it its them they their those these that this which who i we you me us
-is are be being been should must shall will would please want wants like
+is are be being been should must shall will would please want wants
 need needs go goes going gone put puts place placed stack stacked stacking stacks sort sorted order
 ordered ordering arrange arranged set sit sits lie lies end ends up_ let keep kept have has with
 of in at on to from by as all every each any others other pile stay stays
@@ -83,10 +83,10 @@ takes take has have want wanted then
 crate crates package packages parcel parcels carton cartons container containers item items thing
 things stuff object objects case cases tote totes bin bins goods very everything layer
 layers level levels tier tiers row rows lay lays laid ride rides rests bury buries putting
-placing setting whichever whatever i'd we'd i'm like cover covers
+placing setting whichever whatever i'd we'd i'm cover covers
 tower towers column columns heap heaps toward towards near nearest close closer closest
-for reserve reserved reserving save saved saving preferably ideally
-try trying aim aiming kindly now robot stand stands standing sitting resting
+for reserve reserved reserving preferably ideally
+try trying aim aiming kindly now robot standing sitting resting
 lying made built build building consist consists consisting composed generally usually
 based according considering regarding terms respect ever move use
 """.split())
@@ -98,12 +98,12 @@ goods""".split())
 _WAITING_OK = BOX_NOUNS | {"the", "a", "an", "all", "very", "and", "put", "place", "stack", "set", "load", "have"}
 #: adjectives that are also verbs; at the start of a clause before another adjective they are
 #: the verb ("secure heavy boxes at the bottom")
-_VERB_ADJECTIVES = {"secure", "steady", "firm", "level", "still", "settle", "stable", "solid", "light"}
+_VERB_ADJECTIVES = {"secure", "steady", "firm", "level", "still", "settle", "compact"}
 #: words an adjective stands next to when it describes the stack or is a verb ("make the stack
 #: stable", "a solid foundation", "secure the boxes"): such a clause refuses
 _STACK_NOUNS = {"stack", "stacks", "tower", "towers", "pile", "piles", "column", "columns", "heap",
                 "heaps", "structure", "sort", "order", "arrangement", "foundation", "base", "bottom",
-                "top", "it", "them", "everything", "result", "layout", "content", "contents", "robot",
+                "top", "it", "them", "everything", "result", "layout", "robot",
                 "robots", "arm", "gripper", "wants", "want", "says", "asks", "needs", "thing"}
 #: linking verbs: an adjective after one of them (not in a "that is" clause) says how something
 #: is or becomes ("the stack is top heavy", "heavy boxes make the top unstable"), not where a
@@ -145,6 +145,33 @@ def _refuse(reason: str):
     return raise_
 
 
+def _key_after(m) -> bool:
+    """Whether the words right after match ``m`` (past "by", "the", ":" and commas) name a key."""
+    rest = re.findall(r"[a-z][a-z'-]*", m.string[m.end():])
+    rest = [w for w in rest if w not in ("by", "the", "a", "then", "is", "with", "using", "on", "its")]
+    return bool(rest) and (rest[0] in ADJECTIVES or rest[0] in NOUNS or rest[0] in DEGREE)
+
+
+def _key_before_clause(m) -> bool:
+    """Whether a key word comes before the clause of match ``m`` (before its last , or ;)."""
+    head = m.string[:m.start()]
+    cut = max(head.rfind(","), head.rfind(";"))
+    return cut >= 0 and any(w in ADJECTIVES or w in NOUNS for w in re.findall(r"[a-z][a-z'-]*", head[:cut]))
+
+
+def _tie(m):
+    """A tie-break marker: needs a main key before it and the tie-break key after it."""
+    head = m.string[:m.start()]
+    own = "" if re.match(r"\s*[,;]", m.group(0)) else re.split(r"[,;]", head)[-1]
+    if any(w in ADJECTIVES or w in NOUNS for w in re.findall(r"[a-z][a-z'-]*", own)):
+        # "size is the tiebreaker, heaviest at the bottom": the tie-break key came first
+        raise _Refuse(f"the tie-break key before the main key ({own.strip()} {m.group(0).strip()!r})")
+    if not _key_before(m) or not _key_after(m):
+        raise _Refuse(f"a tie-break marker {m.group(0).strip()!r} needs the main key before it and the "
+                      "tie-break key after it")
+    return " then "
+
+
 def _key_before(m) -> bool:
     """Whether a key word comes before match ``m`` in its text (a tie-break needs a main key)."""
     return any(w in ADJECTIVES or w in NOUNS for w in re.findall(r"[a-z][a-z'-]*", m.string[:m.start()]))
@@ -167,12 +194,13 @@ _PHRASES = [
     # "bottom-most", "topmost": a position, not a degree
     (r"\b(bottom|top|lower|upper)(?:-| )most\b", r"\1"),
     # "above all", "most important(ly)": emphasis, not a position or a degree
-    (r"(?:^|(?<=,) ?)above all(?: else)?(?=\s*,)|\b(?:is )?(?:the )?most important(?:ly)?\b|\bfirst and foremost\b", ""),
+    (r"(?:^|(?<=,) ?)above all(?: else)?(?=\s*,)|\b(?:is )?(?:the )?most important(?:ly)?\b|\bfirst and foremost\b",
+     lambda m: _refuse("emphasis after a key ({!r}): which key comes first is not said")(m) if _key_before(m) else ""),
     (r"\s*[,;]?\s*(?:with |and )?([a-z]+(?: [a-z]+)?) as (?:a|the) (?:secondary |second )?(?:tie-?break(?:er)?|secondary key|second key)\b",
      lambda m: f" then {m.group(1)}" if _key_before(m) else _refuse("a tie-break before the main key: {!r}")(m)),
     # "tiebreaker: stability", "the tie-breaker is size"
     (r"\s*[,;]?\s*(?:and )?(?:the )?tie-?break(?:er)?s?(?: is| are)?\b",
-     lambda m: " then " if _key_before(m) else _refuse("a tie-break before the main key: {!r}")(m)),
+     _tie),
     # "boxes that weigh more", "weigh a lot", "weigh little"
     (r"\b(?:that|which|who) weighs? (?:more|a lot|the most)\b", "heavier"),
     (r"\b(?:that|which|who) weighs? (?:less|little|the least)\b", "lighter"),
@@ -183,17 +211,30 @@ _PHRASES = [
     # "the largest base" is the footprint, not the volume
     (r"\b(largest|biggest|widest|broadest|greatest) bases?\b(?!\s*-?\s*(?:of|area|first|last)\b)", "widest"),
     (r"\b(smallest|tiniest|narrowest|littlest) bases?\b(?!\s*-?\s*(?:of|area|first|last)\b)", "narrowest"),
+    # "loose contents up high": a stability word may describe the contents; any other use of
+    # "contents" ("little content", "heavy contents") is left unknown, so it refuses
+    (r"\b([a-z-]+) contents?\b", lambda m: m.group(1) if ADJECTIVES.get(m.group(1), ("",))[0] == "stability" else m.group(0)),
+    # "... underneath too": "too" at the end of a clause is "also"; before a word ("too high") it
+    # is a complaint and stays unknown
+    (r"\b(bottom|top|underneath|beneath|below|above|low|high|lower|higher|base|floor|ground|first|last|up|down)\s+too"
+     r"(?=\s*(?:[,;]|$))", r"\1"),
     # meanings the grammar must not read: not required, complaints, questions, packing inside a box
     (r"\b(?:don't|do not|doesn't|does not|shouldn't|should not|mustn't|must not|not|never|needn't|won't)\s+"
      r"(?:really |necessarily )?(?:need|needs|have|has|always|all|necessarily|required|necessary)\b",
      _refuse("{!r} says what is not required, not where boxes go")),
-    (r"\blittle by little\b|\bbit by bit\b|\bone by one\b", _refuse("cannot place {!r}")),
+    (r"\blittle by little\b|\bbit by bit\b|\bone by one\b|\bby and large\b|\bsort of\b|\bkind of\b|\bkinda\b|\bsorta\b"
+     r"|\ball over\b|\b(?:a|one|two|half a) (?:foot|feet|inch|inches|meter|metre|cm|kilo|kilos|pound|pounds)\b"
+     r"|\b(?:set|sets|use|uses|take|takes|lay|lays|pick|picks|turn|turns|flip|flips|stand|stands|line|lines) (?:up|down)\b(?! the (?:most|least))"
+     r"|\b(?:stand|set|lay|turn|flip)\b.*\b(?:up|down)\s*$",
+     _refuse("cannot place {!r}")),
+    (r"\b(?:that|which) takes? up the most (?:room|space) on the floor\b", "widest"),
+    (r"\b(?:that|which) takes? up the least (?:room|space) on the floor\b", "narrowest"),
     (r"\b(?:bottom|top|base) of (?:each|every|the|a|its|their|one) (?:box|boxes|crate|carton|package|parcel|container|bin|tote)\b"
      r"|\bin (?:each|every|the|a|any|one) (?:box|crate|carton|package|parcel|container|bin|tote|case)\b"
      r"|\bin (?:the )?(?:bottom|top|lowest|highest|upper|lower) (?:box|crate|carton|package|parcel|container|bin|tote|case)\b"
      r"|\b(?:bottom|top) (?:box|crate|carton|package|parcel|container|bin|tote|case)\b",
      _refuse("{!r} is about packing inside a box, or one box, not the order")),
-    (r"^\s*(?:should|shall|is|are|was|were|will|would|must|can|could|may|might|do(?!\s+not)|does|did)\b(?! you)",
+    (r"^\s*(?:should|shall|is|are|was|were|must|may|might|do(?!\s+not)|does|did)\b|^\s*(?:can|could|would|will)\b(?! you)",
      _refuse("a question ({!r}...), not a preference")),
     (r"\bkeep\b(?!.*\baway\b)(?=.*\bfrom\b)", _refuse("'keep ... from' (what it keeps from where is not said for sure)")),
     (r"\bfor (?:the sake of |a |more |better |extra )?(?:stability|steadiness|safety|balance|support|security)\b"
@@ -208,7 +249,7 @@ _PHRASES = [
     # tie-breaks named with a key: "break ties with stability", "ties broken by size"
     (r"\s*[,;]?\s*(?:and )?(?:break|breaking|settle|settling) (?:any )?ties (?:with|by|on|using)\b"
      r"|\s*[,;]?\s*(?:and )?(?:with )?ties (?:broken|settled|decided) (?:by|with|on)\b",
-     lambda m: " then " if _key_before(m) else _refuse("a tie-break before the main key: {!r}")(m)),
+     _tie),
     # contents that do (not) move: "the box that doesn't rattle", "boxes that clatter"
     (r"\b(?:that|which|who|whose contents|whose insides) (?:do not|does not|don't|doesn't|never|won't|will not) "
      r"(?:rattle|clatter|move|shift|slide|slosh|jiggle|wobble|shake|budge|make (?:a |any )?(?:sound|noise))"
@@ -271,8 +312,10 @@ _PHRASES = [
     # tie-breaks: "among equals", "secondarily" start the next key
     (r"\s*,?\s*(?:and )?(?:among|between) (?:equals|ties|equal boxes)\b|\s*,?\s*(?:and )?secondarily\b|"
      r"\s*,?\s*(?:and )?(?:in case of|in the case of|if there is|if there's|on|for) (?:a |any )?ties?\b",
-     lambda m: " then " if _key_before(m) else _refuse("a tie-break before the main key: {!r}")(m)),
-    (r"\b(?:matters|counts) (?:the )?(?:most|first)\b", ""),
+     _tie),
+    (r"\b(?:matters|counts) (?:the )?(?:most|first)\b",
+     lambda m: _refuse("{!r} after another key: which comes first is not said")(m)
+     if _key_before_clause(m) else ""),
     # degrees the parser cannot place, permissions, preference verbs with a comparison
     (r"\ba little\b|\bat (?:least|most)\b|\ba (?:bit|tad)\b|\bslightly\b|\bsomewhat\b",
      _refuse("cannot place the degree {!r}")),
@@ -289,7 +332,7 @@ _PHRASES = [
     (r"\b(pile|piles|stack|stacks|build|builds|line|lines|stacking|piling) up\b", r"\1"),
     (r"\bon top of (?:the |your )?(?:stack|pile|tower|column)\b", "on top"),
     # amounts of a key: "most weight at the bottom", "the least mass on top"
-    (r"(?<!the )(?<!\bthe)\b(?:the )?(most|more|greatest|highest|biggest|largest|least|less|lowest|smallest) (weight|mass|volume|stability|steadiness)\b(?! a box| the box| it)",
+    (r"(?<!the )(?<!\bthe)\b(?:the )?(most|more|greatest|highest|biggest|largest|least|less|lowest|smallest) (weight|mass|volume|stability|steadiness)\b(?! a box| the box| it| on\b| above\b| over\b)",
      lambda m: {("weight", 1): "heaviest", ("weight", -1): "lightest", ("size", 1): "biggest",
                 ("size", -1): "smallest", ("stability", 1): "steadiest", ("stability", -1): "loosest"}[
          (NOUNS[m.group(2)], 1 if m.group(1) in ("most", "more", "greatest", "highest", "biggest", "largest") else -1)]),
@@ -395,6 +438,9 @@ def _trend(text: str) -> str:
     """Rewrite "mass decreasing from bottom to top", "volume increasing upward", "weight goes
     down as you go up" into the key's canonical name ("weight", "size ascending")."""
     def sub(m):
+        if re.match(r"\s*,?\s*(?:read |starting |counted |going |listed )?(?:from|at|starting) (?:the )?(?:top|bottom)|"
+                    r"\s*,?\s*(?:top to bottom|bottom to top|top down|bottom up)", m.string[m.end():]):
+            raise _Refuse(f"{m.group(0)!r} and an orientation after it")
         falls = re.match(r"decreas|fall|drop|shrink|goes down|going down|go down|reduc|dimin", m.group(2)) is not None
         upward = (re.search(r"up|top$|bottom to|higher|height|grows|rises|taller|climbs", m.group(3)) is not None
                   and "top to" not in m.group(3))
@@ -519,9 +565,10 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
                                 f"(try {EXAMPLES})")
     if adjs and set(words) & {"reverse", "reversed"}:
         raise ReadError(f"cannot read preference {full!r}: 'reverse' with {words[adjs[0][2]]!r} (try {EXAMPLES})")
-    if adjs and adjs[0][2] == 0 and words[0] in _VERB_ADJECTIVES and len(words) > 1 and \
-            (words[1] in ADJECTIVES or words[1] in DEGREE):
-        raise ReadError(f"cannot read preference {full!r}: {words[0]!r} reads as a verb here (try {EXAMPLES})")
+    for _, _, i in adjs:
+        if words[i] in _VERB_ADJECTIVES and i + 1 < len(words) and \
+                (words[i + 1] in ADJECTIVES or words[i + 1] in DEGREE or words[i + 1] in ("up", "down")):
+            raise ReadError(f"cannot read preference {full!r}: {words[i]!r} reads as a verb here (try {EXAMPLES})")
     for i, w in enumerate(words):
         if w == "from" and "to" not in words[i + 1:] and (i == 0 or words[i - 1] != "away"):
             j = i + 1
@@ -608,7 +655,8 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
         i_to = words.index("to")
         if ws & (_NEAR | {"move", "use", "belong", "belongs", "cover", "covers", "against", "attach"}):
             raise ReadError(f"cannot read preference {full!r}: {clause!r} (try {EXAMPLES})")
-        if not adjs[0][2] < i_to < adjs[1][2] or neg:
+        if not adjs[0][2] < i_to < adjs[1][2] or neg or ws & {"first", "last"}:
+            # "heaviest last to lightest first": the ends say their own positions
             raise ReadError(f"cannot read preference {full!r}: {clause!r}")
         flip = -1 if re.search(r"\btop to bottom\b", clause) else 1
         if flip < 0:
@@ -743,6 +791,9 @@ def read_preference(text: str) -> list[Reading]:
     #: tie-break: only one order-like clause (first/last, a range, a sort), no negation
     group_pos: dict[int, set[int]] = {}
     group_ordinal: dict[int, bool] = {}
+    group_negated: dict[int, bool] = {}
+    group_placed: set[int] = set()  # groups with a clause that states a position (not a key name)
+    out_group: list[int] = []  # the group of each reading in out
     pending_group = -1
 
     def inherit() -> None:
@@ -757,6 +808,7 @@ def read_preference(text: str) -> list[Reading]:
             (p,) = group_pos[prev]
             for key, sign in pending:
                 out.append(Reading(key, sign * p > 0))
+                out_group.append(pending_group)
             pending = []
             return
         raise ReadError(f"cannot read preference {text!r}: it does not say where the "
@@ -786,8 +838,9 @@ def read_preference(text: str) -> list[Reading]:
             if pending:
                 raise ReadError(f"cannot read preference {text!r}: no position for {pending[0][0]}")
             out.append(placeholders[int(kind[1:])])
+            out_group.append(g)
             continue
-        if pos == 0 and g in group_pos:
+        if pos == 0 and g in group_placed:
             # "heaviest at the bottom, sturdy ones, and lightest on top": which position?
             raise ReadError(f"cannot read preference {text!r}: it does not say where the "
                             f"{' and '.join(dict.fromkeys(k for k, _, in adjs))} boxes go (try {EXAMPLES})")
@@ -814,10 +867,22 @@ def read_preference(text: str) -> list[Reading]:
         if kind in ("noun", "named") and pending:
             raise ReadError(f"cannot read preference {text!r}: it does not say where the "
                             f"{' and '.join(dict.fromkeys(k for k, _ in pending))} boxes go (try {EXAMPLES})")
+        if kind == "relation" and pending:
+            raise ReadError(f"cannot read preference {text!r}: a relation with a key waiting for a position "
+                            f"(try {EXAMPLES})")
+        negated = any(w in NEGATION for w in re.findall(r"[a-z][a-z'-]*", c))
+        if g in group_pos and (negated or group_negated.get(g)):
+            # "avoid heavy boxes on top and wobbly ones at the bottom": does the negation hold
+            # for the second half too?
+            raise ReadError(f"cannot read preference {text!r}: a negation and a second position in one part "
+                            f"(try {EXAMPLES})")
+        group_negated[g] = group_negated.get(g, False) or negated
         if kind == "noun":
             weak.add(len(out))
-        negated = any(w in NEGATION for w in re.findall(r"[a-z][a-z'-]*", c))
+        out_group.extend([g] * (len(pending) + len(adjs)))
         group_pos.setdefault(g, set()).add(pos)
+        if kind not in ("noun", "named"):
+            group_placed.add(g)
         # only a sort key hands its position on: after "heaviest at the bottom" or "widest first",
         # "then the most stable" may be a tie-break or the next layer up, which is not said
         order_like = kind in ("named", "noun") and not negated
@@ -830,11 +895,13 @@ def read_preference(text: str) -> list[Reading]:
         raise ReadError(f"cannot read preference {text!r}: it names no property ({', '.join(KEYS)}; "
                         f"try {EXAMPLES})")
     merged: list[Reading] = []
+    source: list[int] = []  # the index in out of each merged reading
     strong: set[str] = set()
     for i, r in enumerate(out):
         j = next((n for n, m in enumerate(merged) if m.key == r.key), None)
         if j is None:
             merged.append(r)
+            source.append(i)
         elif merged[j].descending != r.descending:
             # a bare key name ("sort by weight") gives way to the direction a clause states
             # ("sort by weight, lightest first"); two stated directions that disagree refuse
@@ -842,7 +909,11 @@ def read_preference(text: str) -> list[Reading]:
                 continue
             if r.key in strong:
                 raise ReadError(f"cannot read preference {text!r}: it asks for {r.key} both ways")
+            if len(out_group) == len(out) and out_group[source[j]] != out_group[i]:
+                raise ReadError(f"cannot read preference {text!r}: {r.key} is named in one part and given "
+                                f"a direction in another (try {EXAMPLES})")
             merged[j] = r
+            source[j] = i
         if i not in weak:
             strong.add(r.key)
     if len(merged) > 3:
