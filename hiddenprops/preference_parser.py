@@ -39,7 +39,7 @@ ADJECTIVES: dict[str, tuple[str, int]] = {}
 for _key, _hi, _lo in (
     ("weight",
      "heavy heavier heaviest hefty heftier heftiest weighty weightier weightiest massive heavily "
-     "ponderous heavyweight leaden dense denser densest",
+     "ponderous heavyweight leaden",
      "light lighter lightest lightweight light-weight feather-light featherlight featherweight"),
     ("stability",
      "stable stabler stablest steady steadier steadiest sturdy sturdier sturdiest solid rigid firm "
@@ -222,6 +222,8 @@ _PHRASES = [
     (r"\b(?:don't|do not|doesn't|does not|shouldn't|should not|mustn't|must not|not|never|needn't|won't)\s+"
      r"(?:really |necessarily )?(?:need|needs|have|has|always|all|necessarily|required|necessary)\b",
      _refuse("{!r} says what is not required, not where boxes go")),
+    (r"\bno (?:need|reason|requirement|obligation) (?:to|for)\b|\bnot necessary\b|\bunnecessary\b|\bneed not\b",
+     _refuse("{!r} says what is not required, not where boxes go")),
     (r"\blittle by little\b|\bbit by bit\b|\bone by one\b|\bby and large\b|\bsort of\b|\bkind of\b|\bkinda\b|\bsorta\b"
      r"|\ball over\b|\b(?:a|one|two|half a) (?:foot|feet|inch|inches|meter|metre|cm|kilo|kilos|pound|pounds)\b"
      r"|\b(?:set|sets|use|uses|take|takes|lay|lays|pick|picks|turn|turns|flip|flips|stand|stands|line|lines) (?:up|down)\b(?! the (?:most|least))"
@@ -376,6 +378,9 @@ _PHRASES = [
     (r"\bthe others\b|\bthe rest\b|\bthe other boxes\b|\bthe remaining boxes\b", "others"),
 ]
 
+#: size words that a user may say of the base area as well ("biggest footprint")
+_GENERIC_SIZE = {"big", "bigger", "biggest", "large", "larger", "largest", "small", "smaller", "smallest",
+                 "little", "tiny", "tinier", "tiniest", "huge", "giant", "mini"}
 #: comparatives that say "more" or "less" of whatever key the noun names
 _GENERIC_CMP = {"bigger": 1, "larger": 1, "greater": 1, "higher": 1, "smaller": -1, "lesser": -1,
                 "lower": -1}
@@ -780,6 +785,13 @@ def read_preference(text: str) -> list[Reading]:
     if re.search(r"[^a-z0-9 ,;&+|§'\-]", t):
         bad = sorted(set(re.findall(r"[^a-z0-9 ,;&+|§'\-]", t)))
         raise ReadError(f"cannot read preference {text!r}: unexpected {' '.join(bad)!r}")
+    tw = set(re.findall(r"[a-z][a-z'-]*", t))
+    if tw & {"footprint", "footprints", "basearea", "floorspace"} and tw & _GENERIC_SIZE and \
+            not tw & {"size", "sizes", "volume", "bulk"}:
+        # "sort by footprint, smallest at the bottom": small in volume, or in base area?
+        word = sorted(tw & _GENERIC_SIZE)[0]
+        raise ReadError(f"cannot read preference {text!r}: {word!r} next to the footprint may mean either "
+                        f"(say widest / narrowest, or biggest by volume)")
     split, tie_groups = _split(t)
     clauses = [(g, c, _clause(c, placeholders, text)) for g, c in split]
     out: list[Reading] = []

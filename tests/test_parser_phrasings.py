@@ -252,7 +252,7 @@ ADVERSARIAL = json.loads((Path(__file__).parent / "data" / "adversarial_phrasing
 
 
 def test_adversarial_phrasings_are_read_right_or_refused():
-    """1,538 phrasings written (session 5, by four reviewers reading the grammar) to trick the parser:
+    """1,962 phrasings written (session 5: four reviewers reading the grammar, then 424 realistic ones written blind) to trick the parser:
     stack adjectives ("make the stack stable"), boxes named after a preposition ("nothing below
     the heaviest"), relations between two keys, tie-breaks before the main key, orientations
     against a key name, "a little", permissions, preference verbs.  "preference": the reading
