@@ -218,6 +218,9 @@ _PHRASES = [
     # is a complaint and stays unknown
     (r"\b(bottom|top|underneath|beneath|below|above|low|high|lower|higher|base|floor|ground|first|last|up|down)\s+too"
      r"(?=\s*(?:[,;]|$))", r"\1"),
+    # shorthand sort orders: "weight desc", "size asc"
+    (r"\b(weight|mass|stability|size|volume|footprint|basearea) (asc|desc)\b\.?",
+     lambda m: f"{m.group(1)} {'ascending' if m.group(2) == 'asc' else 'descending'}"),
     # meanings the grammar must not read: not required, complaints, questions, packing inside a box
     (r"\b(?:don't|do not|doesn't|does not|shouldn't|should not|mustn't|must not|not|never|needn't|won't)\s+"
      r"(?:really |necessarily )?(?:need|needs|have|has|always|all|necessarily|required|necessary)\b",
@@ -750,16 +753,50 @@ def check_text(text) -> str:
         raise ReadError("empty preference")
     if len(text) > 500:
         raise ReadError(f"preference is {len(text)} characters long (at most 500)")
-    if re.search(r"[^\x20-\x7e\u2019\u2018\t]", text):
+    if re.search(r"[^\x20-\x7e\u2019\u2018\u2013\u2014\t]", text):
         raise ReadError(f"cannot read preference {text[:40]!r}: it has characters other than plain "
                         f"English text (try {EXAMPLES})")
     return text
 
 
+_KEYISH = None
+
+
+def _has_key_words(part: str) -> bool:
+    """Whether ``part`` has a word that could carry a preference: a key word, a position, a
+    negation, a degree or a comparison word."""
+    words = re.findall(r"[a-z][a-z'-]*", part)
+    return any(w in ADJECTIVES or w in NOUNS or w in BOTTOM or w in TOP or w in NEGATION or w in DEGREE
+               or w in CARRY or w in ("first", "last", "than", "more", "less", "ascending", "descending",
+                                      "unless", "except", "only", "if", "when", "but")
+               for w in words)
+
+
+def _courtesy(t: str) -> str:
+    """``t`` without greetings, thanks, fillers and reason clauses that carry no preference word:
+    "hi robot, ...", "..., thanks!", "um, ...", "the gripper is weak, so ...", "... because the
+    truck is waiting".  A dropped part must have no key word, position, negation or condition
+    (:func:`_has_key_words`), so what it removes cannot change the reading."""
+    t = re.sub(r"^\s*(?:hi|hello|hey|ok|okay|um+|uh+|well|so|alright|right)(?: (?:robot|there|then))?\s*[,!.:;]+\s*", "", t)
+    t = re.sub(r"^\s*(?:um+|uh+|okay so|ok so|so|well|i guess|i think|i suppose|basically|just)\s+", "", t)
+    t = re.sub(r"\s*[,.;!]?\s*(?:thanks|thank you|thx|cheers|ta)(?: (?:a lot|very much|so much|robot))?[.!]*\s*$", "", t)
+    t = re.sub(r"\s*[,;]?\s*(?:please|pls)[.!]*\s*$", "", t)
+    t = t.strip().rstrip(".!")
+    m = re.match(r"^(.+?)\s*[,.;]?\s*\b(?:so|therefore|thus|hence|that's why|that is why)\b\s*,?\s*(.+)$", t)
+    if m and not _has_key_words(m.group(1)):
+        t = m.group(2)
+    m = re.match(r"^(.+?)\s*[,;]?\s*\b(?:because|since|as|for|given that|seeing that)\b\s+(.+)$", t)
+    if m and not _has_key_words(m.group(2)) and re.search(r"\b(?:is|are|was|were|has|have|will|can|could|might|must)\b", m.group(2)):
+        t = m.group(1)
+    return t
+
+
 def read_preference(text: str) -> list[Reading]:
     """The keys and directions ``text`` asks for, in order; :class:`ReadError` otherwise."""
     check_text(text)
-    t = text.lower().replace("\u2019", "'").replace("\u2018", "'").strip().rstrip(".!")
+    t = text.lower().replace("\u2019", "'").replace("\u2018", "'").replace("\u2014", ", ").replace("\u2013", ", ")
+    t = t.strip().rstrip(".!")
+    t = _courtesy(t)
     t = re.sub(r"[()\"]", " ", t)
     t = re.sub(r"\.\s+(?=[a-z])", "; ", t)  # "heaviest at the bottom. lightest on top"
     # "bottom layer: the heaviest; top: the lightest": a label, before ":" becomes a clause break

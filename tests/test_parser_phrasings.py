@@ -212,6 +212,13 @@ CASES = {
         ("weight ascending, top to bottom", None), ("weight ascending, heaviest at the bottom", None),
         ("heaviest, then smallest at the top", None), ("the bigger the footprint, the lower it goes", F),
         ("boxes that are a little heavier go lower", None), ("light boxes can go at the bottom", None),
+        ("hi robot, heaviest at the bottom please", W), ("heaviest at the bottom, thanks!", W),
+        ("um, lightest on top", W), ("the gripper is weak, so put the light boxes on top", W),
+        ("put light boxes on top because the gripper is weak", W), ("weight desc", W),
+        ("size asc, weight desc", "size ascending & weight"),
+        ("the heavy ones are fragile, so put them on top", None),
+        ("heaviest at the bottom because it is stable", None),
+        ("the light ones break easily, so heaviest at the bottom", None),
     ],
     "bad text": [
         ("", None), ("   ", None), ("x" * 501, None), ("\x00\x01\x02 binary", None),
