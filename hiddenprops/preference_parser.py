@@ -288,7 +288,8 @@ _PHRASES = [
     (r"\bbottom-up\b|\b(?:bottom|ground|floor|base) up(?:wards?)?\b", "bottom to top"),
     # a trailing orientation holds for the whole text: "lightest first, from top to bottom"
     (r"^(.+?)\s*[,;]?\s*(?:going |read |listed |counted |ordered )?(?:from )?(?:the )?top to (?:the )?bottom\s*$",
-     r"top to bottom, \1"),
+     lambda m: _refuse("a 'top to bottom' at the end of several parts: for which of them?")(m)
+     if re.search(r"\b(?:then|after that|followed by|finally|next)\b", m.group(1)) else f"top to bottom, {m.group(1)}"),
     (r"^(.+?)\s*[,;]?\s*(?:going |read |listed |counted |ordered )?(?:from )?(?:the )?bottom to (?:the )?top\s*$",
      r"\1"),
     (r"^(.+? to .+?)\s*[,;]?\s*(?:going up(?:wards?)?|upwards?|as you go up)\s*$", r"\1"),
@@ -516,10 +517,12 @@ def _split(text: str) -> tuple[list[tuple[int, str]], set[int]]:
     # own position ("first the heaviest at the bottom, then ...")
     m0 = re.match(r"^\s*first\b(?=\s+\S)(?!\s*(?:,|$))(?=[^|]*\|)", t)
     if m0:
-        head = t[m0.end():t.index("|")]
+        head = t[m0.end():t.index("|")].rstrip(" ,;")
         first_clause = re.split(r"[,;]", head)[0]
         own = [w for w in re.findall(r"[a-z]+", first_clause) if (w in BOTTOM or w in TOP) and w not in ("first", "last")]
-        if not re.search(r"[,;]", head) or own:
+        fw = re.findall(r"[a-z]+", first_clause)
+        noun_only = any(w in NOUNS for w in fw) and not any(w in ADJECTIVES for w in fw)
+        if not re.search(r"[,;]", head) or own or noun_only:
             t = " " + t[m0.end():]
     out, tie = [], set()
     for g, group in enumerate(t.split("|")):
@@ -822,19 +825,21 @@ def read_preference(text: str) -> list[Reading]:
     if re.search(r"[^a-z0-9 ,;&+|§'\-]", t):
         bad = sorted(set(re.findall(r"[^a-z0-9 ,;&+|§'\-]", t)))
         raise ReadError(f"cannot read preference {text!r}: unexpected {' '.join(bad)!r}")
-    tw = set(re.findall(r"[a-z][a-z'-]*", t))
-    if tw & {"footprint", "footprints", "basearea", "floorspace"} and tw & _GENERIC_SIZE and \
-            not tw & {"size", "sizes", "volume", "bulk"}:
-        # "sort by footprint, smallest at the bottom": small in volume, or in base area?
-        word = sorted(tw & _GENERIC_SIZE)[0]
-        raise ReadError(f"cannot read preference {text!r}: {word!r} next to the footprint may mean either "
-                        f"(say widest / narrowest, or biggest by volume)")
+    for part in re.split(r"\b(?:and then|then|after that|followed by|and finally|finally|next)\b", t):
+        tw = set(re.findall(r"[a-z][a-z'-]*", part))
+        if tw & {"footprint", "footprints", "basearea", "floorspace"} and tw & _GENERIC_SIZE and \
+                not tw & {"size", "sizes", "volume", "bulk"}:
+            # "sort by footprint, smallest at the bottom": small in volume, or in base area?
+            word = sorted(tw & _GENERIC_SIZE)[0]
+            raise ReadError(f"cannot read preference {text!r}: {word!r} next to the footprint may mean either "
+                            f"(say widest / narrowest, or biggest by volume)")
     split, tie_groups = _split(t)
     clauses = [(g, c, _clause(c, placeholders, text)) for g, c in split]
     out: list[Reading] = []
     weak: set[int] = set()  # indices in out of bare key names ("sort by weight")
     pending: list[tuple[str, int]] = []
     orient = 0  # +1 after "bottom to top", -1 after "top to bottom": first/last follow it
+    carried = 0  # an orientation stated in an earlier part
     group = -1
     #: per group, the positions its clauses stated and whether it can hand its position on to a
     #: tie-break: only one order-like clause (first/last, a range, a sort), no negation
@@ -866,15 +871,20 @@ def read_preference(text: str) -> list[Reading]:
     for g, c, (adjs, pos, kind) in clauses:
         if g != group:  # a key waiting for a position never takes one from after a "then"
             inherit()
-            group = g
+            # an orientation holds until the next "then"; after it, first/last and ranges are
+            # left in doubt (does it still count from the top?) and refuse
+            group, orient, carried = g, 0, carried or orient
         if kind == "empty":
             continue
         if kind == "orient":
-            # the orientation comes first and holds for the whole text
-            if orient or out or pending:
+            # the orientation comes first in its part and holds until the next "then"
+            if orient or any(og == g for og in out_group) or pending:
                 raise ReadError(f"cannot read preference {text!r}: 'top to bottom' / 'bottom to top' must come first")
             orient = pos
             continue
+        if kind in ("ordinal", "range", "noun", "named") and not orient and carried < 0:
+            raise ReadError(f"cannot read preference {text!r}: does 'top to bottom' still hold after 'then'? "
+                            "(say it again, or use a position)")
         if kind in ("ordinal", "range") and orient:
             pos *= orient
         elif orient < 0 and kind in ("noun", "named"):
