@@ -882,7 +882,11 @@ def read_preference(text: str) -> list[Reading]:
                 raise ReadError(f"cannot read preference {text!r}: 'top to bottom' / 'bottom to top' must come first")
             orient = pos
             continue
-        if kind in ("ordinal", "range", "noun", "named") and not orient and carried < 0:
+        if kind in ("noun", "named") and not orient:
+            # "..., then sort by volume, biggest first": a key name starts a sort of its own, read
+            # bottom first like every key name (the generator's phrasings say so)
+            carried = 0
+        if kind in ("ordinal", "range") and not orient and carried < 0:
             raise ReadError(f"cannot read preference {text!r}: does 'top to bottom' still hold after 'then'? "
                             "(say it again, or use a position)")
         if kind in ("ordinal", "range") and orient:
