@@ -65,7 +65,8 @@ def test_llm_sort_reads_right_or_refuses_outside_the_lexicon(reader):
 
 
 def test_plan_for_a_text_only_the_model_reads(reader):
-    text = "the weightiest box anchors the stack"
+    # (session 5: the grammar now reads "the weightiest box anchors the stack", the text used before)
+    text = "the weightiest box is the cornerstone of the stack"
     with pytest.raises(PreferenceError):
         parse_preference(text)
     scene = sample_scene(5, 424242)
