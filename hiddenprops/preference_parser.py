@@ -762,9 +762,6 @@ def check_text(text) -> str:
     return text
 
 
-_KEYISH = None
-
-
 def _has_key_words(part: str) -> bool:
     """Whether ``part`` has a word that could carry a preference: a key word, a position, a
     negation, a degree or a comparison word."""

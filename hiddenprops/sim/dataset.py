@@ -177,16 +177,11 @@ def scene_samples(scene: Scene, orders: OrdersResult, preferences: list[str], sp
 
 def _after(stack: list[str], actions: list[str]) -> list[str]:
     """The stack (bottom to top) after answer ``actions`` ("stack B" / "unstack B") on ``stack``."""
-    out = list(stack)
-    for a in actions:
-        kind, box = a.split()
-        if kind == "stack":
-            out.append(box)
-        else:
-            if not out or out[-1] != box:
-                raise ValueError(f"{a!r} on stack {stack}: not the top box")
-            out.pop()
-    return out
+    from ..records import Action
+    from ..stacking import apply_all, new_state
+
+    acts = [Action(*a.split()) for a in actions]
+    return list(apply_all(new_state({*stack, *(a.box for a in acts)}, stack), acts).stack)
 
 
 @dataclass
