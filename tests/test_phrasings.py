@@ -65,3 +65,41 @@ def test_joint_preferences_name_their_keys_in_order():
     for t in phrasings("weight & stability", "train"):
         assert any(j in t for j in (", then ", "; after that ", ", and then ")), t  # two clauses
     assert len(LEXICON) == 4 and set(itertools.chain(*[(p.split()[0],) for p in DATASET_PREFERENCES])) == set(LEXICON)
+
+
+def test_training_only_words_and_templates_leave_the_heldout_split_as_it_was(monkeypatch):
+    """The extra training coverage (EXTRA_WORDS, EXTRA_TEMPLATES) must not change the held-out
+    phrasings an evaluation draws from, and must not use a held-out word."""
+    from hiddenprops.sim import phrasings as ph
+
+    names = ("weight", "size ascending", "footprint", "weight & size", "stability & weight")
+    with_extra = {p: ph.phrasings(p, "heldout") for p in names}
+    train_extra = {p: set(ph.phrasings(p, "train")) for p in names}
+    monkeypatch.setattr(ph, "EXTRA_TEMPLATES", {})
+    monkeypatch.setattr(ph, "EXTRA_CLAUSE_TEMPLATES", ())
+    monkeypatch.setattr(ph, "EXTRA_WORDS", {k: ((), (), (), ()) for k in ph.EXTRA_WORDS})
+    ph.phrasings.cache_clear()
+    try:
+        for p in names:
+            assert ph.phrasings(p, "heldout") == with_extra[p], p
+            base = set(ph.phrasings(p, "train"))
+            added = train_extra[p] - base
+            assert len(added) >= 20, (p, len(added))
+            for t in added:
+                assert not ph._words(t) & ph.HELDOUT_WORDS, t
+    finally:
+        ph.phrasings.cache_clear()
+
+
+def test_training_only_phrasings_the_parser_reads_mean_what_they_were_built_for():
+    from hiddenprops.preferences import reading
+    from hiddenprops.sim.phrasings import EXTRA_WORDS
+
+    extra = {a[i] for ws in EXTRA_WORDS.values() for group in (ws[0], ws[2]) for a in group for i in range(3)}
+    for p in ("weight", "weight ascending", "stability", "size", "footprint ascending"):
+        texts = [t for t in phrasings(p, "train") if any(w in t.split() for w in extra)]
+        assert len(texts) >= 10, p
+        read = [reading(t) for t in texts]
+        assert all(r is None or r.name == p for r in read), p
+        # the check above is not vacuous: the rule parser reads a good part of them
+        assert sum(r is not None for r in read) >= len(texts) // 3, p

@@ -229,6 +229,141 @@ JOINERS3 = ("{a}, then {b}, then {c}", "first {a}, then {b}, and finally {c}")
 
 SPLITS = ("train", "heldout", "all")
 
+# --- training-only coverage: more words and constructions, never in the held-out split ----------
+#
+# A 135M model fine-tuned on three adjectives per end learns those tokens, not the direction they
+# share, and guessed the direction of unseen words ("weightiest", "roomiest") at about chance.
+# More synonyms and constructions in training push it to read the meaning instead.  They are
+# added only to the training split, so the held-out split (and every evaluation's phrasings) is
+# the same as before they existed, and the held-out words and templates stay unseen.
+
+#: key -> (more high-end adjectives, noun phrases; more low-end adjectives, noun phrases)
+EXTRA_WORDS: dict[str, tuple[tuple, tuple, tuple, tuple]] = {
+    "weight": ((("massive", "more massive", "most massive"), ("heavyweight", "heavier", "heaviest")),
+               ("that are the hardest to lift", "with the most kilograms"),
+               (("featherweight", "lighter", "lightest"), ("weightless", "lighter", "lightest")),
+               ("that are the easiest to lift", "with the fewest kilograms")),
+    "stability": ((("rigid", "more rigid", "most rigid"), ("secure", "more secure", "most secure"),
+                   ("settled", "more settled", "most settled")),
+                  ("whose contents stay put", "that make no noise when tilted"),
+                  (("loose", "looser", "loosest"), ("rickety", "ricketier", "ricketiest"),
+                   ("unsteady", "unsteadier", "unsteadiest")),
+                  ("whose contents slide around", "that rattle when tilted")),
+    "size": ((("huge", "huger", "hugest"), ("sizeable", "more sizeable", "most sizeable"),
+              ("voluminous", "more voluminous", "most voluminous")),
+             ("that take up the most room", "with the biggest volume"),
+             (("little", "littler", "littlest"), ("petite", "more petite", "most petite")),
+             ("that take up the least room", "with the smallest volume")),
+    "footprint": ((("expansive", "more expansive", "most expansive"), ("wide-based", "wider-based", "widest-based")),
+                  ("with the widest base", "that cover the most table area"),
+                  (("slim", "slimmer", "slimmest"), ("skinny", "skinnier", "skinniest")),
+                  ("with the narrowest base", "that cover the least table area")),
+}
+
+
+def _extended(key: str) -> Key:
+    k = LEXICON[key]
+    hi_adj, hi_np, lo_adj, lo_np = EXTRA_WORDS[key]
+    return Key(k.nouns, End(k.high.adj + hi_adj, k.high.np + hi_np), End(k.low.adj + lo_adj, k.low.np + lo_np),
+               k.more, k.less)
+
+
+def _x_start(hi, lo, k):
+    for s in _sup(hi):
+        yield f"start the stack with the {s} box"
+    for s in _sup(lo):
+        yield f"the {s} box goes last"
+
+
+def _x_below_above(hi, lo, k):
+    for a, b in zip(_cmp(hi), itertools.cycle(_cmp(lo))):
+        yield f"{a} boxes below, {b} boxes above"
+        yield f"put {b} boxes above {a} ones"
+
+
+def _x_lowest(hi, lo, k):
+    for s in _sup(hi):
+        yield f"{s} boxes lowest"
+        yield f"I'd like the {s} box at the very bottom"
+    for s in _sup(lo):
+        yield f"put the {s} boxes highest"
+        yield f"{s} box up top"
+
+
+def _x_build_up(hi, lo, k):
+    for a, b in zip(_sup(hi), itertools.cycle(_sup(lo))):
+        yield f"build up from the {a} box to the {b} one"
+
+
+def _x_place_first(hi, lo, k):
+    for a in _adj(hi):
+        yield f"place {a} boxes first"
+
+
+def _x_trend(hi, lo, k):
+    way = "decreases" if hi is k.high else "increases"
+    for noun in k.nouns:
+        yield f"{noun} {way} going up"
+
+
+def _x_bears(hi, lo, k):
+    for s in _sup(hi):
+        yield f"the {s} box bears the load of the others"
+        yield f"rest the others on the {s} box"
+
+
+def _x_under_over(hi, lo, k):
+    for a, b in zip(_adj(hi), itertools.cycle(_adj(lo))):
+        yield f"{a} boxes go under {b} ones"
+        yield f"don't put {b} boxes at the bottom"
+
+
+#: training-only templates (the ids must not collide with :data:`TEMPLATES`)
+EXTRA_TEMPLATES = {"x-start": _x_start, "x-below-above": _x_below_above, "x-lowest": _x_lowest,
+                   "x-build-up": _x_build_up, "x-place-first": _x_place_first, "x-trend": _x_trend,
+                   "x-bears": _x_bears, "x-under-over": _x_under_over}
+EXTRA_CLAUSE_TEMPLATES = ("x-lowest", "x-place-first")
+
+
+def _extra_single(key: str, descending: bool, templates) -> list[tuple[str, str]]:
+    k = _extended(key)
+    hi, lo = (k.high, k.low) if descending else (k.low, k.high)
+    every = {**TEMPLATES, **EXTRA_TEMPLATES}
+    return [(tid, t) for tid in templates for t in every[tid](hi, lo, k)]
+
+
+def _extra_training(name: str, parts, have) -> list[str]:
+    """Training-only phrasings of ``name``: the extended lexicon in the training templates and the
+    extra ones.  None uses a held-out word or template, none is already in ``have``, and none that
+    the rule parser reads as a different preference is kept."""
+    from ..preferences import reading
+
+    train_tids = [t for t in TEMPLATES if t not in HELDOUT_TEMPLATES] + list(EXTRA_TEMPLATES)
+    texts: list[str] = []
+    if len(parts) == 1:
+        texts = [t for _, t in _extra_single(*parts[0], train_tids)]
+    else:
+        clause_tids = list(CLAUSE_TEMPLATES) + list(EXTRA_CLAUSE_TEMPLATES)
+        clauses = [_extra_single(k, d, clause_tids) for k, d in parts]
+        joiners = JOINERS if len(parts) == 2 else JOINERS3
+        stride = 5 if len(parts) == 2 else 1999
+        for i, combo in enumerate(itertools.product(*[range(len(c)) for c in clauses])):
+            if i % stride != 2:
+                continue
+            picked = [c[j][1] for c, j in zip(clauses, combo)]
+            texts.append(joiners[i % len(joiners)].format(a=picked[0], b=picked[1],
+                                                           c=picked[2] if len(picked) > 2 else ""))
+    out = []
+    for t in dict.fromkeys(texts):
+        if t in have or _is_heldout_text(t):
+            continue
+        r = reading(t)
+        if r is not None and r.name != name:
+            continue
+        out.append(t)
+    return out
+
+
 
 def _ends(key: str, descending: bool) -> tuple[End, End, Key]:
     k = LEXICON[key]
@@ -293,6 +428,9 @@ def phrasings(name: str, split: str = "train") -> tuple[str, ...]:
             j = joiners[i % len(joiners)]
             text = j.format(a=picked[0][1], b=picked[1][1], c=picked[2][1] if len(picked) > 2 else "")
             add(text, [t for t, _ in picked])
+    if split != "heldout":
+        for t in _extra_training(name, parts, found):
+            found[t] = False
     if split == "all":
         return tuple(sorted(found))
     want = split == "heldout"
