@@ -780,8 +780,20 @@ def _courtesy(t: str) -> str:
     t = re.sub(r"^\s*(?:hi|hello|hey|ok|okay|um+|uh+|well|so|alright|right)(?: (?:robot|there|then))?\s*[,!.:;]+\s*", "", t)
     t = re.sub(r"^\s*(?:um+|uh+|okay so|ok so|so|well|i guess|i think|i suppose|basically|just)\s+", "", t)
     t = re.sub(r"\s*[,.;!]?\s*(?:thanks|thank you|thx|cheers|ta)(?: (?:a lot|very much|so much|robot))?[.!]*\s*$", "", t)
-    t = re.sub(r"\s*[,;]?\s*(?:please|pls)[.!]*\s*$", "", t)
+    t = re.sub(r"\s*[,;]?\s*(?:please|pls|plz)[.!]*\s*$", "", t)
+    t = re.sub(r"^\s*(?:pls|plz)\b[,!]?\s*", "", t)
     t = t.strip().rstrip(".!")
+    # a leading purpose or reason clause with no preference word: "to keep the tower from
+    # toppling, ...", "since the truck is waiting, ..."
+    m = re.match(r"^(?:in order |so as )?to\s+(?:avoid\s+)?([^,;]+),\s*(.+)$", t)
+    if m and not _has_key_words(m.group(1)) and re.match(r"(?:keep|stop|prevent|make|help|avoid|protect|"
+                                                          r"save|spare|get|have|reduce|minimi[sz]e)\b|\w+ing\b",
+                                                          t.split(None, 2)[1] if len(t.split()) > 1 else ""):
+        t = m.group(2)
+    m = re.match(r"^(?:since|because|as|given that|seeing that)\s+([^,;]+),\s*(.+)$", t)
+    if m and not _has_key_words(m.group(1)) and re.search(
+            r"\b(?:is|are|was|were|has|have|had|will|can|could|might|must|can't|cannot|won't|isn't|aren't)\b", m.group(1)):
+        t = m.group(2)
     m = re.match(r"^(.+?)\s*[,.;]?\s*\b(?:so|therefore|thus|hence|that's why|that is why)\b\s*,?\s*(.+)$", t)
     if m and not _has_key_words(m.group(1)):
         t = m.group(2)
@@ -791,9 +803,146 @@ def _courtesy(t: str) -> str:
     return t
 
 
+# --- tie-break clauses and dismissed keys, read by composition --------------------------------------
+#
+# "heaviest at the bottom; if two weigh the same, the sturdier one lower" is two preferences and a
+# marker that says the second only breaks ties of the first.  Each part is read on its own by the
+# grammar below (so a part is read right or refused, as any text), and the marker adds nothing but
+# the order: a key it names ("weigh the same") must be the key it breaks ties of.
+
+#: words in a tie-break marker or a dismissal that name a key
+_MARKER_KEYS = {"weigh": "weight", "weighs": "weight", "weight": "weight", "weights": "weight",
+                "heavy": "weight", "mass": "weight", "masses": "weight", "light": "weight",
+                "stable": "stability", "stability": "stability", "sturdy": "stability",
+                "sturdiness": "stability", "steady": "stability", "steadiness": "stability",
+                "firm": "stability", "solid": "stability", "rigid": "stability",
+                "size": "size", "sizes": "size", "same-size": "size", "volume": "size",
+                "volumes": "size", "big": "size", "bulky": "size", "large": "size", "sized": "size",
+                "footprint": "footprint", "footprints": "footprint", "base": "footprint",
+                "bases": "footprint", "wide": "footprint", "area": "footprint", "areas": "footprint"}
+_TIE_WORD = r"(?:same|same-\w+|equal|equally|equals|tie|ties|tied|match|matches|identical)"
+_TIE_MARKER = re.compile(
+    r"(?:^|(?<=[,;:])|(?<=\band\b)|(?<=\bbut\b))\s*(?:and\s+|but\s+)?(?:"
+    # "if two weigh the same,", "when weights tie,", "where sizes match,", "if still tied,"
+    rf"(?:if|when|whenever|where|in case)\b[^,;:]*?\b{_TIE_WORD}\b[^,;:]*?(?:,|:|\s+then\b)"
+    # "among equally stable boxes,", "for boxes of equal volume,", "for the same sturdiness,"
+    rf"|(?:among|between|for|with)\b[^,;:]*?\b{_TIE_WORD}\b[^,;:]*?(?:,|:|\b(?:boxes|ones)\b,?)"
+    # "equal weights:"
+    rf"|{_TIE_WORD}\s+\w+\s*:"
+    # "for a tie,", "on ties,", "for a further tie,"
+    r"|(?:for|in|on|at)\s+(?:a|any|the)?\s*(?:further|second|third|remaining)?\s*(?:tie|ties)\b,?"
+    # "ties broken by", "break ties by", "ties are decided by", "as a tie-breaker,"
+    r"|(?:ties?\s+(?:are\s+|is\s+)?(?:broken|decided|settled|resolved)\s+(?:by|with|using))\b"
+    r"|(?:break(?:ing)?\s+(?:any\s+)?ties\s+(?:by|with|using|on))\b"
+    r"|(?:as\s+(?:a|the)\s+tie-?break(?:er)?|the\s+tie-?break(?:er)?\s+is)\b,?"
+    r")\s*")
+
+#: "ignore the weight,", "forget about size;", "not by size, but", "don't sort by weight at all."
+_KEY_PHRASE = (r"(?:the\s+|their\s+|its\s+)?(?:weight|weights|mass|size|sizes|volume|footprint|footprints|"
+               r"base\s+area|stability|how\s+(?:big|heavy|large|stable|wide|much\s+they\s+weigh)"
+               r"(?:\s+(?:they\s+are|it\s+is|each\s+one\s+is))?)")
+_DISMISS = re.compile(
+    rf"^\s*(?:(?:please\s+)?(?:ignore|forget(?:\s+about)?|disregard|never\s+mind|don't\s+worry\s+about)\s+"
+    rf"(?P<k1>{_KEY_PHRASE})(?:\s+(?:for\s+now|this\s+time|completely|entirely))?\s*[,;:.]"
+    rf"|not\s+by\s+(?P<k2>{_KEY_PHRASE})\s*[,;:.]?\s*(?:but\s+)?(?=by\b)"
+    rf"|(?:don't|do\s+not)\s+(?:sort|order|stack|go|rank)\s+(?:them\s+)?by\s+(?P<k3>{_KEY_PHRASE})"
+    rf"(?:\s+at\s+all)?\s*[,;:.])\s*")
+
+
+#: an orientation that first/last and ranges in a later part might still count from
+_ORIENT_CUE = re.compile(r"\btop\s+(?:to|down)\b|\bfrom\s+(?:the\s+)?(?:top|bottom|floor|ground|base)\b"
+                         r"|\bbottom\s+(?:to|up)\b|\b(?:floor|ground)\s+up\b|\bupwards?\b|\bdownwards?\b")
+#: verbs that give a tie-break part a predicate of its own
+_OWN_VERBS = {"put", "place", "set", "stack", "go", "goes", "sit", "sits", "belong", "belongs", "carry",
+              "carries", "support", "supports", "hold", "holds", "bear", "bears", "rest", "rests", "ride",
+              "rides", "lie", "lies", "stay", "stays", "end", "ends", "come", "comes", "keep", "want"}
+
+
+def _phrase_key(phrase: str) -> str | None:
+    keys = {_MARKER_KEYS[w] for w in re.findall(r"[a-z][a-z-]*", phrase) if w in _MARKER_KEYS}
+    return keys.pop() if len(keys) == 1 else None
+
+
+def _composed(text: str) -> list[Reading] | None:
+    """The reading of ``text`` when it dismisses a key or has tie-break clauses, read part by part;
+    None when it has neither (the grammar reads it whole)."""
+    t = text.lower().replace("\u2019", "'").replace("\u2018", "'")
+    t = re.sub(r"^\s*(?:pls|plz|please)\b[,!]?\s*", "", t)
+    dismissed = None
+    m = _DISMISS.match(t)
+    if m:
+        phrase = m.group("k1") or m.group("k2") or m.group("k3")
+        dismissed = _phrase_key(phrase)
+        if dismissed is None:
+            raise ReadError(f"cannot read preference {text!r}: which property does {phrase.strip()!r} "
+                            f"set aside? (try {EXAMPLES})")
+        t = t[m.end():]
+    marks = list(_TIE_MARKER.finditer(t))
+    marks = [mk for mk in marks if mk.group(0).strip(" ,;:") and mk.start() > 0]
+    if not marks and dismissed is None:
+        return None
+    parts, named = [], []
+    start = 0
+    for mk in marks:
+        parts.append(t[start:mk.start()])
+        named.append(mk.group(0))
+        start = mk.end()
+    parts.append(t[start:])
+    out: list[Reading] = []
+    for i, part in enumerate(parts):
+        part = part.strip(" ,;:.")
+        if not part:
+            raise ReadError(f"cannot read preference {text!r}: a tie-break with nothing to break ties "
+                            f"of, or no tie-break after it (try {EXAMPLES})")
+        try:
+            got = read_preference(part)
+        except ReadError as exc:
+            reason = str(exc).split(": ", 1)[-1] if str(exc).startswith("cannot read") else str(exc)
+            raise ReadError(f"cannot read preference {text!r}: in {part!r}: {reason}") from None
+        if i > 0:
+            before = " ".join(parts[:i])
+            if re.search(r"\b(?:or|nor|not)\s*[,;:]?\s*$", parts[i - 1]):
+                # "never put a heavy box on a light one, or, when two weigh the same, a wide one on
+                # a narrow one": the tie-break borrows the negation
+                raise ReadError(f"cannot read preference {text!r}: the tie-break shares a negation with "
+                                f"the part before it (say it in full)")
+            if _ORIENT_CUE.search(before) and re.search(r"\b(?:first|last|to|from)\b", part):
+                # "top to bottom: lightest to heaviest; for equal weights, most stable first":
+                # does the orientation still hold?
+                raise ReadError(f"cannot read preference {text!r}: does the orientation of the first part "
+                                f"hold for the tie-break {part!r}? (use a position: lower, higher)")
+            pw = re.findall(r"[a-z][a-z'-]*", part)
+            if (any(w in NEGATION for w in re.findall(r"[a-z][a-z'-]*", before))
+                    and not any(w in NEGATION or w in _OWN_VERBS for w in pw)
+                    and (sum(w in ADJECTIVES for w in pw) > 1 or any(w in _RELATION for w in pw))):
+                # "never put a heavy box on a light one; if two weigh the same, a wide one on a
+                # narrow one": a relation with no verb may borrow the negation
+                raise ReadError(f"cannot read preference {text!r}: does the negation before the tie-break "
+                                f"hold for {part!r} too? (give it a verb of its own)")
+            key = _phrase_key(named[i - 1])
+            if key is not None and key != out[-1].key:
+                raise ReadError(f"cannot read preference {text!r}: {named[i - 1].strip(' ,;:')!r} breaks ties "
+                                f"of {key}, but the key before it is {out[-1].key}")
+        for r in got:
+            if any(o.key == r.key for o in out):
+                raise ReadError(f"cannot read preference {text!r}: {r.key} both decides and breaks ties "
+                                f"(try {EXAMPLES})")
+            out.append(r)
+    if dismissed is not None and any(r.key == dismissed for r in out):
+        raise ReadError(f"cannot read preference {text!r}: it sets {dismissed} aside and then asks for it")
+    if len(out) > 3:
+        raise ReadError(f"cannot read preference {text!r}: more than three keys")
+    return out
+
+
 def read_preference(text: str) -> list[Reading]:
-    """The keys and directions ``text`` asks for, in order; :class:`ReadError` otherwise."""
+    """The keys and directions ``text`` asks for, in order; :class:`ReadError` otherwise.
+    Tie-break clauses ("...; if two weigh the same, the sturdier one lower") and a dismissed key
+    ("ignore the weight; ...") are read part by part (:func:`_composed`)."""
     check_text(text)
+    composed = _composed(text)
+    if composed is not None:
+        return composed
     t = text.lower().replace("\u2019", "'").replace("\u2018", "'").replace("\u2014", ", ").replace("\u2013", ", ")
     t = t.strip().rstrip(".!")
     t = _courtesy(t)

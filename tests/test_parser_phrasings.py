@@ -220,6 +220,37 @@ CASES = {
         ("heaviest at the bottom because it is stable", None),
         ("the light ones break easily, so heaviest at the bottom", None),
     ],
+    "tie-break clauses and dismissed keys": [
+        ("heaviest at the bottom; if two weigh the same, the sturdier one lower", "weight & stability"),
+        ("most stable at the bottom; among equally stable boxes, the heavier one lower", "stability & weight"),
+        ("biggest at the bottom; for boxes of equal volume, the lighter one goes lower", "size & weight ascending"),
+        ("lightest at the bottom, and if two weigh the same, the bigger one goes lower", "weight ascending & size"),
+        ("sort by weight; ties broken by size", "weight & size"),
+        ("widest footprint at the bottom. if two bases are the same, heavier below. if still tied, "
+         "more stable below", "footprint & weight & stability"),
+        ("heaviest at the bottom; for a tie, the one that rattles goes on top", "weight & stability"),
+        ("biggest at the bottom; if two are equally big, the heavier one lower", "size & weight"),
+        ("heaviest at the bottom; in a tie, biggest lower; if still tied, most stable lower",
+         "weight & size & stability"),
+        ("ignore the weight; sort by size, largest at the bottom", Z),
+        ("not by size, by weight: heaviest goes lowest", W),
+        ("not by weight but by size: big ones at the bottom", Z),
+        ("forget the size, heaviest on top", WA),
+        ("don't sort by weight, sort by size", Z),
+        # the tie-break names another key than the one before it
+        ("heaviest at the bottom; when two are the same size, lighter lower", None),
+        ("biggest at the bottom; if two are equally heavy, the heavier one lower", None),
+        # the same key decides and breaks ties
+        ("heaviest at the bottom, and for the same reason, lightest on top", None),
+        # a relation with no verb after a negation may borrow it
+        ("never put a heavy box on a light one, or, when two weigh the same, a wide one on a narrow one", None),
+        ("don't put heavy boxes on top; if two weigh the same, wide ones under narrow ones", None),
+        # the orientation of the first part may or may not hold for the tie-break
+        ("from top to bottom: lightest to heaviest; for equal weights, most stable first", None),
+        ("ignore the weight; heaviest at the bottom", None),
+        ("if two weigh the same, the sturdier one lower; otherwise heaviest at the bottom", None),
+        ("heaviest at the bottom; if two weigh the same, it doesn't matter", None),
+    ],
     "bad text": [
         ("", None), ("   ", None), ("x" * 501, None), ("\x00\x01\x02 binary", None),
         ("最重的箱子放在下面", None), ("les plus lourds en bas", None), ("schwerste Kisten unten", None),
