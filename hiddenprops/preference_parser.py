@@ -935,6 +935,40 @@ def _composed(text: str) -> list[Reading] | None:
     return out
 
 
+_SECTION_NOUN = r"(weight|mass|stability|steadiness|size|volume|footprint|base area)"
+
+
+def _sections(t: str) -> str:
+    """Priority labels rewritten as key names: "weight first (heaviest at the bottom), then
+    footprint (widest lowest)" -> "by weight, heaviest at the bottom, then by footprint, widest
+    lowest"; "primary key: stability, ...; secondary: ..." -> "stability, ...; then ...".
+
+    "weight first" alone stays as it is (refused: the heaviest first, or weight as the first
+    criterion?); it becomes a key name only when the clause after it gives that key's direction."""
+    # a parenthesis that states a position is a clause of its own: "by weight (heavy at the bottom)"
+    def paren(m):
+        words = re.findall(r"[a-z][a-z'-]*", m.group(1))
+        return f", {m.group(1)}," if any(w in BOTTOM or w in TOP for w in words) else m.group(0)
+    t = re.sub(r"\s*\(([^()]*)\)\s*,?", paren, t)
+    t = re.sub(r"(^|[;.]\s*)(?:the\s+)?primary(?:\s+key|\s+criterion)?\s*:\s*", r"\1", t)
+    t = re.sub(r"(^|[;.,]\s*)(?:the\s+)?(?:secondary|tertiary)(?:\s+key|\s+criterion)?\s*:\s*", r"\1then ", t)
+    # only at the start: "by size, primarily by weight" puts weight first
+    t = re.sub(r"^\s*(?:sort\s+|order\s+)?(?:mainly|primarily|chiefly|above all)\s+(?=by\b)", "", t)
+    t = re.sub(r"(^|[;,]\s*)(?:and\s+)?(?:secondarily|secondly|second|thirdly|third)\s*,?\s+(?=by\b)", r"\1then ", t)
+
+    def first(m):
+        key = NOUNS.get(m.group(3).replace(" ", ""))
+        nxt = re.split(r"[,;:]|\bthen\b", m.string[m.end():], maxsplit=1)[0]
+        words = re.findall(r"[a-z][a-z'-]*", nxt)
+        if key and any(ADJECTIVES.get(w, (None,))[0] == key for w in words) and \
+                not any(ADJECTIVES.get(w, (key,))[0] != key for w in words):
+            return f"{m.group(1)}by {m.group(3)}, "
+        return m.group(0)
+    return re.sub(rf"(^|[,;]\s*|\bthen\s+)(sort\s+|order\s+|stack\s+)?(?:first\s+)?(?:by\s+)?{_SECTION_NOUN}"
+                  r"\s+(?:first|decides|comes first|is first|matters most|takes priority|is the priority)\s*[,:]\s*",
+                  first, t)
+
+
 def read_preference(text: str) -> list[Reading]:
     """The keys and directions ``text`` asks for, in order; :class:`ReadError` otherwise.
     Tie-break clauses ("...; if two weigh the same, the sturdier one lower") and a dismissed key
@@ -946,6 +980,7 @@ def read_preference(text: str) -> list[Reading]:
     t = text.lower().replace("\u2019", "'").replace("\u2018", "'").replace("\u2014", ", ").replace("\u2013", ", ")
     t = t.strip().rstrip(".!")
     t = _courtesy(t)
+    t = _sections(t)
     t = re.sub(r"[()\"]", " ", t)
     t = re.sub(r"\.\s+(?=[a-z])", "; ", t)  # "heaviest at the bottom. lightest on top"
     # "bottom layer: the heaviest; top: the lightest": a label, before ":" becomes a clause break

@@ -251,6 +251,21 @@ CASES = {
         ("if two weigh the same, the sturdier one lower; otherwise heaviest at the bottom", None),
         ("heaviest at the bottom; if two weigh the same, it doesn't matter", None),
     ],
+    "priority labels": [
+        ("weight first, heaviest at the bottom", W), ("weight first, lightest at the bottom", WA),
+        ("by footprint first, widest base at the bottom", F), ("stability first: solid contents at the bottom", S),
+        ("weight first (heaviest at the bottom), then footprint (widest lowest), then size (largest lowest)",
+         "weight & footprint & size"),
+        ("mainly by weight (heavy at the bottom), secondarily by stability (stable lower), and finally by "
+         "size (big lower)", "weight & stability & size"),
+        ("primary key: stability, rigid at the bottom. secondary: footprint, widest at the bottom. "
+         "tertiary: weight, heaviest at the bottom", "stability & footprint & weight"),
+        ("stability first: solid contents at the bottom. then weight: heavier lower", "stability & weight"),
+        ("heaviest (and biggest) at the bottom", "weight & size"),
+        # "weight first" next to another key's direction: the heaviest first, or weight first?
+        ("weight first, biggest at the bottom", None),
+        ("by size, primarily by weight", None),
+    ],
     "bad text": [
         ("", None), ("   ", None), ("x" * 501, None), ("\x00\x01\x02 binary", None),
         ("最重的箱子放在下面", None), ("les plus lourds en bas", None), ("schwerste Kisten unten", None),
