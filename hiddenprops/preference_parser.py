@@ -464,8 +464,10 @@ def _comparative(text: str) -> tuple[str, list[Reading]]:
     pat = re.compile(r"\bthe (more|less|[a-z-]+er|most|least)\b([^,;]*?)[,;]?\s*\bthe (lower|higher|"
                      r"closer to the (?:bottom|floor|ground|base|top)|nearer (?:to )?the (?:bottom|floor|ground|base|top)|"
                      r"further down|farther down|deeper|further up|farther up)\b"
-                     r"(?: (?:it|they) (?:goes|go|sits|sit|stands|stand|belongs|belong|should go|must go|should be|must be|is|are)"
-                     r"(?: in the stack)?)?")
+                     r"(?: (?:it|they|the box|the boxes) (?:(?:should|must|will|shall|would|can|has to|have to|needs to|need to) )?"
+                     r"(?:goes|go|sits|sit|stands|stand|belongs|belong|be|is|are|ends up|end up|gets|get|lies|lie|rests|rest|"
+                     r"is placed|are placed|be placed|gets placed|get placed|gets put|get put|be put)"
+                     r"(?: in the stack| in the pile| on the stack| in the tower)?)?")
 
     def sub(m):
         a, mid, b = m.group(1), m.group(2), m.group(3)
@@ -939,6 +941,12 @@ _SECTION_NOUN = r"(weight|mass|stability|steadiness|size|volume|footprint|base a
 
 
 def _sections(t: str) -> str:
+    t = re.sub(r"^\s*(?:stack|build|arrange|order|pile|sort)(?:\s+(?:them|it|the boxes|the stack|the pile|everything))?\s+"
+               r"(?=from\s+the\s+(?:bottom|floor|ground|top)\b|top\s+to\s+bottom\b|bottom\s+to\s+top\b)", "", t)
+    return _priority(t)
+
+
+def _priority(t: str) -> str:
     """Priority labels rewritten as key names: "weight first (heaviest at the bottom), then
     footprint (widest lowest)" -> "by weight, heaviest at the bottom, then by footprint, widest
     lowest"; "primary key: stability, ...; secondary: ..." -> "stability, ...; then ...".
@@ -979,6 +987,7 @@ def read_preference(text: str) -> list[Reading]:
         return composed
     t = text.lower().replace("\u2019", "'").replace("\u2018", "'").replace("\u2014", ", ").replace("\u2013", ", ")
     t = t.strip().rstrip(".!")
+    t = re.sub(r"^(\s*(?:please\s+)?(?:can|could|would|will)\s+you\b.*?)\s*\?\s*$", r"\1", t)
     t = _courtesy(t)
     t = _sections(t)
     t = re.sub(r"[()\"]", " ", t)

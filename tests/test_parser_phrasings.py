@@ -262,6 +262,9 @@ CASES = {
          "tertiary: weight, heaviest at the bottom", "stability & footprint & weight"),
         ("stability first: solid contents at the bottom. then weight: heavier lower", "stability & weight"),
         ("heaviest (and biggest) at the bottom", "weight & size"),
+        ("stack from the floor up: heaviest first, lightest last", W),
+        ("the heavier the box, the lower it should sit", W),
+        ("could you stack them so the light ones are down low and the heavy ones are high?", WA),
         # "weight first" next to another key's direction: the heaviest first, or weight first?
         ("weight first, biggest at the bottom", None),
         ("by size, primarily by weight", None),
