@@ -63,7 +63,9 @@ for _key, _hi, _lo in (
 NOUNS = {"weight": "weight", "weights": "weight", "mass": "weight", "stability": "stability",
          "steadiness": "stability", "size": "size", "sizes": "size", "volume": "size",
          "footprint": "footprint", "footprints": "footprint", "basearea": "footprint",
-         "floorspace": "footprint", "heft": "weight", "bulk": "size"}
+         "floorspace": "footprint", "heft": "weight", "bulk": "size", "capacity": "size",
+         "kilograms": "weight", "kilos": "weight", "kg": "weight", "pounds": "weight", "lbs": "weight",
+         "litres": "size", "liters": "size"}
 
 BOTTOM = {"bottom", "underneath", "beneath", "below", "under", "low", "lower", "lowest", "down",
           "first", "base", "floor", "ground", "foundation", "bottommost", "lowermost", "foot"}
@@ -187,6 +189,21 @@ class Reading:
 
 # --- multi-word expressions, rewritten before the words are read -----------------------------------
 
+def _base_adjective(m) -> str:
+    """"wider base" -> "wider", "smallest footprint" -> "narrowest", "more compact base" -> "narrower";
+    anything else unchanged."""
+    degree, word = m.group(1), m.group(2)
+    key, sign = ADJECTIVES.get(word, ("", 0))
+    if key not in ("size", "footprint"):
+        return m.group(0)
+    if degree in ("less", "least"):
+        sign = -sign
+    sup = degree in ("most", "least") or word.endswith("est")
+    cmp_ = degree in ("more", "less") or (word.endswith("er") and not sup)
+    hi, lo = ("widest", "narrowest") if sup else ("wider", "narrower") if cmp_ else ("wide", "narrow")
+    return hi if sign > 0 else lo
+
+
 _PHRASES = [
     # "from the most stable at the bottom to the least stable at the top": two positioned ends
     (r"\bfrom (.+?) ((?:at|on|near) the (?:bottom|base|top|floor|ground)|on top|up top) to (.+?) "
@@ -307,6 +324,9 @@ _PHRASES = [
     (r"\b(?:low|high|top|bottom|up|down|under|over|non|no|not|less|least|most|more)-[a-z-]+\b|\b[a-z]+-(?:less|ish|free)\b",
      lambda m: m.group(0) if m.group(0) in _HYPHENATED else _refuse("cannot read the compound {!r}")(m)),
     # "heaviest-first", "lightest-on-top": a hyphenated run the lexicon does not know reads as words
+    # "a wider base lower", "the smaller footprint first": an adjective of the base is the footprint's
+    (r"\b(?:(more|less|most|least) )?([a-z]+) (?:base area|footprint|base|bottom face|bottom surface|floor area)\b(?!-)(?! of\b)",
+     lambda m: _base_adjective(m)),
     (r"\b[a-z]+(?:-[a-z]+)+\b", lambda m: m.group(0) if m.group(0) in _HYPHENATED else m.group(0).replace("-", " ")),
     # "keep X off the bottom" = away from it
     (r"\bkeep (.+?) off (?:of )?the (bottom|top|base|floor)\b", r"keep \1 away from the \2"),
@@ -338,10 +358,11 @@ _PHRASES = [
     (r"\b(pile|piles|stack|stacks|build|builds|line|lines|stacking|piling) up\b", r"\1"),
     (r"\bon top of (?:the |your )?(?:stack|pile|tower|column)\b", "on top"),
     # amounts of a key: "most weight at the bottom", "the least mass on top"
-    (r"(?<!the )(?<!\bthe)\b(?:the )?(most|more|greatest|highest|biggest|largest|least|less|lowest|smallest) (weight|mass|volume|stability|steadiness)\b(?! a box| the box| it| on\b| above\b| over\b)",
+    (r"(?<!the )(?<!\bthe)\b(?:the )?(most|more|greatest|highest|biggest|largest|least|less|fewest|lowest|smallest) (weight|mass|volume|stability|steadiness|kg|kilos|kilograms|pounds|lbs|litres|liters|capacity)\b(?! a box| the box| it| on\b| above\b| over\b)",
      lambda m: {("weight", 1): "heaviest", ("weight", -1): "lightest", ("size", 1): "biggest",
                 ("size", -1): "smallest", ("stability", 1): "steadiest", ("stability", -1): "loosest"}[
          (NOUNS[m.group(2)], 1 if m.group(1) in ("most", "more", "greatest", "highest", "biggest", "largest") else -1)]),
+    # "the more kilos, the lower": units are amounts of their key
     # noun phrases for the two ends of each key
     (r"\b(?:that|which|whatever|whichever(?: box)?) weighs? (?:the )?most\b|\bwith the most mass\b",
      "heaviest"),

@@ -265,6 +265,10 @@ CASES = {
         ("stack from the floor up: heaviest first, lightest last", W),
         ("the heavier the box, the lower it should sit", W),
         ("could you stack them so the light ones are down low and the heavy ones are high?", WA),
+        ("wider base lower", F), ("from the floor up: smallest base first, widest base last", FA),
+        ("the box with the smaller footprint goes first", FA), ("the biggest base-first", None),
+        ("order by capacity: the most litres at the bottom", Z), ("stack by kilograms, fewest kilos at the bottom", WA),
+        ("order by weight: the more kilos, the closer to the floor", W),
         # "weight first" next to another key's direction: the heaviest first, or weight first?
         ("weight first, biggest at the bottom", None),
         ("by size, primarily by weight", None),
