@@ -843,22 +843,39 @@ _MARKER_KEYS = {"weigh": "weight", "weighs": "weight", "weight": "weight", "weig
                 "volumes": "size", "big": "size", "bulky": "size", "large": "size", "sized": "size",
                 "footprint": "footprint", "footprints": "footprint", "base": "footprint",
                 "bases": "footprint", "wide": "footprint", "area": "footprint", "areas": "footprint"}
-_TIE_WORD = r"(?:same|same-\w+|equal|equally|equals|tie|ties|tied|match|matches|identical)"
-_TIE_MARKER = re.compile(
-    r"(?:^|(?<=[,;:])|(?<=\band\b)|(?<=\bbut\b))\s*(?:and\s+|but\s+)?(?:"
-    # "if two weigh the same,", "when weights tie,", "where sizes match,", "if still tied,"
-    rf"(?:if|when|whenever|where|in case)\b[^,;:]*?\b{_TIE_WORD}\b[^,;:]*?(?:,|:|\s+then\b)"
-    # "among equally stable boxes,", "for boxes of equal volume,", "for the same sturdiness,"
-    rf"|(?:among|between|for|with)\b[^,;:]*?\b{_TIE_WORD}\b[^,;:]*?(?:,|:|\b(?:boxes|ones)\b,?)"
+#: a closed grammar of tie-break markers; each may name the key it breaks ties of (checked)
+_TN = r"(?P<{}>weight|weights|mass|heft|size|sizes|volume|volumes|footprint|footprints|base area|base areas|stability|steadiness|sturdiness)"
+_TW = r"(?P<{}>[a-z-]+)"
+_TIE_FORMS = [
+    # "if two weigh the same", "when both are equally stable", "where the two have the same volume"
+    r"(?:if|when|where|whenever) (?:the )?(?:two|both)(?: boxes| of them)? (?:weigh the same|are (?:equally|just as) "
+    + _TW.format("a1") + r"|are the same " + _TN.format("n1") + r"|have the same " + _TN.format("n2")
+    + r"|are of (?:equal|the same) " + _TN.format("n3") + r"|are (?:tied|equal))",
+    # "if weights are equal", "when sizes match", "where weights tie"
+    r"(?:if|when|where) (?:the )?" + _TN.format("n4") + r" (?:are (?:equal|the same|tied)|is (?:equal|the same|tied)|match|tie)",
+    r"(?:if|when) (?:still |they are |they're )?(?:tied|equal)|if (?:it's|it is|there's|there is) (?:still )?a tie"
+    r"|in (?:the )?case of (?:a )?tie",
+    # "for boxes of equal volume", "among boxes with the same weight", "for equal weights", "with the same sturdiness"
+    r"(?:among|between|for|with) (?:(?:the )?(?:boxes|ones|two boxes) (?:of|with) )?(?:equal|the same|identical) " + _TN.format("n5")
+    + r"(?: boxes| ones)?",
+    # "among equally stable boxes", "for equally heavy ones"
+    r"(?:among|between|for) (?:the )?(?:boxes |ones )?(?:that are )?equally " + _TW.format("a2") + r"(?: boxes| ones)?",
+    # "for a tie", "on ties", "for a further tie"
+    r"(?:for|on|in|at) (?:a |any )?(?:further |second |remaining )?ties?",
     # "equal weights:"
-    rf"|{_TIE_WORD}\s+\w+\s*:"
-    # "for a tie,", "on ties,", "for a further tie,"
-    r"|(?:for|in|on|at)\s+(?:a|any|the)?\s*(?:further|second|third|remaining)?\s*(?:tie|ties)\b,?"
-    # "ties broken by", "break ties by", "ties are decided by", "as a tie-breaker,"
-    r"|(?:ties?\s+(?:are\s+|is\s+)?(?:broken|decided|settled|resolved)\s+(?:by|with|using))\b"
-    r"|(?:break(?:ing)?\s+(?:any\s+)?ties\s+(?:by|with|using|on))\b"
-    r"|(?:as\s+(?:a|the)\s+tie-?break(?:er)?|the\s+tie-?break(?:er)?\s+is)\b,?"
-    r")\s*")
+    r"(?:equal|same) " + _TN.format("n6") + r"(?=\s*:)",
+]
+#: markers followed directly by the tie-break key ("ties broken by size")
+_TIE_BY = r"ties? (?:are |is )?(?:broken|decided|settled|resolved) (?:by|with|using)|break(?:ing)? (?:any )?ties (?:by|with|using)" \
+          r"|as (?:a|the) tie-?break(?:er)?,?|the tie-?break(?:er)? is"
+_TIE_MARKER = re.compile(
+    r"(?:^|(?<=[,;:.]))\s*(?:and\s+)?(?:(?:" + "|".join(f"(?:{f})" for f in _TIE_FORMS)
+    + r")\s*(?:,|:|;|\s+then\b)|(?:" + _TIE_BY + r")\b)\s*")
+#: words that make a tie-break's scope or order unclear: refuse when composing
+_TIE_DOUBT = re.compile(r"\b(?:generally|usually|always|mostly|normally|in general|overall|otherwise|except|unless|"
+                        r"too|also|as well|either|neither|nor)\b")
+_ORDER_WORDS = re.compile(r"\b(?:first|last|start|starts|starting|begin|begins|beginning|end|ends|ending|finish|to|from|"
+                          r"ascending|descending|asc|desc|increasing|decreasing|increase|increases|decrease|decreases)\b")
 
 #: "ignore the weight,", "forget about size;", "not by size, but", "don't sort by weight at all."
 _KEY_PHRASE = (r"(?:the\s+|their\s+|its\s+)?(?:weight|weights|mass|size|sizes|volume|footprint|footprints|"
@@ -872,25 +889,47 @@ _DISMISS = re.compile(
     rf"(?:\s+at\s+all)?\s*[,;:.])\s*")
 
 
-#: an orientation that first/last and ranges in a later part might still count from
-_ORIENT_CUE = re.compile(r"\btop\s+(?:to|down)\b|\bfrom\s+(?:the\s+)?(?:top|bottom|floor|ground|base)\b"
-                         r"|\bbottom\s+(?:to|up)\b|\b(?:floor|ground)\s+up\b|\bupwards?\b|\bdownwards?\b")
-#: verbs that give a tie-break part a predicate of its own
-_OWN_VERBS = {"put", "place", "set", "stack", "go", "goes", "sit", "sits", "belong", "belongs", "carry",
-              "carries", "support", "supports", "hold", "holds", "bear", "bears", "rest", "rests", "ride",
-              "rides", "lie", "lies", "stay", "stays", "end", "ends", "come", "comes", "keep", "want"}
-
-
+#: an orientation that first/last and ranges in another part might count from
+_ORIENT_CUE = re.compile(r"\btop[\s-]+(?:to|down)\b|\bfrom\s+(?:the\s+)?(?:top|bottom|floor|ground|base)\b"
+                         r"|\bbottom[\s-]+(?:to|up)\b|\b(?:floor|ground)[\s-]+up\b|\bupwards?\b|\bdownwards?\b"
+                         r"|\b(?:go|goes|going|went|read|reading|listed|counted|counting|starting|start|begin|beginning)\s+"
+                         r"(?:up|down|at|from|with)\b|\btowards?\b|\bas you go\b")
 def _phrase_key(phrase: str) -> str | None:
     keys = {_MARKER_KEYS[w] for w in re.findall(r"[a-z][a-z-]*", phrase) if w in _MARKER_KEYS}
     return keys.pop() if len(keys) == 1 else None
 
 
+_TIE_NOUN_KEY = {"weight": "weight", "weights": "weight", "mass": "weight", "heft": "weight", "size": "size",
+                 "sizes": "size", "volume": "size", "volumes": "size", "footprint": "footprint",
+                 "footprints": "footprint", "base area": "footprint", "base areas": "footprint",
+                 "stability": "stability", "steadiness": "stability", "sturdiness": "stability"}
+
+
+def _marker_key(m) -> str | None:
+    """The key a tie-break marker names ("weigh the same" -> weight, "equally stable" ->
+    stability), None when it names none; ReadError for a word in its key slot that is no key."""
+    if "weigh the same" in m.group(0):
+        return "weight"
+    for g, v in m.groupdict().items():
+        if not v:
+            continue
+        if g.startswith("a"):
+            if v not in ADJECTIVES:
+                raise _Refuse(f"{m.group(0).strip(' ,;:')!r}: {v!r} is not a property")
+            return ADJECTIVES[v][0]
+        return _TIE_NOUN_KEY[v]
+    return None
+
+
 def _composed(text: str) -> list[Reading] | None:
     """The reading of ``text`` when it dismisses a key or has tie-break clauses, read part by part;
-    None when it has neither (the grammar reads it whole)."""
+    None when it has neither (the grammar reads it whole).  Refused, whatever the parts say: a
+    marker before the main rule, an orientation ("top to bottom") anywhere with an order word
+    (first, last, ascending, ...) in the text, a negation that the tie-break may share, and words
+    that blur the scope (generally, too, unless, ...)."""
     t = text.lower().replace("\u2019", "'").replace("\u2018", "'")
     t = re.sub(r"^\s*(?:pls|plz|please)\b[,!]?\s*", "", t)
+    t = re.sub(r"\s+", " ", t).strip().rstrip(".!")
     dismissed = None
     m = _DISMISS.match(t)
     if m:
@@ -900,61 +939,59 @@ def _composed(text: str) -> list[Reading] | None:
             raise ReadError(f"cannot read preference {text!r}: which property does {phrase.strip()!r} "
                             f"set aside? (try {EXAMPLES})")
         t = t[m.end():]
-    marks = list(_TIE_MARKER.finditer(t))
-    marks = [mk for mk in marks if mk.group(0).strip(" ,;:") and mk.start() > 0]
+    marks = [mk for mk in _TIE_MARKER.finditer(t) if mk.group(0).strip(" ,;:.")]
     if not marks and dismissed is None:
         return None
-    parts, named = [], []
+
+    def refuse(why: str):
+        raise ReadError(f"cannot read preference {text!r}: {why} (try {EXAMPLES})")
+
+    if marks:
+        if marks[0].start() == 0:
+            refuse("a tie-break before the rule it breaks ties of")
+        if _TIE_DOUBT.search(t):
+            refuse(f"{_TIE_DOUBT.search(t).group(0)!r} leaves the scope of the tie-break unclear")
+        if _ORIENT_CUE.search(t) and _ORDER_WORDS.search(_ORIENT_CUE.sub(" ", t)):
+            refuse("an orientation and a tie-break: does the orientation hold for both? (use positions: "
+                   "lower, higher, at the bottom)")
+    parts, keys = [], []
     start = 0
     for mk in marks:
         parts.append(t[start:mk.start()])
-        named.append(mk.group(0))
+        try:
+            keys.append(_marker_key(mk))
+        except _Refuse as exc:
+            refuse(str(exc))
         start = mk.end()
     parts.append(t[start:])
     out: list[Reading] = []
     for i, part in enumerate(parts):
         part = part.strip(" ,;:.")
         if not part:
-            raise ReadError(f"cannot read preference {text!r}: a tie-break with nothing to break ties "
-                            f"of, or no tie-break after it (try {EXAMPLES})")
+            refuse("a tie-break with nothing to break ties of, or nothing after it")
+        if i > 0:
+            if re.match(r"(?:and|but|or|nor|so)\b", part):
+                refuse(f"what does {part.split()[0]!r} after the tie-break join?")
+            pw = re.findall(r"[a-z][a-z'-]*", part)
+            if any(w in NEGATION for w in re.findall(r"[a-z][a-z'-]*", " ".join(parts[:i]))) and \
+                    not any(w in NEGATION for w in pw):
+                # "don't put heavy boxes up high; if two weigh the same, wide ones up high"
+                refuse(f"does the negation before the tie-break hold for {part!r} too? (say it again)")
         try:
             got = read_preference(part)
         except ReadError as exc:
             reason = str(exc).split(": ", 1)[-1] if str(exc).startswith("cannot read") else str(exc)
             raise ReadError(f"cannot read preference {text!r}: in {part!r}: {reason}") from None
-        if i > 0:
-            before = " ".join(parts[:i])
-            if re.search(r"\b(?:or|nor|not)\s*[,;:]?\s*$", parts[i - 1]):
-                # "never put a heavy box on a light one, or, when two weigh the same, a wide one on
-                # a narrow one": the tie-break borrows the negation
-                raise ReadError(f"cannot read preference {text!r}: the tie-break shares a negation with "
-                                f"the part before it (say it in full)")
-            if _ORIENT_CUE.search(before) and re.search(r"\b(?:first|last|to|from)\b", part):
-                # "top to bottom: lightest to heaviest; for equal weights, most stable first":
-                # does the orientation still hold?
-                raise ReadError(f"cannot read preference {text!r}: does the orientation of the first part "
-                                f"hold for the tie-break {part!r}? (use a position: lower, higher)")
-            pw = re.findall(r"[a-z][a-z'-]*", part)
-            if (any(w in NEGATION for w in re.findall(r"[a-z][a-z'-]*", before))
-                    and not any(w in NEGATION or w in _OWN_VERBS for w in pw)
-                    and (sum(w in ADJECTIVES for w in pw) > 1 or any(w in _RELATION for w in pw))):
-                # "never put a heavy box on a light one; if two weigh the same, a wide one on a
-                # narrow one": a relation with no verb may borrow the negation
-                raise ReadError(f"cannot read preference {text!r}: does the negation before the tie-break "
-                                f"hold for {part!r} too? (give it a verb of its own)")
-            key = _phrase_key(named[i - 1])
-            if key is not None and key != out[-1].key:
-                raise ReadError(f"cannot read preference {text!r}: {named[i - 1].strip(' ,;:')!r} breaks ties "
-                                f"of {key}, but the key before it is {out[-1].key}")
+        if i > 0 and keys[i - 1] is not None and keys[i - 1] != out[-1].key:
+            refuse(f"the tie-break is about ties of {keys[i - 1]}, but the key before it is {out[-1].key}")
         for r in got:
             if any(o.key == r.key for o in out):
-                raise ReadError(f"cannot read preference {text!r}: {r.key} both decides and breaks ties "
-                                f"(try {EXAMPLES})")
+                refuse(f"{r.key} both decides and breaks ties")
             out.append(r)
     if dismissed is not None and any(r.key == dismissed for r in out):
-        raise ReadError(f"cannot read preference {text!r}: it sets {dismissed} aside and then asks for it")
+        refuse(f"it sets {dismissed} aside and then asks for it")
     if len(out) > 3:
-        raise ReadError(f"cannot read preference {text!r}: more than three keys")
+        refuse("more than three keys")
     return out
 
 
