@@ -189,6 +189,13 @@ class Reading:
 
 # --- multi-word expressions, rewritten before the words are read -----------------------------------
 
+def _owner_before(m) -> bool:
+    """Whether the word before "with/having" names boxes ("boxes with a wide base"), not the
+    stack ("a stack with a broad base")."""
+    before = re.findall(r"[a-z][a-z'-]*", m.string[:m.start()])
+    return bool(before) and (before[-1] in BOX_NOUNS or before[-1] in ("those", "anything", "everything", "whichever"))
+
+
 def _base_adjective(m) -> str:
     """"wider base" -> "wider", "smallest footprint" -> "narrowest", "more compact base" -> "narrower";
     anything else unchanged."""
@@ -325,8 +332,12 @@ _PHRASES = [
      lambda m: m.group(0) if m.group(0) in _HYPHENATED else _refuse("cannot read the compound {!r}")(m)),
     # "heaviest-first", "lightest-on-top": a hyphenated run the lexicon does not know reads as words
     # "a wider base lower", "the smaller footprint first": an adjective of the base is the footprint's
-    (r"\b(?:(more|less|most|least) )?([a-z]+) (?:base area|footprint|base|bottom face|bottom surface|floor area)\b(?!-)(?! of\b)",
-     lambda m: _base_adjective(m)),
+    (r"(?<!\ba )\b(?:(more|less|most|least) )?([a-z]+) (?:base area|footprint|base|bottom face|bottom surface|"
+     r"floor area)\b(?!-)(?! of\b)(?! (?:down|up)\b)", lambda m: _base_adjective(m)),
+    # "stack from the heaviest up": the heaviest at the bottom
+    (r"\bfrom (?:the )?([a-z]+)(?: box| boxes| one| ones)? (up|upwards?|down|downwards?)\b",
+     lambda m: (f"{m.group(1)} at the bottom" if m.group(2).startswith("up") else f"{m.group(1)} at the top")
+     if m.group(1) in ADJECTIVES else m.group(0)),
     (r"\b[a-z]+(?:-[a-z]+)+\b", lambda m: m.group(0) if m.group(0) in _HYPHENATED else m.group(0).replace("-", " ")),
     # "keep X off the bottom" = away from it
     (r"\bkeep (.+?) off (?:of )?the (bottom|top|base|floor)\b", r"keep \1 away from the \2"),
@@ -379,7 +390,7 @@ _PHRASES = [
      "smallest"),
     (r"\b(?:with|having) (?:the |a )?([a-z]+) (?:base area|footprint|base|bottom face|bottoms?|floor area)\b",
      lambda m: (("widest" if ADJECTIVES[m.group(1)][1] > 0 else "narrowest")
-                if ADJECTIVES.get(m.group(1), ("",))[0] in ("size", "footprint") else m.group(0))),
+                if ADJECTIVES.get(m.group(1), ("",))[0] in ("size", "footprint") and _owner_before(m) else m.group(0))),
     (r"\b(?:with|having) (?:the |a )?(?:largest|biggest|widest|broadest|most) (?:base area|footprint|base)\b"
      r"|\b(?:that|which) takes? up the most floor space\b|\b(?:largest|biggest|widest|broadest) (?:base area|footprint)\b",
      "widest"),
@@ -795,6 +806,18 @@ def _has_key_words(part: str) -> bool:
                for w in words)
 
 
+#: words that may carry an order or an orientation in a reason clause ("since we unload from the
+#: top", "as the list is upside-down"): such a clause is never dropped
+_ORDERISH = re.compile(r"unload|unpack|\bload|order|revers|upside|down|\bup\b|top|bottom|first|last|\blist|number|"
+                       r"sequence|crane|come off|comes off|arriv|rank|flip|backward|"
+                       r"invert|\bturn|\bfor\b|only|fragile|some|certain")
+
+
+def _droppable(clause: str) -> bool:
+    """Whether a greeting, reason or purpose clause can be dropped without changing the reading."""
+    return not _has_key_words(clause) and not _ORDERISH.search(clause)
+
+
 def _courtesy(t: str) -> str:
     """``t`` without greetings, thanks, fillers and reason clauses that carry no preference word:
     "hi robot, ...", "..., thanks!", "um, ...", "the gripper is weak, so ...", "... because the
@@ -809,19 +832,19 @@ def _courtesy(t: str) -> str:
     # a leading purpose or reason clause with no preference word: "to keep the tower from
     # toppling, ...", "since the truck is waiting, ..."
     m = re.match(r"^(?:in order |so as )?to\s+(?:avoid\s+)?([^,;]+),\s*(.+)$", t)
-    if m and not _has_key_words(m.group(1)) and re.match(r"(?:keep|stop|prevent|make|help|avoid|protect|"
+    if m and _droppable(m.group(1)) and re.match(r"(?:keep|stop|prevent|make|help|avoid|protect|"
                                                           r"save|spare|get|have|reduce|minimi[sz]e)\b|\w+ing\b",
                                                           t.split(None, 2)[1] if len(t.split()) > 1 else ""):
         t = m.group(2)
     m = re.match(r"^(?:since|because|as|given that|seeing that)\s+([^,;]+),\s*(.+)$", t)
-    if m and not _has_key_words(m.group(1)) and re.search(
+    if m and _droppable(m.group(1)) and re.search(
             r"\b(?:is|are|was|were|has|have|had|will|can|could|might|must|can't|cannot|won't|isn't|aren't)\b", m.group(1)):
         t = m.group(2)
     m = re.match(r"^(.+?)\s*[,.;]?\s*\b(?:so|therefore|thus|hence|that's why|that is why)\b\s*,?\s*(.+)$", t)
-    if m and not _has_key_words(m.group(1)):
+    if m and _droppable(m.group(1)):
         t = m.group(2)
-    m = re.match(r"^(.+?)\s*[,;]?\s*\b(?:because|since|as|for|given that|seeing that)\b\s+(.+)$", t)
-    if m and not _has_key_words(m.group(2)) and re.search(r"\b(?:is|are|was|were|has|have|will|can|could|might|must)\b", m.group(2)):
+    m = re.match(r"^(.+?)\s*[,;]?\s*\b(?:because|since|as|given that|seeing that)\b\s+(.+)$", t)
+    if m and _droppable(m.group(2)) and re.search(r"\b(?:is|are|was|were|has|have|will|can|could|might|must)\b", m.group(2)):
         t = m.group(1)
     return t
 
@@ -999,33 +1022,83 @@ _SECTION_NOUN = r"(weight|mass|stability|steadiness|size|volume|footprint|base a
 
 
 def _sections(t: str) -> str:
+    if re.search(r"\b(?:base|bottom|side|face)[ -](?:down|up)\b", t) and not re.search(
+            r"\b(?:from|at|on) (?:the )?(?:base|bottom) up\b|\bbottom[ -]up\b", t):
+        # "put each box widest base down": how each box is turned, not an order
+        raise _Refuse("how each box is turned is not an order of the boxes")
     t = re.sub(r"^\s*(?:stack|build|arrange|order|pile|sort)(?:\s+(?:them|it|the boxes|the stack|the pile|everything))?\s+"
                r"(?=from\s+the\s+(?:bottom|floor|ground|top)\b|top\s+to\s+bottom\b|bottom\s+to\s+top\b)", "", t)
     return _priority(t)
+
+
+_LABEL = re.compile(r"(?:^|(?<=[;.,]))\s*(?:the\s+)?(primary|secondary|tertiary)(?:\s+key|\s+criterion|\s+sort)?\s*:\s*")
+_ORDINAL = re.compile(r"(?:^|(?<=[;,]))\s*(?:and\s+)?(secondarily|secondly|second|thirdly|third)\s*,?\s+(?=by\b)")
+_BASE_ADJ = re.compile(r"(?<!\ba )\b(?:(more|less|most|least) )?([a-z]+) (?:base area|footprint|base|bottom face|bottom surface|"
+                       r"floor area)\b(?!-)(?! of\b)(?! (?:down|up)\b)")
+
+
+def _one_key_section(section: str) -> None:
+    """A labelled section ("primary key: weight, heaviest at the bottom") names one key and only
+    that key's adjectives; _Refuse otherwise ("primary key: weight, biggest at the bottom")."""
+    sec = _BASE_ADJ.sub(_base_adjective, section)
+    words = re.findall(r"[a-z][a-z'-]*", sec.replace("base area", "basearea"))
+    nouns = {NOUNS[w] for w in words if w in NOUNS}
+    adjs = {ADJECTIVES[w][0] for w in words if w in ADJECTIVES}
+    if len(nouns) != 1 or not adjs <= nouns:
+        raise _Refuse(f"the part {section.strip(' ,;.')!r} should name one key and its direction")
 
 
 def _priority(t: str) -> str:
     """Priority labels rewritten as key names: "weight first (heaviest at the bottom), then
     footprint (widest lowest)" -> "by weight, heaviest at the bottom, then by footprint, widest
     lowest"; "primary key: stability, ...; secondary: ..." -> "stability, ...; then ...".
+    Labels must come in order (primary, secondary, tertiary; second before third) after a main
+    key, and each labelled part names one key and only its direction; _Refuse otherwise.
 
     "weight first" alone stays as it is (refused: the heaviest first, or weight as the first
     criterion?); it becomes a key name only when the clause after it gives that key's direction."""
-    # a parenthesis that states a position is a clause of its own: "by weight (heavy at the bottom)"
+    # a parenthesis that states a position is a clause of its own: "by weight (heavy at the bottom)";
+    # one that names another key than the noun before it is refused ("by size (heaviest at the bottom)")
     def paren(m):
         words = re.findall(r"[a-z][a-z'-]*", m.group(1))
-        return f", {m.group(1)}," if any(w in BOTTOM or w in TOP for w in words) else m.group(0)
+        if not any(w in BOTTOM or w in TOP for w in words):
+            return m.group(0)
+        before = re.findall(r"[a-z][a-z'-]*", m.string[max(0, m.start() - 40):m.start()].replace("base area", "basearea"))
+        noun = next((NOUNS[w] for w in reversed(before[-3:]) if w in NOUNS), None)
+        inner = _BASE_ADJ.sub(_base_adjective, m.group(1))
+        keys = {ADJECTIVES[w][0] for w in re.findall(r"[a-z][a-z'-]*", inner) if w in ADJECTIVES}
+        if noun is not None and keys and keys != {noun}:
+            raise _Refuse(f"({m.group(1)}) names another key than {noun}")
+        return f", {m.group(1)},"
     t = re.sub(r"\s*\(([^()]*)\)\s*,?", paren, t)
-    t = re.sub(r"(^|[;.]\s*)(?:the\s+)?primary(?:\s+key|\s+criterion)?\s*:\s*", r"\1", t)
-    t = re.sub(r"(^|[;.,]\s*)(?:the\s+)?(?:secondary|tertiary)(?:\s+key|\s+criterion)?\s*:\s*", r"\1then ", t)
+    labels = list(_LABEL.finditer(t))
+    if labels:
+        names = [m.group(1) for m in labels]
+        if names not in (["primary"], ["primary", "secondary"], ["primary", "secondary", "tertiary"]) \
+                or labels[0].start() > 0:
+            raise _Refuse("the primary, secondary and tertiary keys must come in that order, from the start")
+        bounds = [m.end() for m in labels] + [len(t)]
+        sections = [t[bounds[i]:labels[i + 1].start() if i + 1 < len(labels) else len(t)] for i in range(len(labels))]
+        for sec in sections:
+            _one_key_section(sec)
+        t = "; then ".join(sec.strip(" ,;.") for sec in sections)
     # only at the start: "by size, primarily by weight" puts weight first
     t = re.sub(r"^\s*(?:sort\s+|order\s+)?(?:mainly|primarily|chiefly|above all)\s+(?=by\b)", "", t)
-    t = re.sub(r"(^|[;,]\s*)(?:and\s+)?(?:secondarily|secondly|second|thirdly|third)\s*,?\s+(?=by\b)", r"\1then ", t)
+    ords = list(_ORDINAL.finditer(t))
+    if ords:
+        seq = [2 if m.group(1).startswith("second") else 3 for m in ords]
+        head = t[:ords[0].start()]
+        if seq not in ([2], [2, 3]) or not re.search(r"[a-z]", head) or re.search(r"\b(?:then|after that|next)\b", head):
+            raise _Refuse("'secondly' and 'thirdly' must follow the main key, in that order")
+        for i, m in enumerate(ords):
+            sec = t[m.end():ords[i + 1].start() if i + 1 < len(ords) else len(t)]
+            _one_key_section(re.split(r";|\b(?:and then|then|after that|and finally|finally|next)\b", sec)[0])
+        t = _ORDINAL.sub(lambda m: " then ", t)
 
     def first(m):
         key = NOUNS.get(m.group(3).replace(" ", ""))
         nxt = re.split(r"[,;:]|\bthen\b", m.string[m.end():], maxsplit=1)[0]
-        words = re.findall(r"[a-z][a-z'-]*", nxt)
+        words = re.findall(r"[a-z][a-z'-]*", _BASE_ADJ.sub(_base_adjective, nxt))
         if key and any(ADJECTIVES.get(w, (None,))[0] == key for w in words) and \
                 not any(ADJECTIVES.get(w, (key,))[0] != key for w in words):
             return f"{m.group(1)}by {m.group(3)}, "
@@ -1033,6 +1106,25 @@ def _priority(t: str) -> str:
     return re.sub(rf"(^|[,;]\s*|\bthen\s+)(sort\s+|order\s+|stack\s+)?(?:first\s+)?(?:by\s+)?{_SECTION_NOUN}"
                   r"\s+(?:first|decides|comes first|is first|matters most|takes priority|is the priority)\s*[,:]\s*",
                   first, t)
+
+
+def _footprint_guard(t: str, text: str) -> None:
+    """Refuse a generic size word ("smaller", "biggest") in a part that talks of the footprint
+    ("wider base lower, smaller on top"): small in volume, or in base area?  Words that are part
+    of a base phrase ("the smaller footprint") are the footprint's and do not count."""
+    for part in re.split(r"\b(?:and then|then|after that|followed by|and finally|finally|next)\b", t):
+        spans = [m.span() for m in _BASE_ADJ.finditer(part) if _base_adjective(m) != m.group(0)]
+        spans += [m.span() for m in re.finditer(r"\b(?:footprints?|base area|floor space|floor area|bottom face|"
+                                                r"bottom surface)\b", part)]
+        if not spans or re.search(r"\b(?:size|sizes|volume|bulk)\b", part):
+            continue
+        # "the larger the base area, the lower": a comparison of the footprint (read by _comparative)
+        spans += [m.span() for m in re.finditer(r"\bthe [a-z]+ the (?:base area|footprints?|floor space|floor area|"
+                                                r"bottom face|bottom surface)\b", part)]
+        for w in re.finditer(r"[a-z]+", part):
+            if w.group(0) in _GENERIC_SIZE and not any(a <= w.start() < b for a, b in spans):
+                raise ReadError(f"cannot read preference {text!r}: {w.group(0)!r} next to the footprint may mean "
+                                f"either (say widest / narrowest, or biggest by volume)")
 
 
 def read_preference(text: str) -> list[Reading]:
@@ -1047,7 +1139,11 @@ def read_preference(text: str) -> list[Reading]:
     t = t.strip().rstrip(".!")
     t = re.sub(r"^(\s*(?:please\s+)?(?:can|could|would|will)\s+you\b.*?)\s*\?\s*$", r"\1", t)
     t = _courtesy(t)
-    t = _sections(t)
+    try:
+        t = _sections(t)
+    except _Refuse as exc:
+        raise ReadError(f"cannot read preference {text!r}: {exc} (try {EXAMPLES})") from None
+    _footprint_guard(t, text)
     t = re.sub(r"[()\"]", " ", t)
     t = re.sub(r"\.\s+(?=[a-z])", "; ", t)  # "heaviest at the bottom. lightest on top"
     # "bottom layer: the heaviest; top: the lightest": a label, before ":" becomes a clause break
@@ -1205,6 +1301,14 @@ def read_preference(text: str) -> list[Reading]:
     if not out:
         raise ReadError(f"cannot read preference {text!r}: it names no property ({', '.join(KEYS)}; "
                         f"try {EXAMPLES})")
+    if len(out_group) == len(out):
+        for i in weak:
+            same = [j for j in range(len(out)) if j not in weak and out_group[j] == out_group[i]]
+            if same and all(out[j].key != out[i].key for j in same) and \
+                    not any(out[j].key == out[i].key for j in range(len(out)) if j not in weak):
+                # "by weight, biggest at the bottom": the biggest weight, or size after weight?
+                raise ReadError(f"cannot read preference {text!r}: {out[i].key} is named with the direction of "
+                                f"{out[same[0]].key} (say 'heaviest', or 'then by size')")
     merged: list[Reading] = []
     source: list[int] = []  # the index in out of each merged reading
     strong: set[str] = set()

@@ -45,12 +45,16 @@ def main() -> None:
     fresh = json.loads((ROOT / "tests" / "data" / "fresh_phrasings.json").read_text())
     fresh2 = json.loads((ROOT / "tests" / "data" / "fresh_phrasings_2.json").read_text())
     fresh3 = json.loads((ROOT / "tests" / "data" / "fresh_phrasings_3.json").read_text())
+    dev4 = json.loads((ROOT / "tests" / "data" / "dev_phrasings_4.json").read_text())
+    fresh4 = json.loads((ROOT / "tests" / "data" / "fresh_phrasings_4.json").read_text())
     sets = {"generator, held out": heldout_cases(args.mixed),
             "hand-written": [(ph, t, w) for ph, cases in CASES.items() for t, w in cases if w is not None],
             "outside the lexicon": [("outside the lexicon", c["text"], c["preference"]) for c in outside],
             "fresh": [("fresh", c["text"], c["preference"]) for c in fresh],
             "fresh 2": [("fresh 2", c["text"], c["preference"]) for c in fresh2],
-            "fresh 3": [("fresh 3", c["text"], c["preference"]) for c in fresh3]}
+            "fresh 3": [("fresh 3", c["text"], c["preference"]) for c in fresh3],
+            "dev 4": [("dev 4", c["text"], c["preference"]) for c in dev4],
+            "fresh 4": [("fresh 4", c["text"], c["preference"]) for c in fresh4]}
     if args.only:
         sets = {k: v for k, v in sets.items() if args.only in k}
     t0 = time.perf_counter()
