@@ -22,7 +22,7 @@ def test_the_adapter_is_the_one_its_card_describes():
     assert hashlib.sha256(weights.read_bytes()).hexdigest() == listed
     assert weights.stat().st_size <= 25e6
     info = json.loads((DEFAULT_ADAPTER / "training.json").read_text())
-    assert info["prompt_format"] == "ranked"
+    assert info["prompt_format"] == "ranked-stack"
     # a run stopped early ships a checkpoint, and says so
     assert info["status"] == "complete" or (info["status"] == "partial" and
                                             0 < info["steps_done"] < info["steps_planned"]
@@ -39,7 +39,7 @@ def shipped():
 
 
 def test_shipped_planner_on_held_out_instances(shipped):
-    assert shipped.adapter == DEFAULT_ADAPTER and shipped.prompt_format == "ranked"
+    assert shipped.adapter == DEFAULT_ADAPTER and shipped.prompt_format == "ranked-stack"
     for k, seed in ((4, 987_654), (6, 987_655)):  # scene seeds far from the training ones
         scene = sample_scene(k, seed)
         boxes = list(scene.observations().values())
