@@ -930,7 +930,7 @@ _TIE_NOUN_KEY = {"weight": "weight", "weights": "weight", "mass": "weight", "hef
 
 def _marker_key(m) -> str | None:
     """The key a tie-break marker names ("weigh the same" -> weight, "equally stable" ->
-    stability), None when it names none; ReadError for a word in its key slot that is no key."""
+    stability), None when it names none; _Refuse for a word in its key slot that is no key."""
     if "weigh the same" in m.group(0):
         return "weight"
     for g, v in m.groupdict().items():
