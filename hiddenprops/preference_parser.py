@@ -382,6 +382,12 @@ _PHRASES = [
     (r"\bwhose (?:contents|insides|innards) (?:do not|don't|never) move\b"
      r"|\bwith (?:the )?(?:steadiest|fixed|still) contents\b", "steadiest"),
     (r"\bwhose (?:contents|insides|innards) (?:rattle|move|shift|slide|slosh)(?: around| about)? (?:very little|little|less|the least|least|hardly at all|not at all)\b", "steadiest"),
+    # contents that move: "boxes with loose parts", "with shifting contents", "with stuff sliding around"
+    (r"\bwith (?:loose|rattling|shifting|sliding|moving|sloshing) (?:parts|items|pieces|bits|stuff|things|objects|contents|insides)\b"
+     r"|\bwith (?:stuff|things|items|parts|contents) (?:sliding|rolling|shifting|moving|rattling|sloshing) (?:around|about)\b",
+     "with loose contents"),
+    # "heavy boxes lower than light ones": a relation
+    (r"\b(?:lower|further down|farther down) than\b", "below"), (r"\b(?:higher|further up|farther up) than\b", "above"),
     (r"\bwhose (?:contents|insides|innards) (?:rattle|move|shift|slide|slosh)(?: around| about)?\b(?! very| little| less| least| hardly| not)"
      r"|\bwith (?:loose|rattling|moving) contents\b", "loosest"),
     (r"\b(?:with|having) the (?:most|largest|biggest) (?:volume|space)\b|\b(?:that|which) takes? up the most (?:room|space)\b",
@@ -1022,6 +1028,7 @@ _SECTION_NOUN = r"(weight|mass|stability|steadiness|size|volume|footprint|base a
 
 
 def _sections(t: str) -> str:
+    t = re.sub(r"\b(?:packed-tight|packed tight|tight-packed)\b", "tightly packed", t)
     if re.search(r"\b(?:base|bottom|side|face)[ -](?:down|up)\b", t) and not re.search(
             r"\b(?:from|at|on) (?:the )?(?:base|bottom) up\b|\bbottom[ -]up\b", t):
         # "put each box widest base down": how each box is turned, not an order

@@ -269,6 +269,8 @@ CASES = {
         ("the box with the smaller footprint goes first", FA), ("the biggest base-first", None),
         ("order by capacity: the most litres at the bottom", Z), ("stack by kilograms, fewest kilos at the bottom", WA),
         ("order by weight: the more kilos, the closer to the floor", W),
+        ("boxes with loose parts go on top", S), ("boxes with shifting contents at the bottom", SA),
+        ("packed-tight boxes underneath", S), ("heavy boxes should sit lower than light ones", W),
         # "weight first" next to another key's direction: the heaviest first, or weight first?
         ("weight first, biggest at the bottom", None),
         ("by size, primarily by weight", None),
