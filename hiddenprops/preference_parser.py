@@ -196,6 +196,12 @@ def _owner_before(m) -> bool:
     return bool(before) and (before[-1] in BOX_NOUNS or before[-1] in ("those", "anything", "everything", "whichever"))
 
 
+#: an adjective on a base phrase ("wider base", "the smallest footprint"); not "a broad base" (the
+#: stack's), "base-first", "base of" or a box turned "widest base down"
+_BASE_ADJ = re.compile(r"(?<!\ba )\b(?:(more|less|most|least) )?([a-z]+) (?:base area|footprint|base|bottom face|bottom surface|"
+                       r"floor area)\b(?!-)(?! of\b)(?! (?:down|up)\b)")
+
+
 def _base_adjective(m) -> str:
     """"wider base" -> "wider", "smallest footprint" -> "narrowest", "more compact base" -> "narrower";
     anything else unchanged."""
@@ -332,8 +338,7 @@ _PHRASES = [
      lambda m: m.group(0) if m.group(0) in _HYPHENATED else _refuse("cannot read the compound {!r}")(m)),
     # "heaviest-first", "lightest-on-top": a hyphenated run the lexicon does not know reads as words
     # "a wider base lower", "the smaller footprint first": an adjective of the base is the footprint's
-    (r"(?<!\ba )\b(?:(more|less|most|least) )?([a-z]+) (?:base area|footprint|base|bottom face|bottom surface|"
-     r"floor area)\b(?!-)(?! of\b)(?! (?:down|up)\b)", lambda m: _base_adjective(m)),
+    (_BASE_ADJ, _base_adjective),
     # "stack from the heaviest up": the heaviest at the bottom
     (r"\bfrom (?:the )?([a-z]+)(?: box| boxes| one| ones)? (up|upwards?|down|downwards?)\b",
      lambda m: (f"{m.group(1)} at the bottom" if m.group(2).startswith("up") else f"{m.group(1)} at the top")
@@ -1040,8 +1045,6 @@ def _sections(t: str) -> str:
 
 _LABEL = re.compile(r"(?:^|(?<=[;.,]))\s*(?:the\s+)?(primary|secondary|tertiary)(?:\s+key|\s+criterion|\s+sort)?\s*:\s*")
 _ORDINAL = re.compile(r"(?:^|(?<=[;,]))\s*(?:and\s+)?(secondarily|secondly|second|thirdly|third)\s*,?\s+(?=by\b)")
-_BASE_ADJ = re.compile(r"(?<!\ba )\b(?:(more|less|most|least) )?([a-z]+) (?:base area|footprint|base|bottom face|bottom surface|"
-                       r"floor area)\b(?!-)(?! of\b)(?! (?:down|up)\b)")
 
 
 def _one_key_section(section: str) -> None:
