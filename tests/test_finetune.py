@@ -320,3 +320,31 @@ def test_a_failed_setup_leaves_no_output_folder(tiny, data, tmp_path):
     with pytest.raises(HiddenPropsError, match="target modules"):
         finetune(data, out, model=str(tiny), steps=1, target_modules=["no_such_proj"], **FAST)
     assert not out.exists()
+
+
+def test_training_continues_from_an_adapter_and_refuses_one_that_does_not_fit(tiny, data, tmp_path):
+    """--init-adapter: the run starts from that adapter's weights (a fresh LoRA starts with B = 0,
+    so its first loss is the base model's); an adapter with another rank, or a folder that holds
+    no adapter, is refused before any training, naming the problem."""
+    opts = dict(model=str(tiny), save_every=10, seed=0, target_modules=["q_proj", "v_proj"], **FAST)
+    first = finetune(data, tmp_path / "a", steps=10, lr=2e-2, **opts)
+    assert first.loss < first.first_loss
+    # a negligible learning rate: the continued run's weights stay those it started from
+    cont = finetune(data, tmp_path / "b", steps=1, lr=1e-12, init_adapter=tmp_path / "a", **opts)
+    a, b = adapter_weights(tmp_path / "a"), adapter_weights(tmp_path / "b")
+    assert a.keys() == b.keys()
+    for k in a:
+        assert torch.allclose(a[k], b[k], atol=1e-6), k
+    # ... and its first step (the same seed, so the same batch as the first run's step 1, where
+    # the LoRA was still zero) already has the trained adapter's lower loss
+    assert cont.first_loss < first.first_loss - 0.05
+    cfg = json.loads((tmp_path / "b" / "training.json").read_text())["hyperparameters"]["init_adapter"]
+    assert cfg["path"] == str((tmp_path / "a").resolve()) and len(cfg["sha256"]) == 64
+    with pytest.raises(ParameterError, match="adapter has r 4, this run --rank 8"):
+        finetune(data, tmp_path / "c", steps=1, lr=1e-3, init_adapter=tmp_path / "a",
+                 **{**opts, "rank": 8})
+    assert not (tmp_path / "c").exists()
+    r = invoke("finetune", data, "--out", tmp_path / "d", "--model", tiny, "--steps", 1,
+               "--device", "cpu", "--init-adapter", tmp_path)
+    assert r.exit_code == 1 and "not a LoRA adapter folder" in r.output
+    assert len(r.output.strip().splitlines()) == 1 and "Traceback" not in r.output

@@ -78,6 +78,7 @@ def test_training_only_words_and_templates_leave_the_heldout_split_as_it_was(mon
     monkeypatch.setattr(ph, "EXTRA_TEMPLATES", {})
     monkeypatch.setattr(ph, "EXTRA_CLAUSE_TEMPLATES", ())
     monkeypatch.setattr(ph, "EXTRA_WORDS", {k: ((), (), (), ()) for k in ph.EXTRA_WORDS})
+    monkeypatch.setattr(ph, "EXTRA_WORDS_2", {k: ((), (), (), ()) for k in ph.EXTRA_WORDS_2})
     ph.phrasings.cache_clear()
     try:
         for p in names:
@@ -93,9 +94,10 @@ def test_training_only_words_and_templates_leave_the_heldout_split_as_it_was(mon
 
 def test_training_only_phrasings_the_parser_reads_mean_what_they_were_built_for():
     from hiddenprops.preferences import reading
-    from hiddenprops.sim.phrasings import EXTRA_WORDS
+    from hiddenprops.sim.phrasings import EXTRA_WORDS, EXTRA_WORDS_2
 
-    extra = {a[i] for ws in EXTRA_WORDS.values() for group in (ws[0], ws[2]) for a in group for i in range(3)}
+    extra = {a[i] for words in (EXTRA_WORDS, EXTRA_WORDS_2) for ws in words.values()
+             for group in (ws[0], ws[2]) for a in group for i in range(3)}
     for p in ("weight", "weight ascending", "stability", "size", "footprint ascending"):
         texts = [t for t in phrasings(p, "train") if any(w in t.split() for w in extra)]
         assert len(texts) >= 10, p

@@ -157,8 +157,11 @@ def dataset() -> None:
 @click.option("--exhaustive", is_flag=True,
               help="Simulate all K! orders of every scene first (the old way; slow at 6 boxes) "
                    "instead of simulating best first until a stack stands.")
+@click.option("--text-per-step", is_flag=True,
+              help="Give each online step's sample its own phrasing of the preference (default: one "
+                   "phrasing per episode); same scenes and answers, more varied language.")
 def build_cmd(n_scenes, boxes, seed, preferences, split, episodes, offline, out, jobs, executor,
-              cache, force, prompt_format, exhaustive):
+              cache, force, prompt_format, exhaustive, text_per_step):
     """Simulate scenes and write chat samples (JSONL) plus a dataset card."""
     from .dataset import build_dataset, build_dataset_best_first, card_path, scene_seeds
     from .orders import simulate_scenes
@@ -179,14 +182,15 @@ def build_cmd(n_scenes, boxes, seed, preferences, split, episodes, offline, out,
     if exhaustive:
         results = simulate_scenes(scenes, jobs=jobs, executor=executor, cache_dir=cache)
         card = build_dataset(scenes, results, prefs, out, split=split, seed=seed, episodes=episodes,
-                             offline=offline, overwrite=force, prompt_format=prompt_format)
+                             offline=offline, overwrite=force, prompt_format=prompt_format,
+                             text_per_step=text_per_step)
     else:
         if executor != "process":
             raise click.BadParameter("best-first builds run in local processes; use --exhaustive "
                                      "for --executor ray", param_hint="--executor")
         card = build_dataset_best_first(scenes, prefs, out, split=split, seed=seed, episodes=episodes,
                                         offline=offline, overwrite=force, prompt_format=prompt_format,
-                                        jobs=jobs, cache_dir=cache)
+                                        jobs=jobs, cache_dir=cache, text_per_step=text_per_step)
     took = f" in {card.wall_s:.0f} s" if card.wall_s else ""
     click.echo(f"wrote {card.samples} samples from {card.scenes} scenes to {out}{took} "
                f"(card: {card_path(out)})")

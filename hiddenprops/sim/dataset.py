@@ -35,7 +35,7 @@ from typing import Iterable
 
 import numpy as np
 
-from ..preferences import JointPreference, from_canonical, known_boxes, phi, reading
+from ..preferences import JointPreference, from_canonical, known_boxes, needed_keys, phi, reading
 from ..prompt import messages, whole_stack_answer
 from ..records import BoxObservation
 from ..stacking import moves
@@ -133,9 +133,16 @@ def online_episode(orders, pref: JointPreference, boxes: dict[str, BoxObservatio
 
 def scene_samples(scene: Scene, orders: OrdersResult, preferences: list[str], split: str,
                   rng: np.random.Generator, episodes: int = 2, offline: bool = True,
-                  prompt_format: str = "compact") -> tuple[list[Sample], Counter]:
-    """Samples of one scene for every preference; also counts of skipped pairs."""
+                  prompt_format: str = "compact", text_per_step: bool = False
+                  ) -> tuple[list[Sample], Counter]:
+    """Samples of one scene for every preference; also counts of skipped pairs.
+
+    ``text_per_step``: each online step's sample gets its own phrasing, drawn among those that need
+    the same properties as the episode's (so which boxes count as known does not change); by
+    default one phrasing serves the whole episode.  Training sees about four times as many
+    phrasings for the same scenes and answers."""
     truth = scene.observations()
+    redraw = np.random.default_rng(int(rng.integers(2**62))) if text_per_step else None
     physics = _physics(orders)
     samples: list[Sample] = []
     skipped: Counter = Counter()
@@ -167,12 +174,34 @@ def scene_samples(scene: Scene, orders: OrdersResult, preferences: list[str], sp
             for j, ((obs, current, actions), why) in enumerate(zip(steps, reasons)):
                 if whole_stack_answer(prompt_format) and actions != ["wait"]:
                     actions = [f"stack {b}" for b in _after(current, actions)]
-                samples.append(Sample(messages(obs, current, text, online=True, example=False, fmt=prompt_format)
+                said = text if redraw is None or j == 0 else _same_needs(texts, text, redraw)
+                samples.append(Sample(messages(obs, current, said, online=True, example=False, fmt=prompt_format)
                                       + [{"role": "assistant", "content": ", ".join(actions)}],
                                       {**meta, "mode": "online", "episode": e, "step": j, "answer": why,
                                        "revealed": reveal[:j + 1], "stack": current,
-                                       "preference_text": text}))
+                                       "preference_text": said}))
     return samples, skipped
+
+
+_NEEDS: dict[str, tuple[str, ...]] = {}
+
+
+def _needs(text: str) -> tuple[str, ...]:
+    """The properties a planner given ``text`` needs (cached: the rule parser reads each once)."""
+    if text not in _NEEDS:
+        _NEEDS[text] = needed_keys(reading(text))
+    return _NEEDS[text]
+
+
+def _same_needs(texts, text: str, rng: np.random.Generator, tries: int = 8) -> str:
+    """A phrasing drawn from ``texts`` that needs the same properties as ``text`` (``text`` itself
+    when ``tries`` draws find none)."""
+    want = _needs(text)
+    for _ in range(tries):
+        t = texts[int(rng.integers(len(texts)))]
+        if _needs(t) == want:
+            return t
+    return text
 
 
 def _after(stack: list[str], actions: list[str]) -> list[str]:
@@ -296,7 +325,8 @@ def write_dataset(samples_by_scene: Iterable[list[Sample]], out: str | Path, car
 
 def build_dataset(scenes: list[Scene], results: list[OrdersResult], preferences: list[str], out,
                   split: str = "train", seed: int = 0, episodes: int = 2, offline: bool = True,
-                  overwrite: bool = False, prompt_format: str = "compact") -> DatasetCard:
+                  overwrite: bool = False, prompt_format: str = "compact",
+                  text_per_step: bool = False) -> DatasetCard:
     """Samples for every scene and preference (see the module docstring), written to ``out``."""
     prefs = [canonical(p) for p in preferences]
     paraphrases(prefs[0], split)  # checks the split name before any work
@@ -306,7 +336,7 @@ def build_dataset(scenes: list[Scene], results: list[OrdersResult], preferences:
         for i, (scene, res) in enumerate(zip(scenes, results)):
             rng = np.random.default_rng([int(seed) & 0xFFFFFFFF, i, 104729])
             samples, skipped = scene_samples(scene, res, prefs, split, rng, episodes, offline,
-                                             prompt_format)
+                                             prompt_format, text_per_step)
             card.skipped.update(skipped)
             yield samples
 
@@ -333,10 +363,10 @@ def _scene_job(args) -> tuple[int, list[dict], dict, int]:
     """One scene's samples with a lazy :class:`Oracle` (worker process)."""
     from .orders import Oracle
 
-    i, scene, prefs, split, seed, episodes, offline, fmt = args
+    i, scene, prefs, split, seed, episodes, offline, fmt, per_step = args
     oracle = Oracle(scene)
     rng = np.random.default_rng([int(seed) & 0xFFFFFFFF, i, 104729])
-    samples, skipped = scene_samples(scene, oracle, prefs, split, rng, episodes, offline, fmt)
+    samples, skipped = scene_samples(scene, oracle, prefs, split, rng, episodes, offline, fmt, per_step)
     return i, [{"messages": x.messages, "meta": x.meta} for x in samples], dict(skipped), oracle.placements
 
 
@@ -349,8 +379,8 @@ def _sample_cache(cache_dir: Path, scene: Scene, i: int, key: str) -> Path:
 def build_dataset_best_first(scenes: list[Scene], preferences: list[str], out, split: str = "train",
                              seed: int = 0, episodes: int = 2, offline: bool = True,
                              overwrite: bool = False, prompt_format: str = "compact",
-                             jobs: int | None = None, cache_dir=None, progress: bool = True
-                             ) -> DatasetCard:
+                             jobs: int | None = None, cache_dir=None, progress: bool = True,
+                             text_per_step: bool = False) -> DatasetCard:
     """:func:`build_dataset` without simulating all K! orders: each target is found by simulating
     orders best first until one stands (:func:`best_first`), placements shared through a
     per-scene :class:`~hiddenprops.sim.orders.Oracle`.  Scenes run in ``jobs`` worker processes;
@@ -363,8 +393,10 @@ def build_dataset_best_first(scenes: list[Scene], preferences: list[str], out, s
     prefs = [canonical(p) for p in preferences]
     paraphrases(prefs[0], split)  # checks the split name before any work
     out = check_output(out, overwrite)
-    key = hashlib.sha256(json.dumps([prefs, split, int(seed), episodes, offline, prompt_format,
-                                     _format_fingerprint(prompt_format)]).encode()).hexdigest()[:12]
+    settings = [prefs, split, int(seed), episodes, offline, prompt_format, _format_fingerprint(prompt_format)]
+    if text_per_step:  # (absent otherwise, so earlier caches keep their keys)
+        settings.append("text-per-step")
+    key = hashlib.sha256(json.dumps(settings).encode()).hexdigest()[:12]
     cache = Path(cache_dir) if cache_dir is not None else None
     if cache is not None:
         try:
@@ -380,7 +412,7 @@ def build_dataset_best_first(scenes: list[Scene], preferences: list[str], out, s
                 results[i] = (d["samples"], d["skipped"])
             except (ValueError, KeyError, TypeError):
                 pass  # a damaged entry is recomputed
-    todo = [(i, sc, prefs, split, seed, episodes, offline, prompt_format)
+    todo = [(i, sc, prefs, split, seed, episodes, offline, prompt_format, text_per_step)
             for i, sc in enumerate(scenes) if i not in results]
     card = DatasetCard(scenes=len(scenes), split=split, prompt_format=prompt_format)
     from ..progress import Progress

@@ -261,9 +261,42 @@ EXTRA_WORDS: dict[str, tuple[tuple, tuple, tuple, tuple]] = {
 }
 
 
+#: a second, wider round of training-only words (session 7): the held-out failures of the
+#: session-6 adapter were still directions guessed for unseen words, so each end gets more
+#: neighbours in meaning.  Kept apart from EXTRA_WORDS so either can be switched off in tests.
+EXTRA_WORDS_2: dict[str, tuple[tuple, tuple, tuple, tuple]] = {
+    "weight": ((("ponderous", "more ponderous", "most ponderous"), ("leaden", "more leaden", "most leaden")),
+               ("with the greatest weight", "that pull hardest on the arm", "with the most heft"),
+               (("airy", "airier", "airiest"), ("flyweight", "lighter", "lightest")),
+               ("with the least weight", "that weigh next to nothing", "with the lowest mass")),
+    "stability": ((("balanced", "better balanced", "best balanced"), ("still", "stiller", "stillest"),
+                   ("quiet", "quieter", "quietest"), ("robust", "more robust", "most robust")),
+                  ("whose contents are packed tight", "that stay silent when tilted",
+                   "with fixed contents"),
+                  (("noisy", "noisier", "noisiest"), ("jiggly", "jigglier", "jiggliest"),
+                   ("precarious", "more precarious", "most precarious"),
+                   ("unsettled", "more unsettled", "most unsettled")),
+                  ("whose contents shift", "with contents that move", "that clatter when tilted")),
+    "size": ((("spacious", "more spacious", "most spacious"), ("capacious", "more capacious", "most capacious"),
+              ("oversized", "more oversized", "most oversized"), ("enormous", "more enormous", "most enormous"),
+              ("ample", "ampler", "amplest")),
+             ("with the greatest capacity", "that hold the most", "with the largest volume"),
+             (("minuscule", "more minuscule", "most minuscule"), ("teeny", "teenier", "teeniest"),
+              ("modest", "more modest", "most modest"), ("miniature", "more miniature", "most miniature")),
+             ("with the least capacity", "that hold the least", "with the lowest volume")),
+    "footprint": ((("squat", "squatter", "squattest"), ("sprawling", "more sprawling", "most sprawling"),
+                   ("large-based", "larger-based", "largest-based"), ("spread-out", "more spread-out",
+                                                                       "most spread-out")),
+                  ("with the biggest bottom face", "that sit on the most area", "with the biggest base"),
+                  (("thin", "thinner", "thinnest"), ("slender", "more slender", "most slender"),
+                   ("small-based", "smaller-based", "smallest-based")),
+                  ("with the smallest bottom face", "that sit on the least area", "with the smallest base")),
+}
+
+
 def _extended(key: str) -> Key:
     k = LEXICON[key]
-    hi_adj, hi_np, lo_adj, lo_np = EXTRA_WORDS[key]
+    hi_adj, hi_np, lo_adj, lo_np = (a + b for a, b in zip(EXTRA_WORDS[key], EXTRA_WORDS_2[key]))
     return Key(k.nouns, End(k.high.adj + hi_adj, k.high.np + hi_np), End(k.low.adj + lo_adj, k.low.np + lo_np),
                k.more, k.less)
 
@@ -318,11 +351,38 @@ def _x_under_over(hi, lo, k):
         yield f"don't put {b} boxes at the bottom"
 
 
+def _x_props(hi, lo, k):
+    for s in _sup(hi):
+        yield f"the {s} box props up the stack"
+        yield f"everything rests on the {s} box"
+
+
+def _x_sit_on(hi, lo, k):
+    for a, b in zip(_adj(hi), itertools.cycle(_adj(lo))):
+        yield f"a {a} box should never sit on a {b} one"
+    for a, b in zip(_adj(lo), itertools.cycle(_adj(hi))):
+        yield f"only {a} boxes may go on {b} ones"
+
+
+def _x_off_bottom(hi, lo, k):
+    for a in _adj(lo):
+        yield f"keep {a} boxes off the floor"
+    for a in _adj(hi):
+        yield f"keep {a} boxes out of the top spots"
+
+
+def _x_downward(hi, lo, k):
+    for a, b in zip(_sup(lo), itertools.cycle(_sup(hi))):
+        yield f"from the top down: {a} to {b}"
+        yield f"going down the stack, {a} first and {b} last"
+
+
 #: training-only templates (the ids must not collide with :data:`TEMPLATES`)
 EXTRA_TEMPLATES = {"x-start": _x_start, "x-below-above": _x_below_above, "x-lowest": _x_lowest,
                    "x-build-up": _x_build_up, "x-place-first": _x_place_first, "x-trend": _x_trend,
-                   "x-bears": _x_bears, "x-under-over": _x_under_over}
-EXTRA_CLAUSE_TEMPLATES = ("x-lowest", "x-place-first")
+                   "x-bears": _x_bears, "x-under-over": _x_under_over, "x-props": _x_props,
+                   "x-sit-on": _x_sit_on, "x-off-bottom": _x_off_bottom, "x-downward": _x_downward}
+EXTRA_CLAUSE_TEMPLATES = ("x-lowest", "x-place-first", "x-props", "x-off-bottom")
 
 
 def _extra_single(key: str, descending: bool, templates) -> list[tuple[str, str]]:

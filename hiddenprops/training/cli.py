@@ -51,9 +51,12 @@ import click
                    "backward pass stops at the lowest one.")
 @click.option("--epochs", default=None, type=click.FloatRange(min=0, min_open=True),
               help="Train this many passes over the data (sets --steps from the sample count).")
+@click.option("--init-adapter", default=None, type=click.Path(path_type=Path),
+              help="Start from this LoRA adapter's weights (continued training on new data); it "
+                   "must have the same base model, prompt format, rank, alpha, modules and layers.")
 def finetune(data, out, model, steps, batch_size, grad_accum, lr, warmup_steps, rank, alpha, dropout,
              target_modules, save_every, keep_checkpoints, resume, device, max_length, seed,
-             gradient_checkpointing, force, precision, layers, epochs) -> None:
+             gradient_checkpointing, force, precision, layers, epochs, init_adapter) -> None:
     """LoRA fine-tuning of a base LM on DATA (JSONL from `hiddenprops dataset build`).
 
     The loss is on the assistant answers only.  The adapter in --out loads with
@@ -82,7 +85,7 @@ def finetune(data, out, model, steps, batch_size, grad_accum, lr, warmup_steps, 
               device=device, seed=seed, max_length=max_length, grad_accum=grad_accum,
               warmup_steps=warmup_steps, keep_checkpoints=keep_checkpoints,
               gradient_checkpointing=gradient_checkpointing, force=force, progress=True,
-              precision=precision, layers=layer_ids)
+              precision=precision, layers=layer_ids, init_adapter=init_adapter)
     import os
 
     if int(os.environ.get("RANK", "0")) != 0:

@@ -52,7 +52,7 @@ PROJECTIONS = ("q_proj", "k_proj", "v_proj", "o_proj", "gate_proj", "up_proj", "
                "dense_4h_to_h", "Wqkv", "out_proj", "fc1", "fc2", "qkv_proj", "gate_up_proj")
 #: hyper-parameters a resumed run must share with its checkpoint
 RESUME_KEYS = ("batch_size", "grad_accum", "lr", "rank", "alpha", "dropout", "target_modules",
-               "seed", "max_length", "warmup_steps", "weight_decay", "max_grad_norm")
+               "seed", "max_length", "warmup_steps", "weight_decay", "max_grad_norm", "init_adapter")
 
 
 @dataclass
@@ -298,6 +298,49 @@ def _check(name, value, low, integer=True):
         raise ParameterError(f"{name} must be >= {low}, got {value!r}")
 
 
+# --- starting from a trained adapter ----------------------------------------------------------------
+
+def check_init_adapter(path, identity: dict, rank: int, alpha: float, targets: list[str] | None,
+                       layers: list[int] | None) -> dict:
+    """Check that the LoRA adapter folder ``path`` can seed this run (continued training): same
+    base model and prompt format where its training.json says, same rank, alpha, target modules
+    and layers.  Returns ``{"path", "sha256"}`` for the run's record; raises
+    :class:`ParameterError` naming the first mismatch."""
+    path = Path(path)
+    cfg_file, weights = path / "adapter_config.json", path / "adapter_model.safetensors"
+    if not cfg_file.is_file() or not weights.is_file():
+        raise ParameterError(f"{path}: not a LoRA adapter folder (needs adapter_config.json and "
+                             "adapter_model.safetensors)")
+    try:
+        cfg = json.loads(cfg_file.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ParameterError(f"{cfg_file}: unreadable adapter configuration ({exc})") from None
+    info = {}
+    if (path / "training.json").is_file():
+        try:
+            info = json.loads((path / "training.json").read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            info = {}
+    for key in ("model", "prompt_format"):
+        if info.get(key) is not None and info[key] != identity[key]:
+            raise ParameterError(f"{path}: trained with {key} {info[key]!r}, this run uses "
+                                 f"{identity[key]!r}")
+    want = {"r": rank, "lora_alpha": float(alpha),
+            "target_modules": sorted(targets) if targets else None,
+            "layers_to_transform": sorted(layers) if layers else None}
+    have = {"r": cfg.get("r"), "lora_alpha": float(cfg.get("lora_alpha") or 0),
+            "target_modules": sorted(cfg.get("target_modules") or []) or None,
+            "layers_to_transform": sorted(cfg["layers_to_transform"]) if cfg.get("layers_to_transform") else None}
+    if targets is None:  # the run adapts what it finds; the adapter's own list decides
+        want["target_modules"] = have["target_modules"]
+    for key, option in (("r", "--rank"), ("lora_alpha", "--alpha"), ("target_modules", "--target-modules"),
+                        ("layers_to_transform", "--layers")):
+        if have[key] != want[key]:
+            raise ParameterError(f"{path}: adapter has {key} {have[key]!r}, this run {option} "
+                                 f"{want[key]!r}")
+    return {"path": str(path.resolve()), "sha256": file_sha256(weights)}
+
+
 # --- training -------------------------------------------------------------------------------------
 
 def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, batch_size: int = 4,
@@ -307,7 +350,8 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
              warmup_steps: int | None = None, weight_decay: float = 0.0, max_grad_norm: float = 1.0,
              keep_checkpoints: int = 3, gradient_checkpointing: bool = False, force: bool = False,
              progress: bool = True, callback: Callable[[dict], None] | None = None,
-             precision: str = "auto", layers: list[int] | None = None) -> TrainResult:
+             precision: str = "auto", layers: list[int] | None = None,
+             init_adapter=None) -> TrainResult:
     """Train a LoRA adapter for ``model`` on the chat JSONL ``data_path``; outputs in ``out_dir``.
 
     ``precision``: "auto" runs forward and backward under bfloat16 autocast where the hardware has
@@ -316,7 +360,9 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
     under bf16 the frozen base weights are held in bfloat16 (autocast would cast them on every
     step); the LoRA weights and the optimizer stay float32.  ``layers``: adapt only these layer
     indices (peft ``layers_to_transform``; None = every layer); the backward pass then stops at the
-    lowest adapted layer.
+    lowest adapted layer.  ``init_adapter``: a LoRA adapter folder whose weights the run starts
+    from (continued training on new data; :func:`check_init_adapter`); a resumed run starts from
+    its checkpoint instead.
 
     ``warmup_steps`` defaults to 10% of ``steps`` (at most 100).  ``target_modules`` None adapts
     every attention and MLP projection found (:func:`auto_target_modules`).  ``callback(row)`` is
@@ -350,7 +396,11 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
               "rank": rank, "alpha": alpha, "dropout": dropout,
               "target_modules": list(target_modules) if target_modules else None, "seed": seed,
               "max_length": max_length, "warmup_steps": warmup_steps, "weight_decay": weight_decay,
-              "max_grad_norm": max_grad_norm, "precision": precision, "layers": layers}
+              "max_grad_norm": max_grad_norm, "precision": precision, "layers": layers,
+              "init_adapter": None}
+    if init_adapter is not None:
+        config["init_adapter"] = check_init_adapter(init_adapter, identity, rank, alpha, target_modules,
+                                                    layers)
     if precision not in ("auto", "float32", "bf16"):
         raise ParameterError(f"precision {precision!r}: expected auto, float32 or bf16")
 
@@ -402,6 +452,15 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
         if main_proc and created and out_dir.is_dir() and not any(out_dir.iterdir()):
             out_dir.rmdir()
         raise
+    if init_adapter is not None and resume_from is None:
+        from safetensors.torch import load_file
+
+        state = load_file(str(Path(init_adapter) / "adapter_model.safetensors"))
+        result = set_peft_model_state_dict(peft_model, state)
+        missing = [k for k in getattr(result, "missing_keys", []) if "lora_" in k]
+        if missing or not state:
+            raise ParameterError(f"{init_adapter}: its weights do not fit this model "
+                                 f"({len(missing)} LoRA tensors missing)")
     params = [p for p in peft_model.parameters() if p.requires_grad]
     optimizer = torch.optim.AdamW(params, lr=lr, weight_decay=weight_decay)
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, _schedule(warmup_steps, steps))
