@@ -305,3 +305,31 @@ def test_wait_only_where_fewer_than_two_are_known_or_nothing_changes(tmp_path, s
             assert m["step"] < m["boxes"] - 1
     assert sum(card.per_reveal.values()) == sum(1 for r in rows if r["meta"]["mode"] == "online")
     assert "Online answers per reveal" in (tmp_path / "d.card.md").read_text()
+
+
+def test_text_per_step_varies_the_phrasing_not_the_answers(scenes_and_orders):
+    """--text-per-step: each online step's sample may carry another phrasing of the preference,
+    always one that needs the same properties (so the known boxes, and the answers, are those of
+    the episode's first phrasing: replayed here with online_episode)."""
+    from hiddenprops.preferences import from_canonical, needed_keys, reading
+
+    scenes, results = scenes_and_orders
+    varied = 0
+    for scene, res in zip(scenes, results):
+        samples, _ = scene_samples(scene, res, list(TEMPLATES), "train", np.random.default_rng(2),
+                                   episodes=2, text_per_step=True)
+        episodes: dict = {}
+        for s in samples:
+            if s.meta["mode"] == "online":
+                episodes.setdefault((s.meta["preference"], s.meta["episode"]), []).append(s)
+        assert episodes
+        for (pref, _), steps in episodes.items():
+            texts = [s.meta["preference_text"] for s in steps]
+            assert all(t in paraphrases(pref, "train") for t in texts)
+            assert all(f"Preference: {t}" in s.messages[1]["content"] for s, t in zip(steps, texts))
+            assert {needed_keys(reading(t)) for t in texts} == {needed_keys(reading(texts[0]))}
+            varied += len(set(texts)) > 1
+            replay = online_episode(res, from_canonical(pref), scene.observations(),
+                                    steps[-1].meta["revealed"], texts[0])
+            assert [", ".join(a) for _, _, a in replay] == [s.messages[-1]["content"] for s in steps]
+    assert varied >= 5
