@@ -263,11 +263,31 @@ _DBC_FORCE = ("fx", "fy", "fz")
 _DBC_TORQUE = (("tx", "mx"), ("ty", "my"), ("tz", "mz"))
 
 
+#: parsed DBC databases by (file name suffix, SHA-1 of the content): a batch of recordings that
+#: share one DBC (copied next to each recording) parses it once; cantools' parse is about 5 ms
+_DBC_CACHE: dict[tuple[str, str], object] = {}
+_DBC_CACHE_MAX = 32
+
+
 def _load_dbc(dbc_path: Path):
+    import hashlib
+
     import cantools
 
     try:
-        return cantools.database.load_file(str(dbc_path))
+        key = (Path(dbc_path).suffix.lower(), hashlib.sha1(Path(dbc_path).read_bytes()).hexdigest())
+    except FileNotFoundError:
+        raise RecordingError(f"{dbc_path}: DBC file not found") from None
+    except OSError as exc:
+        raise RecordingError(f"{dbc_path}: cannot read DBC file: {exc.strerror or exc}") from None
+    if key in _DBC_CACHE:
+        return _DBC_CACHE[key]
+    try:
+        db = cantools.database.load_file(str(dbc_path))
+        if len(_DBC_CACHE) >= _DBC_CACHE_MAX:
+            _DBC_CACHE.pop(next(iter(_DBC_CACHE)))
+        _DBC_CACHE[key] = db
+        return db
     except FileNotFoundError:
         raise RecordingError(f"{dbc_path}: DBC file not found") from None
     except Exception as exc:  # cantools raises many parser error types

@@ -16,6 +16,7 @@ Held out for evaluation: whole templates (:data:`HELDOUT_TEMPLATES`) and whole w
 from __future__ import annotations
 
 import itertools
+import math
 import re
 from dataclasses import dataclass
 from functools import lru_cache
@@ -392,6 +393,10 @@ def _extra_single(key: str, descending: bool, templates) -> list[tuple[str, str]
     return [(tid, t) for tid in templates for t in every[tid](hi, lo, k)]
 
 
+#: the most training-only phrasings drawn for one mixed preference
+EXTRA_MIXED_MAX = 1500
+
+
 def _extra_training(name: str, parts, have) -> list[str]:
     """Training-only phrasings of ``name``: the extended lexicon in the training templates and the
     extra ones.  None uses a held-out word or template, none is already in ``have``, and none that
@@ -406,7 +411,10 @@ def _extra_training(name: str, parts, have) -> list[str]:
         clause_tids = list(CLAUSE_TEMPLATES) + list(EXTRA_CLAUSE_TEMPLATES)
         clauses = [_extra_single(k, d, clause_tids) for k, d in parts]
         joiners = JOINERS if len(parts) == 2 else JOINERS3
-        stride = 5 if len(parts) == 2 else 1999
+        total = math.prod(len(c) for c in clauses)
+        # every 5th / 1999th combination, but at most about EXTRA_MIXED_MAX of them: each is
+        # checked by the rule parser, and 248 readings x thousands of texts took minutes
+        stride = max(5 if len(parts) == 2 else 1999, -(-total // EXTRA_MIXED_MAX))
         for i, combo in enumerate(itertools.product(*[range(len(c)) for c in clauses])):
             if i % stride != 2:
                 continue
