@@ -209,3 +209,23 @@ def test_dbc_array_decoder_matches_cantools(tmp_path, seed, monkeypatch):
     np.testing.assert_array_equal(got.t, want.t)
     np.testing.assert_allclose(got.force, want.force, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(got.torque, want.torque, rtol=1e-12, atol=1e-12)
+
+
+def test_a_dbc_edited_in_place_is_parsed_again(tmp_path):
+    """The parsed-DBC cache is keyed by content: two copies of one DBC share one parse, and a DBC
+    rewritten at the same path with another scale decodes with the new scale (never stale)."""
+    from hiddenprops.io.decoders import _load_dbc
+
+    rng = np.random.default_rng(5)
+    a, b = tmp_path / "a.dbc", tmp_path / "b.dbc"
+    _random_dbc(rng, a)
+    b.write_bytes(a.read_bytes())
+    assert _load_dbc(a) is _load_dbc(b)
+    scales = {s.name: s.scale for m in _load_dbc(a).messages for s in m.signals}
+    text = a.read_text()
+    edited = text.replace(f"({scales['Fx']:g},", f"({scales['Fx'] * 4:g},", 1)
+    assert edited != text
+    a.write_text(edited)
+    got = {s.name: s.scale for m in _load_dbc(a).messages for s in m.signals}
+    assert got["Fx"] == pytest.approx(4 * scales["Fx"])
+    assert {s.name: s.scale for m in _load_dbc(b).messages for s in m.signals} == scales
