@@ -580,6 +580,23 @@ def _split(text: str) -> tuple[list[tuple[int, str]], set[int]]:
     return out, tie
 
 
+def _suggestion(word: str) -> str:
+    """`` (did you mean 'heaviest'?)`` for an unknown word one edit (two from 7 letters on) from
+    exactly one word the grammar knows, else "".  Only a hint in the refusal: a misspelt text is
+    still refused, never read as the nearest word (a real word one letter from a known one,
+    "bottle" or "wise", must not become "bottom" or "wide")."""
+    if len(word) < 4:
+        return ""
+    from rapidfuzz.distance import Levenshtein
+
+    limit = 1 if len(word) < 7 else 2
+    vocabulary = (set(ADJECTIVES) | set(NOUNS) | BOTTOM | TOP | set(DEGREE) | CARRY | NEGATION)
+    close = [w for w in vocabulary if len(w) >= 4 and Levenshtein.distance(word, w, score_cutoff=limit) <= limit]
+    best = min((Levenshtein.distance(word, w) for w in close), default=None)
+    nearest = [w for w in close if Levenshtein.distance(word, w) == best]
+    return f" (did you mean {nearest[0]!r}?)" if len(nearest) == 1 else ""
+
+
 def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple[str, int]], int, str]:
     """(adjectives [(key, sign)], position +1 bottom / -1 top / 0 none, kind) of one clause; a
     placeholder clause returns kind "reading"."""
@@ -596,8 +613,9 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
                and w not in NEGATION and w not in ("onto", "others", "ascending", "descending",
                                                     "from", "to", "by", "reverse", "reversed")]
     if unknown:
+        named = ", ".join(repr(w) + _suggestion(w) for w in dict.fromkeys(unknown))
         raise ReadError(f"cannot read preference {full!r}: unknown word{'s' if len(unknown) > 1 else ''} "
-                        f"{', '.join(repr(w) for w in dict.fromkeys(unknown))} (try {EXAMPLES})")
+                        f"{named} (try {EXAMPLES})")
     # adjectives with their degree ("least stable" flips the sign)
     adjs: list[tuple[str, int, int]] = []
     for i, w in enumerate(words):

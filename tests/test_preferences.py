@@ -98,3 +98,25 @@ def test_phi_is_over_names_not_characters():
 def test_unknown_value_is_an_error():
     with pytest.raises(PreferenceError, match="no known weight"):
         sort_p(["x"], Preference(W), {"x": BoxObservation("x")})
+
+
+@pytest.mark.parametrize("text, hints", [
+    ("heavist at the botom", ["'heavist' (did you mean 'heaviest'?)", "'botom' (did you mean 'bottom'?)"]),
+    ("the lightst boxes on top", ["'lightst' (did you mean 'lightest'?)"]),
+    ("the stablest box at the bottum", ["'bottum' (did you mean 'bottom'?)"]),
+])
+def test_a_misspelt_word_is_refused_with_a_hint(text, hints):
+    with pytest.raises(PreferenceError) as err:
+        parse_preference(text)
+    message = str(err.value)
+    assert all(h in message for h in hints), message
+    assert len(message.splitlines()) == 1
+
+
+def test_no_hint_for_a_word_far_from_every_known_one():
+    with pytest.raises(PreferenceError) as err:
+        parse_preference("put the purple boxes at the bottom")
+    assert "'purple'" in str(err.value) and "did you mean" not in str(err.value)
+    with pytest.raises(PreferenceError) as err:  # two letters from "bottom": no hint, and no reading
+        parse_preference("put the bottle at the bottom")
+    assert "'bottle'" in str(err.value) and "did you mean" not in str(err.value)
