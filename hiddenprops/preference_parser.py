@@ -414,6 +414,10 @@ _PHRASES = [
     # "weight comes first" is a priority, "the sturdiest comes first" a position
     (r"\b([a-z]+) (?:comes|come|goes|go) first\b",
      lambda m: m.group(1) if m.group(1) in NOUNS else f"{m.group(1)} first"),
+    # "biggest boxes first, then smaller ones": the second part continues the range of the same
+    # key (the other direction, no position of its own) -> "biggest first, smaller last"
+    (r"\b([a-z]+)(?: (?:box|boxes|ones|one))? first,?\s*(?:and )?then (?:the )?([a-z]+)(?: (?:box|boxes|ones|one))?\s*(?=$|[.;!]\s*$)",
+     lambda m: f"{m.group(1)} first, {m.group(2)} last" if _continues(m.group(1), m.group(2)) else m.group(0)),
     (r"\b(?:by )?([a-z]+) first(?=\s*,?\s*(?:and )?then\b)",
      lambda m: m.group(0).replace(" first", "") if m.group(1) in NOUNS else m.group(0)),
     (r"\bon top of\b", "onto"), (r"\bon to\b", "onto"),
@@ -578,6 +582,12 @@ def _split(text: str) -> tuple[list[tuple[int, str]], set[int]]:
             if p.strip():
                 out.append((g, p.strip()))
     return out, tie
+
+
+def _continues(a: str, b: str) -> bool:
+    """Whether adjective ``b`` names the other end of ``a``'s key ("biggest" ... "smaller")."""
+    return a in ADJECTIVES and b in ADJECTIVES and ADJECTIVES[a][0] == ADJECTIVES[b][0] \
+        and ADJECTIVES[a][1] == -ADJECTIVES[b][1]
 
 
 def _suggestion(word: str) -> str:

@@ -78,6 +78,12 @@ CASES = {
         ("most stable first, least stable last", S), ("biggest first and smallest last", Z),
         ("widest first", F), ("narrowest last", F), ("first the heaviest, then the most stable", None),
         ("the sturdy ones first", S),
+        # session 7: "X first, then Y" with Y the other end of X's key continues the range
+        ("biggest boxes first then smaller ones", Z), ("heaviest first, then lighter ones", W),
+        ("the lightest box first, then the heavier ones.", WA),
+        ("top to bottom: lightest first, then heavier ones", W),
+        ("heaviest first, then smallest", None), ("heaviest first then heavier", None),
+        ("don't put the heaviest first, then lighter ones", None),
     ],
     "carry": [
         ("the sturdiest box should carry the others", S), ("the heaviest box carries the rest", W),
