@@ -584,6 +584,32 @@ def _split(text: str) -> tuple[list[tuple[int, str]], set[int]]:
     return out, tie
 
 
+_RESTATED = re.compile(
+    r"^(?:don't|do not|never) (?:put|place|stack|set) (?P<np>[a-z][a-z' -]*?) (?:at|on) (?:the )?(?P<p1>bottom|top)"
+    r"\s*[;,.]\s*(?:instead,?\s*)?(?:(?:they|those) (?:should |must )?(?:go|belong|sit|stay|come)|put them)"
+    r"(?: instead)? (?:(?:at|on|up) )?(?:the )?(?P<p2>bottom|top)(?: instead)?$")
+#: words that must not be in the restated noun phrase: it is read alone, so it may not hold a
+#: negation, a position or a second clause of its own
+_RESTATED_BAD = {"no", "not", "never", "don't", "top", "bottom", "on", "under", "underneath", "below",
+                 "above", "over", "onto", "first", "last", "lower", "higher", "low", "high", "then",
+                 "and", "or", "but", "if", "unless", "except", "than", "they", "them", "it"}
+
+
+def _restated(t: str, text: str) -> str:
+    """ "don't put the heavy boxes at the bottom; they belong at the top" -> "the heavy boxes at the
+    top": a negated position followed by the opposite one for the same boxes (a pronoun) says the
+    positive one.  The same position twice ("...; they go at the bottom") is a contradiction."""
+    m = _RESTATED.match(t)
+    if m is None:
+        return t
+    if set(re.findall(r"[a-z][a-z'-]*", m.group("np"))) & _RESTATED_BAD:
+        return t
+    if m.group("p1") == m.group("p2"):
+        raise ReadError(f"cannot read preference {text!r}: it says the same boxes must not go at the "
+                        f"{m.group('p1')} and then go there (try {EXAMPLES})")
+    return f"{m.group('np')} at the {m.group('p2')}"
+
+
 def _continues(a: str, b: str) -> bool:
     """Whether adjective ``b`` names the other end of ``a``'s key ("biggest" ... "smaller")."""
     return a in ADJECTIVES and b in ADJECTIVES and ADJECTIVES[a][0] == ADJECTIVES[b][0] \
@@ -1177,6 +1203,7 @@ def read_preference(text: str) -> list[Reading]:
     t = t.strip().rstrip(".!")
     t = re.sub(r"^(\s*(?:please\s+)?(?:can|could|would|will)\s+you\b.*?)\s*\?\s*$", r"\1", t)
     t = _courtesy(t)
+    t = _restated(t, text)
     try:
         t = _sections(t)
     except _Refuse as exc:

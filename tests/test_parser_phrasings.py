@@ -43,6 +43,14 @@ CASES = {
         ("biggest footprint at the bottom", F),
     ],
     "negation": [
+        # session 7: a negated position, then the opposite one for the same boxes ("they")
+        ("Don't put the heavy boxes at the bottom; they belong at the top.", WA),
+        ("Don't put the boxes with loose parts on top; they go at the bottom.", SA),
+        ("don't put the big boxes at the bottom; put them up top", ZA),
+        ("never put light boxes at the bottom; they should go on top", W),
+        ("don't put heavy boxes on top; they go on top", None),
+        ("don't put heavy or bulky boxes at the bottom; they go on top", None),
+        ("don't put heavy boxes on top; they go at the bottom unless they are wobbly", None),
         ("don't put heavy boxes on top", W), ("do not put light boxes at the bottom", W),
         ("never put wobbly boxes at the bottom", S), ("avoid big boxes on top", Z),
         ("avoid narrow boxes at the bottom", F), ("no heavy box on a light one", W),
