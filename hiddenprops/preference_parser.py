@@ -426,6 +426,16 @@ _PHRASES = [
     (r"\bup high\b", "high"), (r"\bdown low\b", "low"), (r"\bon the floor\b", "floor"),
     (r"\bon the ground\b", "ground"), (r"\bat the base\b", "at base"), (r"\bhigher up\b", "higher"),
     (r"\blower down\b", "lower"), (r"\bfurther down\b", "lower"), (r"\bfurther up\b", "higher"),
+    # "the bulkiest boxes should support the smaller ones": the object is the other end of the
+    # subject's key, so it is "the others"
+    (r"\b([a-z-]+)((?: box| boxes| ones| one)? (?:should |must |will |can )?(?:carry|carries|support|supports|"
+     r"hold up|holds up|bear|bears)) the ([a-z-]+)(?: ones| boxes| one)\b",
+     lambda m: f"{m.group(1)}{m.group(2)} the others" if _continues(m.group(1), m.group(3)) else m.group(0)),
+    (r"\beverything else\b|\ball the others\b|\ball the rest\b|\ball the other boxes\b", "the others"),
+    (r"\bavoid (?:having|putting|placing) ", "avoid "),
+    # "the heaviest box goes last, at the top": a position that restates first / last
+    (r"\b(first|last),? (?:at|on) (?:the )?(bottom|top)(?=\s*(?:[,;]|$))",
+     lambda m: m.group(1) if (m.group(1), m.group(2)) in (("first", "bottom"), ("last", "top")) else m.group(0)),
     (r"\bthe others\b|\bthe rest\b|\bthe other boxes\b|\bthe remaining boxes\b", "others"),
 ]
 

@@ -86,6 +86,11 @@ CASES = {
         ("most stable first, least stable last", S), ("biggest first and smallest last", Z),
         ("widest first", F), ("narrowest last", F), ("first the heaviest, then the most stable", None),
         ("the sturdy ones first", S),
+        ("The heaviest box goes in last, at the very top.", WA), ("heaviest first, at the bottom, then by size", "weight & size"),
+        ("the heaviest box goes last, at the bottom", None), ("heaviest first, at the top", None),
+        ("Avoid having heavy boxes underneath light ones.", WA), ("avoid putting heavy boxes on top", W),
+        ("The bulkiest boxes should support the smaller ones.", Z), ("The roomiest boxes hold up everything else.", Z),
+        ("the lightest boxes support the heavier ones", WA), ("the sturdiest box supports the heavy ones", None),
         # session 7: "X first, then Y" with Y the other end of X's key continues the range
         ("biggest boxes first then smaller ones", Z), ("heaviest first, then lighter ones", W),
         ("the lightest box first, then the heavier ones.", WA),
