@@ -115,11 +115,18 @@ def restore_orders(scene) -> tuple[dict, int, float]:
 
 def restore(args) -> int:
     """saveState/restoreState against rebuilding the world per placement (both prefix-shared, one
-    process); the outcomes need not be identical (a restored world keeps its contact caches, a
-    rebuilt one starts them anew), so their agreement is reported, not required."""
-    print(f"{'K':>2} {'mode':<22} {'placements':>10} {'wall s':>8} {'x rebuild':>9}  orders agreeing")
+    process), and both against the naive replay (one process, the same scenes, the same run: the
+    issue-10 target is prefix sharing >= 2x naive at K = 6); the outcomes need not be identical (a
+    restored world keeps its contact caches, a rebuilt one starts them anew), so their agreement
+    is reported, not required."""
+    print(f"{'K':>2} {'mode':<22} {'placements':>10} {'wall s':>8} {'x rebuild':>9} {'x naive':>8}  orders agreeing")
     for k in (int(x) for x in args.ks.split(",")):
         scenes = [sample_scene(k, args.seed * 1000 + i) for i in range(args.scenes)]
+        t_naive = None
+        if k <= args.skip_naive_above:
+            naive, t_naive = run(scenes, naive=True, jobs=1)
+            print(f"{k:>2} {'naive replay':<22} {sum(r.placements for r in naive):>10} {t_naive:8.1f} "
+                  f"{'':>9} {1.0:8.2f}")
         shared, t_shared = run(scenes, jobs=1)
         t_restore, placements, agree, total = 0.0, 0, 0, 0
         for scene, ref in zip(scenes, shared):
@@ -129,10 +136,12 @@ def restore(args) -> int:
             for o in ref.orders:
                 total += 1
                 agree += got.get(o.order, "missing") == o.fell_at
+        def vs_naive(t):
+            return f"{t_naive / t:8.2f}" if t_naive else f"{'-':>8}"
         print(f"{k:>2} {'rebuild per placement':<22} {sum(r.placements for r in shared):>10} {t_shared:8.1f} "
-              f"{1.0:9.2f}")
+              f"{1.0:9.2f} {vs_naive(t_shared)}")
         print(f"{k:>2} {'saveState/restoreState':<22} {placements:>10} {t_restore:8.1f} "
-              f"{t_shared / t_restore:9.2f}  {agree} of {total}")
+              f"{t_shared / t_restore:9.2f} {vs_naive(t_restore)}  {agree} of {total}")
     return 0
 
 
