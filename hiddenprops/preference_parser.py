@@ -417,7 +417,8 @@ _PHRASES = [
     # "biggest boxes first, then smaller ones": the second part continues the range of the same
     # key (the other direction, no position of its own) -> "biggest first, smaller last"
     (r"\b([a-z]+)(?: (?:box|boxes|ones|one))? first,?\s*(?:and )?then (?:the )?([a-z]+)(?: (?:box|boxes|ones|one))?\s*(?=$|[.;!]\s*$)",
-     lambda m: f"{m.group(1)} first, {m.group(2)} last" if _continues(m.group(1), m.group(2)) else m.group(0)),
+     lambda m: f"{m.group(1)} first, {m.group(2)} last" if _continues(m.group(1), m.group(2))
+     and not _after_degree(m) else m.group(0)),
     (r"\b(?:by )?([a-z]+) first(?=\s*,?\s*(?:and )?then\b)",
      lambda m: m.group(0).replace(" first", "") if m.group(1) in NOUNS else m.group(0)),
     (r"\bon top of\b", "onto"), (r"\bon to\b", "onto"),
@@ -430,12 +431,14 @@ _PHRASES = [
     # subject's key, so it is "the others"
     (r"\b([a-z-]+)((?: box| boxes| ones| one)? (?:should |must |will |can )?(?:carry|carries|support|supports|"
      r"hold up|holds up|bear|bears)) the ([a-z-]+)(?: ones| boxes| one)\b",
-     lambda m: f"{m.group(1)}{m.group(2)} the others" if _continues(m.group(1), m.group(3)) else m.group(0)),
+     lambda m: f"{m.group(1)}{m.group(2)} the others" if _continues(m.group(1), m.group(3))
+     and not _after_degree(m) else m.group(0)),
     (r"\beverything else\b|\ball the others\b|\ball the rest\b|\ball the other boxes\b", "the others"),
     (r"\bavoid (?:having|putting|placing) ", "avoid "),
     # "the heaviest box goes last, at the top": a position that restates first / last
     (r"\b(first|last),? (?:at|on) (?:the )?(bottom|top)(?=\s*(?:[,;]|$))",
-     lambda m: m.group(1) if (m.group(1), m.group(2)) in (("first", "bottom"), ("last", "top")) else m.group(0)),
+     lambda m: m.group(1) if (m.group(1), m.group(2)) in (("first", "bottom"), ("last", "top"))
+     and not _TOP_DOWN.search(m.string) else m.group(0)),
     (r"\bthe others\b|\bthe rest\b|\bthe other boxes\b|\bthe remaining boxes\b", "others"),
 ]
 
@@ -602,7 +605,8 @@ _RESTATED = re.compile(
 #: negation, a position or a second clause of its own
 _RESTATED_BAD = {"no", "not", "never", "don't", "top", "bottom", "on", "under", "underneath", "below",
                  "above", "over", "onto", "first", "last", "lower", "higher", "low", "high", "then",
-                 "and", "or", "but", "if", "unless", "except", "than", "they", "them", "it"}
+                 "and", "or", "but", "if", "unless", "except", "than", "they", "them", "it",
+                 "next", "followed", "finally", "after", "beside", "near", "close"}
 
 
 def _restated(t: str, text: str) -> str:
@@ -618,6 +622,17 @@ def _restated(t: str, text: str) -> str:
         raise ReadError(f"cannot read preference {text!r}: it says the same boxes must not go at the "
                         f"{m.group('p1')} and then go there (try {EXAMPLES})")
     return f"{m.group('np')} at the {m.group('p2')}"
+
+
+#: an orientation that counts from the top: "first" is then the top, and "first, at the bottom"
+#: contradicts it
+_TOP_DOWN = re.compile(r"\btop[ -]?(?:to[ -]bottom|down)\b|\bfrom (?:the )?top\b|\bdownwards?\b|\bgoing down\b")
+
+
+def _after_degree(m: re.Match) -> bool:
+    """Whether the match starts right after a degree word ("least heavy"): the adjective's end
+    is then the other one, and the rewrites that pair two adjectives leave the text alone."""
+    return bool(re.search(r"\b(?:least|less|most|more)\s*$", m.string[:m.start()]))
 
 
 def _continues(a: str, b: str) -> bool:
@@ -1213,6 +1228,8 @@ def read_preference(text: str) -> list[Reading]:
     t = t.strip().rstrip(".!")
     t = re.sub(r"^(\s*(?:please\s+)?(?:can|could|would|will)\s+you\b.*?)\s*\?\s*$", r"\1", t)
     t = _courtesy(t)
+    # "next" is a connective ("heaviest first, next the sturdiest"); "next to" never is
+    t = re.sub(r"\bnext to\b", "beside", t)
     t = _restated(t, text)
     try:
         t = _sections(t)
