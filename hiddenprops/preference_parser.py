@@ -641,6 +641,11 @@ def _continues(a: str, b: str) -> bool:
         and ADJECTIVES[a][1] == -ADJECTIVES[b][1]
 
 
+#: properties people stack by that the robot does not measure (the refusal says so)
+_UNMEASURED = {"fragile", "fragility", "breakable", "delicate", "crushable", "brittle", "glass",
+               "glassware", "perishable", "hazardous", "flammable"}
+
+
 def _suggestion(word: str) -> str:
     """`` (did you mean 'heaviest'?)`` for an unknown word one edit (two from 7 letters on) from
     exactly one word the grammar knows, else "".  Only a hint in the refusal: a misspelt text is
@@ -675,8 +680,11 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
                                                     "from", "to", "by", "reverse", "reversed")]
     if unknown:
         named = ", ".join(repr(w) + _suggestion(w) for w in dict.fromkeys(unknown))
+        unmeasured = [w for w in unknown if w in _UNMEASURED]
+        why = (f"; {unmeasured[0]!r} is not something the robot measures: it knows weight, "
+               "stability (whether the contents move), size and footprint" if unmeasured else "")
         raise ReadError(f"cannot read preference {full!r}: unknown word{'s' if len(unknown) > 1 else ''} "
-                        f"{named} (try {EXAMPLES})")
+                        f"{named}{why} (try {EXAMPLES})")
     # adjectives with their degree ("least stable" flips the sign)
     adjs: list[tuple[str, int, int]] = []
     for i, w in enumerate(words):

@@ -120,3 +120,11 @@ def test_no_hint_for_a_word_far_from_every_known_one():
     with pytest.raises(PreferenceError) as err:  # two letters from "bottom": no hint, and no reading
         parse_preference("put the bottle at the bottom")
     assert "'bottle'" in str(err.value) and "did you mean" not in str(err.value)
+
+
+def test_a_property_the_robot_does_not_measure_is_named_in_the_refusal():
+    with pytest.raises(PreferenceError) as err:
+        parse_preference("put the fragile boxes on top")
+    message = str(err.value)
+    assert "'fragile' is not something the robot measures" in message and "stability" in message
+    assert len(message.splitlines()) == 1
