@@ -81,11 +81,9 @@ class FineTunedPlanner(PromptTunedPlanner):
     def _training_json(self) -> Path:
         """The adapter's training.json; a checkpoint of `hiddenprops finetune`
         (``OUT/checkpoint-<step>``) shares its run's."""
-        own = self.adapter / "training.json"
-        parent = self.adapter.parent / "training.json"
-        if not own.is_file() and self.adapter.name.startswith("checkpoint-") and parent.is_file():
-            return parent
-        return own
+        from hiddenprops.training.lora import training_record
+
+        return training_record(self.adapter)
 
     def _check_base(self, model) -> None:
         """An adapter from `hiddenprops finetune` records its base model in training.json: refuse

@@ -110,8 +110,10 @@ class LLMSortPlanner(Planner):
         path = Path(adapter)
         if not (path / "adapter_config.json").is_file():
             raise PlannerError(f"{path}: not a LoRA adapter directory (no adapter_config.json)")
-        try:
-            fmt = json.loads((path / "training.json").read_text()).get("prompt_format")
+        from hiddenprops.training.lora import training_record
+
+        try:  # a checkpoint folder is described by its run's training.json
+            fmt = json.loads(training_record(path).read_text()).get("prompt_format")
         except (OSError, ValueError, AttributeError):
             fmt = None
         if fmt is not None and fmt != "reading":

@@ -344,6 +344,15 @@ def test_training_continues_from_an_adapter_and_refuses_one_that_does_not_fit(ti
         finetune(data, tmp_path / "c", steps=1, lr=1e-3, init_adapter=tmp_path / "a",
                  **{**opts, "rank": 8})
     assert not (tmp_path / "c").exists()
+    # a checkpoint has no training.json of its own: its run's is checked (here: another format)
+    import shutil
+
+    shutil.copytree(tmp_path / "a", tmp_path / "a2")
+    info = json.loads((tmp_path / "a2" / "training.json").read_text())
+    (tmp_path / "a2" / "training.json").write_text(json.dumps({**info, "prompt_format": "ranked"}))
+    assert not (tmp_path / "a2" / "checkpoint-10" / "training.json").exists()
+    with pytest.raises(ParameterError, match="trained with prompt_format 'ranked'"):
+        finetune(data, tmp_path / "e", steps=1, lr=1e-3, init_adapter=tmp_path / "a2" / "checkpoint-10", **opts)
     r = invoke("finetune", data, "--out", tmp_path / "d", "--model", tiny, "--steps", 1,
                "--device", "cpu", "--init-adapter", tmp_path)
     assert r.exit_code == 1 and "not a LoRA adapter folder" in r.output

@@ -129,3 +129,8 @@ def test_an_adapter_for_planning_is_refused(tmp_path, random_model):
         LLMSortPlanner(model=random_model, adapter=str(tmp_path))
     with pytest.raises(PlannerError, match="not a LoRA adapter"):
         LLMSortPlanner(model=random_model, adapter=str(tmp_path / "nothing"))
+    # a checkpoint of a planning run carries no training.json: its run's is checked
+    (tmp_path / "checkpoint-5").mkdir()
+    (tmp_path / "checkpoint-5" / "adapter_config.json").write_text("{}")
+    with pytest.raises(PlannerError, match="not on reading"):
+        LLMSortPlanner(model=random_model, adapter=str(tmp_path / "checkpoint-5"))

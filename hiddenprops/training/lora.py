@@ -300,10 +300,22 @@ def _check(name, value, low, integer=True):
 
 # --- starting from a trained adapter ----------------------------------------------------------------
 
+def training_record(adapter) -> Path:
+    """The training.json that describes adapter folder ``adapter``: its own, or for a checkpoint
+    of `hiddenprops finetune` (``OUT/checkpoint-<step>``, which has none) its run's.  The path may
+    not exist (an adapter made elsewhere)."""
+    adapter = Path(adapter)
+    own, parent = adapter / "training.json", adapter.parent / "training.json"
+    if not own.is_file() and adapter.name.startswith("checkpoint-") and parent.is_file():
+        return parent
+    return own
+
+
 def check_init_adapter(path, identity: dict, rank: int, alpha: float, targets: list[str] | None,
                        layers: list[int] | None) -> dict:
     """Check that the LoRA adapter folder ``path`` can seed this run (continued training): same
-    base model and prompt format where its training.json says, same rank, alpha, target modules
+    base model and prompt format where its training.json (:func:`training_record`) says, same
+    rank, alpha, target modules
     and layers.  Returns ``{"path", "sha256"}`` for the run's record; raises
     :class:`ParameterError` naming the first mismatch."""
     path = Path(path)
@@ -316,9 +328,10 @@ def check_init_adapter(path, identity: dict, rank: int, alpha: float, targets: l
     except (OSError, ValueError) as exc:
         raise ParameterError(f"{cfg_file}: unreadable adapter configuration ({exc})") from None
     info = {}
-    if (path / "training.json").is_file():
+    record = training_record(path)
+    if record.is_file():
         try:
-            info = json.loads((path / "training.json").read_text(encoding="utf-8"))
+            info = json.loads(record.read_text(encoding="utf-8"))
         except (OSError, ValueError):
             info = {}
     for key in ("model", "prompt_format"):
