@@ -27,6 +27,7 @@ What it reads, clause by clause (clauses are split at ``,`` ``;`` ``&`` ``+`` an
 
 from __future__ import annotations
 
+import functools
 import re
 from dataclasses import dataclass
 
@@ -656,11 +657,17 @@ def _suggestion(word: str) -> str:
     from rapidfuzz.distance import Levenshtein
 
     limit = 1 if len(word) < 7 else 2
-    vocabulary = (set(ADJECTIVES) | set(NOUNS) | BOTTOM | TOP | set(DEGREE) | CARRY | NEGATION)
-    close = [w for w in vocabulary if len(w) >= 4 and Levenshtein.distance(word, w, score_cutoff=limit) <= limit]
-    best = min((Levenshtein.distance(word, w) for w in close), default=None)
-    nearest = [w for w in close if Levenshtein.distance(word, w) == best]
+    close = {w: d for w in _suggestable() if (d := Levenshtein.distance(word, w, score_cutoff=limit)) <= limit}
+    best = min(close.values(), default=None)
+    nearest = [w for w, d in close.items() if d == best]
     return f" (did you mean {nearest[0]!r}?)" if len(nearest) == 1 else ""
+
+
+@functools.lru_cache(maxsize=1)
+def _suggestable() -> frozenset[str]:
+    """The words a refusal may suggest: the grammar's content words of four letters or more."""
+    return frozenset(w for w in set(ADJECTIVES) | set(NOUNS) | BOTTOM | TOP | set(DEGREE) | CARRY | NEGATION
+                     if len(w) >= 4)
 
 
 def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple[str, int]], int, str]:
