@@ -25,6 +25,7 @@ training (or held-out) paraphrase.  No visual observations are included.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -183,14 +184,10 @@ def scene_samples(scene: Scene, orders: OrdersResult, preferences: list[str], sp
     return samples, skipped
 
 
-_NEEDS: dict[str, tuple[str, ...]] = {}
-
-
+@functools.lru_cache(maxsize=None)
 def _needs(text: str) -> tuple[str, ...]:
     """The properties a planner given ``text`` needs (cached: the rule parser reads each once)."""
-    if text not in _NEEDS:
-        _NEEDS[text] = needed_keys(reading(text))
-    return _NEEDS[text]
+    return needed_keys(reading(text))
 
 
 def _same_needs(texts, text: str, rng: np.random.Generator, tries: int = 8) -> str:
