@@ -113,9 +113,12 @@ class ExcessEnergy:
     warnings: list = field(default_factory=list)
 
 
-def _frames_power(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray, float, float]:
+def _frames_power(x: np.ndarray, fs: float, band_hz: tuple[float, float] | None = None
+                  ) -> tuple[np.ndarray, np.ndarray, float, float]:
     """One-sided power per bin (sum over bins = frame mean square) of Hann frames of each channel
-    of x (n, channels): (channels, frames, bins), bin frequencies, hop and frame length (s)."""
+    of x (n, channels): (channels, frames, bins), bin frequencies, hop and frame length (s).
+    With ``band_hz`` (low, high) only the bins in that band are returned (the power of the
+    others is never formed: most of an analysis frame's bins lie outside the band)."""
     nfft = 1 << max(6, int(round(np.log2(FRAME_S * fs))))
     hop = nfft // 2
     if len(x) < nfft:
@@ -125,10 +128,25 @@ def _frames_power(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray, flo
     win = np.hanning(nfft)
     win = win / np.sqrt(np.mean(win ** 2))
     spec = np.fft.rfft(frames * win, axis=-1)
-    power = (spec.real ** 2 + spec.imag ** 2) * (2.0 / nfft ** 2)
-    power[..., 0] /= 2
     freqs = np.fft.rfftfreq(nfft, 1.0 / fs)
+    if band_hz is not None:
+        keep = (freqs >= band_hz[0]) & (freqs <= band_hz[1])
+        lo_bin, hi_bin = (int(np.argmax(keep)), int(len(keep) - np.argmax(keep[::-1]))) if keep.any() else (0, 0)
+        spec, freqs = spec[..., lo_bin:hi_bin], freqs[lo_bin:hi_bin]
+    else:
+        lo_bin = 0
+    power = (spec.real ** 2 + spec.imag ** 2) * (2.0 / nfft ** 2)
+    if lo_bin == 0 and power.shape[-1]:
+        power[..., 0] /= 2
     return power, freqs, hop / fs, nfft / fs
+
+
+def _running_median(g: np.ndarray, k: int) -> np.ndarray:
+    """Median of ``g`` over a centred window of ``k`` (odd) samples, the ends padded with the edge
+    values (scipy.ndimage's median filter, ``mode="nearest"``)."""
+    from scipy.ndimage import median_filter
+
+    return median_filter(np.asarray(g, dtype=float), size=k, mode="nearest")
 
 
 def detect_tilt(band_power: np.ndarray, hop_s: float, frame_s: float) -> tuple[float, float] | None:
@@ -137,8 +155,7 @@ def detect_tilt(band_power: np.ndarray, hop_s: float, frame_s: float) -> tuple[f
     n = len(band_power)
     k = max(1, int(round(0.25 / hop_s)) | 1)
     if n > k:
-        padded = np.pad(band_power, k // 2, mode="edge")
-        smooth = np.median(np.lib.stride_tricks.sliding_window_view(padded, k), axis=1)
+        smooth = _running_median(band_power, k)
     else:
         smooth = band_power
     quiet = np.percentile(smooth, 5)
@@ -176,8 +193,7 @@ def _noise_level(g: np.ndarray, hop_s: float) -> np.ndarray:
     k = max(3, int(round(LEVEL_WINDOW_S / hop_s)) | 1)
     if len(g) <= k:
         return np.full_like(g, np.median(g))
-    padded = np.pad(g, k // 2, mode="edge")
-    return np.median(np.lib.stride_tricks.sliding_window_view(padded, k), axis=1)
+    return _running_median(g, k)
 
 
 def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | None = None,
@@ -207,14 +223,12 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
         raise RecordingError(f"{source}: sample rate {fs:g} Hz is too low for the "
                              f"{lo:g}-{cal.band_hz[1]:g} Hz band")
     try:
-        power, freqs, hop_s, frame_s = _frames_power(x, fs)
+        power, freqs, hop_s, frame_s = _frames_power(x, fs, (lo, hi))
     except RecordingError as exc:
         raise RecordingError(f"{source}: {exc}") from None
-    band = (freqs >= lo) & (freqs <= hi)
-    freqs = freqs[band]
     # the band-pass, as a weight per frequency bin of each frame: |H(f)|^2 of the Butterworth
     gain2 = butter_gain(freqs, BAND_ORDER, (float(lo), float(hi)), float(fs), "bandpass") ** 2
-    spectra = list(power[:, :, band] * gain2)
+    spectra = list(power * gain2)
     duration = len(x) / fs
     level = np.mean([p.sum(axis=1) for p in spectra], axis=0)
     detected = tilt_s is None
@@ -375,8 +389,13 @@ def _bootstrap_std(ex: ExcessEnergy, calibration, seed: int = 0) -> float:
     rng = np.random.default_rng(seed)
     k = int(np.ceil(n / block))
     picks = rng.choice(starts, size=(BOOTSTRAP, k))
-    idx = (picks[:, :, None] + np.arange(block)[None, None, :]).reshape(BOOTSTRAP, -1)[:, :n]
-    energy = frames[:, idx].sum(axis=2).mean(axis=0)  # (BOOTSTRAP,)
+    # each resample is k blocks laid end to end and cut to n frames: k - 1 whole blocks and the
+    # first ``last`` frames of the k-th, summed through the cumulative sum of each channel
+    last = n - (k - 1) * block
+    csum = np.concatenate([np.zeros((frames.shape[0], 1)), np.cumsum(frames, axis=1)], axis=1)
+    whole = (csum[:, picks[:, :-1] + block] - csum[:, picks[:, :-1]]).sum(axis=2)
+    part = csum[:, picks[:, -1] + last] - csum[:, picks[:, -1]]
+    energy = (whole + part).mean(axis=0)  # (BOOTSTRAP,)
     return float(np.std(_stability_array(np.maximum(energy, 0.0), calibration)))
 
 

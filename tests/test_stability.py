@@ -148,3 +148,56 @@ def test_stability_array_is_the_scalar_mapping():
     energies = np.concatenate([[0.0], np.geomspace(cal.excess_floor * 1e-3, cal.excess_loud * 100, 200)])
     want = [stability_from_energy(float(e), cal) for e in energies]
     np.testing.assert_allclose(_stability_array(energies, cal), want, rtol=1e-12, atol=1e-15)
+
+
+# --- the fast paths of the analysis give the direct computation's numbers --------------------------
+
+def test_running_median_is_the_edge_padded_sliding_median():
+    """_running_median (scipy.ndimage) against the sliding window over an edge-padded copy,
+    exactly, for odd windows shorter and longer than the signal."""
+    from hiddenprops.stability import _running_median
+
+    rng = np.random.default_rng(3)
+    for n, k in ((40, 3), (40, 9), (301, 7), (5, 9)):
+        g = rng.exponential(size=n)
+        padded = np.pad(g, k // 2, mode="edge")
+        direct = np.median(np.lib.stride_tricks.sliding_window_view(padded, k), axis=1)
+        np.testing.assert_array_equal(_running_median(g, k), direct)
+
+
+def test_band_power_is_the_full_spectrum_cut_to_the_band():
+    """_frames_power with a band returns exactly the full spectrum's bins in that band."""
+    from hiddenprops.stability import _frames_power
+
+    rng = np.random.default_rng(4)
+    for fs in (16000.0, 8000.0):
+        x = rng.normal(size=(int(fs), 2))
+        full, freqs, hop, frame = _frames_power(x, fs)
+        cut, cut_freqs, hop2, frame2 = _frames_power(x, fs, (300.0, 6000.0))
+        keep = (freqs >= 300.0) & (freqs <= 6000.0)
+        np.testing.assert_array_equal(cut_freqs, freqs[keep])
+        np.testing.assert_allclose(cut, full[:, :, keep], rtol=1e-12, atol=0)
+        assert (hop, frame) == (hop2, frame2)
+
+
+def test_bootstrap_std_matches_resampling_the_frames_directly():
+    """The block bootstrap through cumulative sums equals drawing the frames themselves (blocks of
+    BLOCK_S laid end to end, cut to the tilt's frame count) with the same random picks."""
+    from hiddenprops import stability as S
+
+    rng = np.random.default_rng(5)
+    for n in (37, 120, 301):
+        frames = [rng.exponential(1e-6, size=n), rng.exponential(2e-6, size=n)]
+        ex = S.ExcessEnergy(energy=0.0, per_channel=[0.0, 0.0], tilt_s=(1.0, 1.0 + n * 0.016),
+                            tilt_detected=True, events=0, freq_hz=np.zeros(1), noise_psd=np.zeros(1),
+                            frame_energy=frames)
+        got = S._bootstrap_std(ex, None, seed=2)
+        f = np.vstack(frames)
+        block = max(1, min(n, int(round(S.BLOCK_S / 0.016))))
+        k = int(np.ceil(n / block))
+        picks = np.random.default_rng(2).choice(np.arange(0, n - block + 1), size=(S.BOOTSTRAP, k))
+        idx = (picks[:, :, None] + np.arange(block)[None, None, :]).reshape(S.BOOTSTRAP, -1)[:, :n]
+        energy = f[:, idx].sum(axis=2).mean(axis=0)
+        want = float(np.std(S._stability_array(np.maximum(energy, 0.0), None)))
+        assert got == pytest.approx(want, rel=1e-9, abs=1e-12)
+        assert got > 0
