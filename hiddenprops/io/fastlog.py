@@ -130,7 +130,16 @@ def _hex_rows(hexes: list[bytes], width: int = 8) -> np.ndarray | None:
 
 
 def _floats(texts: list[bytes]) -> np.ndarray:
-    return np.array(texts, dtype=np.bytes_).astype(float) if texts else np.zeros(0)
+    """Decimal texts as float64, each through ``float()`` as python-can parses a timestamp."""
+    return np.fromiter(map(float, texts), float, len(texts))
+
+
+def _hex_ids(texts) -> np.ndarray:
+    """int64 of hex texts of 1-8 digits: left-padded to 8, decoded at once as big-endian uint32."""
+    if not texts:
+        return np.zeros(0, dtype=np.int64)
+    joined = b"".join(map(bytes.rjust, texts, repeat(8), repeat(b"0")))
+    return np.frombuffer(bytes.fromhex(joined.decode()), dtype=">u4").astype(np.int64)
 
 
 def read_candump(path: str | Path) -> FrameArrays | None:
@@ -140,7 +149,7 @@ def read_candump(path: str | Path) -> FrameArrays | None:
     if not found or (len(found) != _line_count(raw) and len(found) != _lines(raw)):
         return None
     ts, chans, cids, datas, rxs = zip(*found)
-    ids = np.array([int(c, 16) for c in cids], dtype=np.int64)
+    ids = _hex_ids(cids)
     if np.any(ids & _CAN_ERR_FLAG):
         return None  # error frames: python-can's rules
     n = len(found)
@@ -199,7 +208,7 @@ def read_asc(path: str | Path) -> FrameArrays | None:
     data[np.arange(8)[None, :] >= dlc[:, None]] = 0  # bytes past the DLC are dropped
     names = {c: int(c) - 1 for c in set(chans)}
     channel = [names[chans[0]]] * n if len(names) == 1 else [names[c] for c in chans]
-    return FrameArrays(_floats(list(ts)), np.array([int(c, 16) for c in cids], dtype=np.int64), dlc, data,
+    return FrameArrays(_floats(list(ts)), _hex_ids(cids), dlc, data,
                        np.array(exts, dtype=np.bytes_) == b"x", channel,
                        np.array(dirs, dtype=np.bytes_) == b"Rx", np.zeros(n, dtype=bool),
                        np.zeros(n, dtype=bool))
