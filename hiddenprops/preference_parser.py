@@ -261,6 +261,7 @@ _PHRASES = [
     (r"\blittle by little\b|\bbit by bit\b|\bone by one\b|\bby and large\b|\bsort of\b|\bkind of\b|\bkinda\b|\bsorta\b"
      r"|\ball over\b|\b(?:a|one|two|half a) (?:foot|feet|inch|inches|meter|metre|cm|kilo|kilos|pound|pounds)\b"
      r"|\b(?:set|sets|use|uses|take|takes|lay|lays|pick|picks|turn|turns|flip|flips|stand|stands|line|lines) (?:up|down)\b(?! the (?:most|least))"
+     r"(?!\s*,?\s*the (?:lower|higher)\b)"
      r"|\b(?:stand|set|lay|turn|flip)\b.*\b(?:up|down)\s*$",
      _refuse("cannot place {!r}")),
     (r"\b(?:that|which) takes? up the most (?:room|space) on the floor\b", "widest"),
@@ -404,10 +405,12 @@ _PHRASES = [
      lambda m: (("widest" if ADJECTIVES[m.group(1)][1] > 0 else "narrowest")
                 if ADJECTIVES.get(m.group(1), ("",))[0] in ("size", "footprint") and _owner_before(m) else m.group(0))),
     (r"\b(?:with|having) (?:the |a )?(?:largest|biggest|widest|broadest|most) (?:base area|footprint|base)\b"
-     r"|\b(?:that|which) takes? up the most floor space\b|\b(?:largest|biggest|widest|broadest) (?:base area|footprint)\b",
+     r"|\b(?:that|which) (?:takes? up|covers?|occupies|occupy) the most (?:floor space|base area)\b"
+     r"|\b(?:largest|biggest|widest|broadest) (?:base area|footprint)\b",
      "widest"),
     (r"\b(?:with|having) (?:the |a )?(?:smallest|narrowest|least) (?:base area|footprint|base)\b"
-     r"|\b(?:that|which) takes? up the least floor space\b|\b(?:smallest|narrowest) (?:base area|footprint)\b",
+     r"|\b(?:that|which) (?:takes? up|covers?|occupies|occupy) the least (?:floor space|base area)\b"
+     r"|\b(?:smallest|narrowest) (?:base area|footprint)\b",
      "narrowest"),
     (r"\bbase area\b", "basearea"), (r"\bfloor space\b", "floorspace"),
     (r"\b(at the bottom|at the top|on top|on the bottom|underneath|at the base|down low|up high) (?:and )?with (?=(?:the |a )?[a-z]+est\b)",
@@ -452,6 +455,9 @@ _GENERIC_CMP = {"bigger": 1, "larger": 1, "greater": 1, "higher": 1, "smaller": 
 _CMP_MORE = {"weighs": ("weight", 1), "weigh": ("weight", 1), "mass": ("weight", 1),
              "floor": ("footprint", 1),
              "rattles": ("stability", -1), "rattle": ("stability", -1), "moves": ("stability", -1),
+             "move": ("stability", -1), "slide": ("stability", -1), "slides": ("stability", -1),
+             "shift": ("stability", -1), "shifts": ("stability", -1), "slosh": ("stability", -1),
+             "sloshes": ("stability", -1),
              "volume": ("size", 1), "room": ("size", 1), "space": ("size", 1),
              "floorspace": ("footprint", 1)}
 
@@ -477,6 +483,20 @@ _ORDER = re.compile(rf"\b(?:in )?{_ORDER_DIR}(?: order)?(?: of| by)? {_ORDER_NOU
                     rf"|\b{_ORDER_NOUN},? (?:in |by )?{_ORDER_DIR}(?: order)?{_ORDER_AT}\b")
 
 
+#: "bottom to top, decreasing size": an orientation, then a sort direction of one key
+_ORIENTED_ORDER = re.compile(
+    r"\b(?:(?:from |going |counting |read |reading )?(?:the )?(bottom)(?: to (?:the )?top| up(?:wards?)?)"
+    r"|(?:from |going |counting |read |reading )?(?:the )?(top)(?: to (?:the )?bottom| down(?:wards?)?))"
+    rf"\s*[,:]?\s*(?:in |by )?{_ORDER_DIR}(?: order)?(?: of| by)? {_ORDER_NOUN}\b(?!\s*(?:from|at|toward|towards)\b)")
+
+
+def _oriented_order(text: str) -> str:
+    """Rewrite "bottom to top, decreasing size" as "decreasing size from the bottom" (and "top
+    down: ascending weight" as "ascending weight from the top"), which :func:`_sort_order` reads."""
+    return _ORIENTED_ORDER.sub(
+        lambda m: f"{m.group(3)} {m.group(4)} from the {m.group(1) or m.group(2)}", text)
+
+
 def _sort_order(text: str) -> str:
     """Rewrite "mass in descending order from the bottom", "ascending weight from bottom to top",
     "weight, increasing toward the top" into the key's canonical name.  Ascending means the
@@ -492,6 +512,11 @@ def _sort_order(text: str) -> str:
         if re.search(_ORDER_NOUN + r"\s*(?:,|and|&|then|,\s*then|and then)?\s*(?:by\s+)?$", before) or \
                 re.match(r"\s*(?:,|and|&|then|,\s*then|and then)\s*(?:by\s+)?" + _ORDER_NOUN, after):
             raise _Refuse(f"one direction for several keys in {m.group(0).strip()!r}")
+        if (frm is not None or toward is not None) and re.search(
+                r"\b(?:bottom|top)[ -]?(?:to[ -](?:the )?(?:top|bottom)|up|down)\b",
+                re.split(r"[;.]|\bthen\b", before)[-1]):
+            # "bottom to top, decreasing size from the top": two starting points
+            raise _Refuse(f"an orientation and a starting end for {m.group(0).strip()!r}")
         if direction in ("increasing", "decreasing") and frm is None and toward is None:
             return m.group(0)  # "weight decreasing": which way up is not said (refused later)
         rising = direction in ("ascending", "increasing")
@@ -519,6 +544,69 @@ def _trend(text: str) -> str:
     return _TREND.sub(sub, text)
 
 
+#: "each box (should be) lighter than the one below it", "every crate has more volume than the one
+#: it sits on": a comparison of each box with its neighbour, which orders the whole stack by one key
+_REL_SUBJECT = r"(?:each|every) (?:box|one|crate|carton|parcel|package|item)(?: in the (?:stack|pile|tower))?"
+_REL_NEIGHBOUR = (r"(?:the (?:one|box|crate|carton|parcel|package|item)|whatever(?: box)? is) "
+                  r"(?:(below|beneath|under|underneath|above|over|on top of)(?: it)?|(?:that )?it (?:sits|rests|stands|is|lies) on"
+                  r"|(?:directly )?(?:below|beneath|under|underneath)|(?:directly )?above)")
+_RELATIONAL = re.compile(
+    rf"\b{_REL_SUBJECT}\s+(?:(?:should|must|has to|needs to|shall|will|is to|ought to|to) )?"
+    r"(?:(be|is|are|has|have|weighs?|weigh|contains?|holds?|takes? up|covers?|occupies|occupy) )?(?:a |an )?"
+    r"(?:(more|less) (?:([a-z]+(?: area| space)?) )?|([a-z-]+er) (?:([a-z]+(?: area| space)?) )?)"
+    r"(?:(?:in|by) ([a-z]+(?: area| space)?) )?"
+    rf"than {_REL_NEIGHBOUR}\b")
+#: nouns a neighbour comparison may name, and their key
+_REL_NOUNS = {"weight": "weight", "mass": "weight", "volume": "size", "size": "size", "bulk": "size",
+              "space": "size", "room": "size", "base": "footprint", "footprint": "footprint",
+              "base area": "footprint", "floor space": "footprint", "floor area": "footprint",
+              "bottom": "footprint", "stability": "stability"}
+_REL_GENERIC = {"bigger": 1, "larger": 1, "greater": 1, "smaller": -1, "lesser": -1}
+
+
+def _relational(text: str) -> str:
+    """Rewrite "each box is lighter than the one below it" into the key's canonical name
+    ("weight"); "each box should have more volume than the one beneath it" is "size ascending".
+    A negation before it in its sentence, or a comparative and a noun of different keys, refuse."""
+    def sub(m):
+        verb, degree, noun_a, adj, noun_b, noun_c, lower_rel = m.groups()
+        before = re.split(r"[;.]", m.string[:m.start()])[-1]
+        if set(re.findall(r"[a-z][a-z'-]*", before)) & NEGATION:
+            raise _Refuse(f"a negation before {m.group(0)!r}")
+        nouns = [n for n in (noun_a, noun_b, noun_c) if n and not (n is noun_a and degree and n in ADJECTIVES)]
+        if len(nouns) > 1 or any(n not in _REL_NOUNS for n in nouns):
+            raise _Refuse(f"cannot tell what {m.group(0)!r} compares")
+        noun_key = _REL_NOUNS[nouns[0]] if nouns else None
+        if verb in ("weigh", "weighs"):
+            if noun_key not in (None, "weight"):
+                raise _Refuse(f"cannot tell what {m.group(0)!r} compares")
+            noun_key = "weight"
+        if degree and noun_a in ADJECTIVES and not (noun_b or noun_c):
+            # "each box more stable than the one below it"
+            key, sign = ADJECTIVES[noun_a]
+            sign = sign if degree == "more" else -sign
+        elif degree:
+            if noun_key is None:
+                raise _Refuse(f"'{degree}' without what it compares in {m.group(0)!r}")
+            key, sign = noun_key, 1 if degree == "more" else -1
+        elif adj in _REL_GENERIC and noun_key is not None:
+            key, sign = noun_key, _REL_GENERIC[adj]
+        elif adj in ADJECTIVES:
+            key, sign = ADJECTIVES[adj]
+            if noun_key is not None and noun_key != key:
+                raise _Refuse(f"cannot tell what {m.group(0)!r} compares")
+        else:
+            raise _Refuse(f"cannot read the comparison {m.group(0)!r}")
+        if key == "footprint" and adj in _REL_GENERIC and noun_key is None:
+            raise _Refuse(f"cannot tell what {m.group(0)!r} compares")
+        neighbour = m.group(0)[m.group(0).rindex(" than ") + 6:]
+        below = not re.search(r"\b(?:above|over|on top of)\b", neighbour)
+        # more of the key than the box below it: the key grows going up, smallest at the bottom
+        ascending = (sign > 0) == below
+        return f"{key} ascending" if ascending else f"{key} descending"
+    return _RELATIONAL.sub(sub, text)
+
+
 def _comparative(text: str) -> tuple[str, list[Reading]]:
     """Rewrite "the more X ..., the lower/higher ..." into a placeholder and its reading."""
     found: list[Reading] = []
@@ -526,8 +614,8 @@ def _comparative(text: str) -> tuple[str, list[Reading]]:
                      r"closer to the (?:bottom|floor|ground|base|top)|nearer (?:to )?the (?:bottom|floor|ground|base|top)|"
                      r"further down|farther down|deeper|further up|farther up)\b"
                      r"(?: (?:it|they|the box|the boxes) (?:(?:should|must|will|shall|would|can|has to|have to|needs to|need to) )?"
-                     r"(?:goes|go|sits|sit|stands|stand|belongs|belong|be|is|are|ends up|end up|gets|get|lies|lie|rests|rest|"
-                     r"is placed|are placed|be placed|gets placed|get placed|gets put|get put|be put)"
+                     r"(?:is placed|are placed|be placed|gets placed|get placed|gets put|get put|be put|"
+                     r"goes|go|sits|sit|stands|stand|belongs|belong|be|is|are|ends up|end up|gets|get|lies|lie|rests|rest)"
                      r"(?: in the stack| in the pile| on the stack| in the tower)?)?")
 
     def sub(m):
@@ -557,7 +645,13 @@ def _comparative(text: str) -> tuple[str, list[Reading]]:
             # "the wider the stack, the lower": about the stack; "weight ... on it": the load on a box
             raise ReadError(f"cannot tell what {m.group(0)!r} compares")
         rest = [w for w in words if w not in ADJECTIVES and w not in _CMP_MORE and w not in NOUNS]
-        unknown = [w for w in rest if w not in NEUTRAL and w not in ("is", "box", "a", "the", "gets")]
+        # "the more floor space a box occupies", "the less space it takes up", "the steadier the
+        # contents", "the more the contents slide around": verbs of having and the contents
+        mid_ok = {"is", "box", "a", "the", "gets", "occupies", "occupy", "covers", "cover", "uses", "use",
+                  "fills", "fill", "contents", "content", "around", "about", "inside", "its", "it"}
+        if re.search(r"\btakes? up\b", mid):
+            mid_ok |= {"takes", "take", "up"}
+        unknown = [w for w in rest if w not in NEUTRAL and w not in mid_ok]
         if unknown or any(w in NEGATION for w in words):
             raise ReadError(f"cannot read the comparison {m.group(0)!r} (words: {', '.join(unknown) or 'not'})")
         pos = 1 if re.search(r"lower|bottom|floor|ground|base|down|deeper", b) else -1
@@ -1241,6 +1335,8 @@ def read_preference(text: str) -> list[Reading]:
         return composed
     t = text.lower().replace("\u2019", "'").replace("\u2018", "'").replace("\u2014", ", ").replace("\u2013", ", ")
     t = t.strip().rstrip(".!")
+    # "bottom area", "table area", "floor area": the base area (the footprint)
+    t = re.sub(r"\b(?:bottom|table|floor|ground|footprint|contact)(?: surface)? area\b", "base area", t)
     t = re.sub(r"^(\s*(?:please\s+)?(?:can|could|would|will)\s+you\b.*?)\s*\?\s*$", r"\1", t)
     t = _courtesy(t)
     # "next" is a connective ("heaviest first, next the sturdiest"); "next to" never is
@@ -1267,6 +1363,8 @@ def read_preference(text: str) -> list[Reading]:
     t = re.sub(r"\s+", " ", t)
     try:
         t = _trend(t)
+        t = _relational(t)
+        t = _oriented_order(t)
         t = _sort_order(t)
         for pat, rep in _PHRASES:
             t = re.sub(pat, rep, t)
