@@ -142,11 +142,15 @@ def _frames_power(x: np.ndarray, fs: float, band_hz: tuple[float, float] | None 
 
 
 def _running_median(g: np.ndarray, k: int) -> np.ndarray:
-    """Median of ``g`` over a centred window of ``k`` (odd) samples, the ends padded with the edge
-    values (scipy.ndimage's median filter, ``mode="nearest"``)."""
-    from scipy.ndimage import median_filter
-
-    return median_filter(np.asarray(g, dtype=float), size=k, mode="nearest")
+    """Median of ``g`` over a centred window of ``k`` samples, the ends padded with the edge
+    values.  For odd ``k`` (every caller) the median is the middle order statistic, which
+    np.partition finds without sorting each window (and without importing scipy.ndimage, 0.16 s
+    of a cold start)."""
+    g = np.asarray(g, dtype=float)
+    windows = np.lib.stride_tricks.sliding_window_view(np.pad(g, k // 2, mode="edge"), k)
+    if k % 2 == 0:
+        return np.median(windows, axis=1)
+    return np.partition(windows, k // 2, axis=1)[:, k // 2]
 
 
 def detect_tilt(band_power: np.ndarray, hop_s: float, frame_s: float) -> tuple[float, float] | None:

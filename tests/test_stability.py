@@ -153,8 +153,8 @@ def test_stability_array_is_the_scalar_mapping():
 # --- the fast paths of the analysis give the direct computation's numbers --------------------------
 
 def test_running_median_is_the_edge_padded_sliding_median():
-    """_running_median (scipy.ndimage) against the sliding window over an edge-padded copy,
-    exactly, for odd windows shorter and longer than the signal."""
+    """_running_median (np.partition) against np.median of the sliding window over an
+    edge-padded copy, exactly, for odd windows shorter and longer than the signal."""
     from hiddenprops.stability import _running_median
 
     rng = np.random.default_rng(3)
