@@ -42,19 +42,16 @@ def main() -> None:
     from planners.llm_sort import LLMSortPlanner
 
     outside = json.loads((ROOT / "tests" / "data" / "outside_lexicon.json").read_text())
-    fresh = json.loads((ROOT / "tests" / "data" / "fresh_phrasings.json").read_text())
-    fresh2 = json.loads((ROOT / "tests" / "data" / "fresh_phrasings_2.json").read_text())
-    fresh3 = json.loads((ROOT / "tests" / "data" / "fresh_phrasings_3.json").read_text())
     dev4 = json.loads((ROOT / "tests" / "data" / "dev_phrasings_4.json").read_text())
-    fresh4 = json.loads((ROOT / "tests" / "data" / "fresh_phrasings_4.json").read_text())
     sets = {"generator, held out": heldout_cases(args.mixed),
             "hand-written": [(ph, t, w) for ph, cases in CASES.items() for t, w in cases if w is not None],
             "outside the lexicon": [("outside the lexicon", c["text"], c["preference"]) for c in outside],
-            "fresh": [("fresh", c["text"], c["preference"]) for c in fresh],
-            "fresh 2": [("fresh 2", c["text"], c["preference"]) for c in fresh2],
-            "fresh 3": [("fresh 3", c["text"], c["preference"]) for c in fresh3],
-            "dev 4": [("dev 4", c["text"], c["preference"]) for c in dev4],
-            "fresh 4": [("fresh 4", c["text"], c["preference"]) for c in fresh4]}
+            "dev 4": [("dev 4", c["text"], c["preference"]) for c in dev4]}
+    # the blind sets, each written by someone who had not read the grammar: fresh, fresh 2, ...
+    for path in sorted((ROOT / "tests" / "data").glob("fresh_phrasings*.json"),
+                       key=lambda p: int(p.stem.rsplit("_", 1)[-1]) if p.stem[-1].isdigit() else 1):
+        name = "fresh" if not path.stem[-1].isdigit() else f"fresh {path.stem.rsplit('_', 1)[-1]}"
+        sets[name] = [(name, c["text"], c["preference"]) for c in json.loads(path.read_text())]
     if args.only:
         sets = {k: v for k, v in sets.items() if args.only in k}
     t0 = time.perf_counter()

@@ -390,3 +390,16 @@ def test_adversarial_phrasings_are_read_right_or_refused():
     # and the grammar still reads most of those it should
     readable = [c for c in ADVERSARIAL if c.get("preference")]
     assert sum(read(c["text"]) == c["preference"] for c in readable) >= 0.5 * len(readable)
+
+
+BLIND = {p.name: json.loads(p.read_text()) for p in sorted((Path(__file__).parent / "data").glob("fresh_phrasings*.json"))}
+
+
+@pytest.mark.parametrize("name", sorted(BLIND))
+def test_blind_sets_are_read_right_or_refused(name):
+    """The sets written blind (by people who had not read the grammar; measured as they came, then
+    kept here so that a later rule cannot start misreading them): none is read wrong."""
+    wrong = [(c["text"], read(c["text"]), c["preference"]) for c in BLIND[name]
+             if read(c["text"]) not in (None, c["preference"])]
+    assert not wrong, wrong
+    assert len(BLIND[name]) >= 40
