@@ -485,16 +485,29 @@ _ORDER = re.compile(rf"\b(?:in )?{_ORDER_DIR}(?: order)?(?: of| by)? {_ORDER_NOU
 
 #: "bottom to top, decreasing size": an orientation, then a sort direction of one key
 _ORIENTED_ORDER = re.compile(
-    r"\b(?:(?:from |going |counting |read |reading )?(?:the )?(bottom)(?: to (?:the )?top| up(?:wards?)?)"
-    r"|(?:from |going |counting |read |reading )?(?:the )?(top)(?: to (?:the )?bottom| down(?:wards?)?))"
+    r"\b(?:(?:from |going |counting |read |reading )?(?:the )?(bottom)(?: to (?:the )?top|[ -]up(?:wards?)?)"
+    r"|(?:from |going |counting |read |reading )?(?:the )?(top)(?: to (?:the )?bottom|[ -]down(?:wards?)?))"
     rf"\s*[,:]?\s*(?:in |by )?{_ORDER_DIR}(?: order)?(?: of| by)? {_ORDER_NOUN}\b(?!\s*(?:from|at|toward|towards)\b)")
+
+
+#: words after an oriented sort that would need the orientation too (another key, a range, a
+#: second orientation): refused, since the rewrite uses the orientation up
+_AFTER_ORIENTED = re.compile(r"\b(?:ascending|descending|increasing|decreasing|first|last|top|bottom|up|down|"
+                             r"upwards?|downwards?|from|to|toward|towards|then|next|followed|finally|after)\b")
 
 
 def _oriented_order(text: str) -> str:
     """Rewrite "bottom to top, decreasing size" as "decreasing size from the bottom" (and "top
-    down: ascending weight" as "ascending weight from the top"), which :func:`_sort_order` reads."""
-    return _ORIENTED_ORDER.sub(
-        lambda m: f"{m.group(3)} {m.group(4)} from the {m.group(1) or m.group(2)}", text)
+    down: ascending weight" as "ascending weight from the top"), which :func:`_sort_order` reads.
+    Only as the whole preference: with another key, a range or a second orientation after it,
+    does the orientation hold for them too?  That refuses."""
+    def sub(m):
+        rest = m.string[m.end():]
+        words = set(re.findall(r"[a-z][a-z'-]*", rest))
+        if _AFTER_ORIENTED.search(rest) or words & (set(ADJECTIVES) | set(NOUNS)):
+            raise _Refuse(f"does the orientation of {m.group(0).strip()!r} hold for what follows it?")
+        return f"{m.group(3)} {m.group(4)} from the {m.group(1) or m.group(2)}"
+    return _ORIENTED_ORDER.sub(sub, text)
 
 
 def _sort_order(text: str) -> str:
@@ -552,10 +565,13 @@ _REL_NEIGHBOUR = (r"(?:the (?:one|box|crate|carton|parcel|package|item)|whatever
                   r"|(?:directly )?(?:below|beneath|under|underneath)|(?:directly )?above)")
 _RELATIONAL = re.compile(
     rf"\b{_REL_SUBJECT}\s+(?:(?:should|must|has to|needs to|shall|will|is to|ought to|to) )?"
-    r"(?:(be|is|are|has|have|weighs?|weigh|contains?|holds?|takes? up|covers?|occupies|occupy) )?(?:a |an )?"
+    r"(?:(be|is|are|has|have|weighs?|weigh|takes? up|covers?|occupies|occupy) )?(?:a |an )?"
     r"(?:(more|less) (?:([a-z]+(?: area| space)?) )?|([a-z-]+er) (?:([a-z]+(?: area| space)?) )?)"
     r"(?:(?:in|by) ([a-z]+(?: area| space)?) )?"
-    rf"than {_REL_NEIGHBOUR}\b")
+    rf"than {_REL_NEIGHBOUR}\b(?!\s+(?:which|that|where|whom|what)\b)")
+#: words that place or orient a neighbour comparison's sentence (refused next to it)
+_NEIGHBOUR_FRAME = re.compile(r"\b(?:from|at|toward|towards|top|bottom|upwards?|downwards?|starting|"
+                              r"counted|counting|read|reading|listed|going|first|last|floor|ground|base)\b")
 #: nouns a neighbour comparison may name, and their key
 _REL_NOUNS = {"weight": "weight", "mass": "weight", "volume": "size", "size": "size", "bulk": "size",
               "space": "size", "room": "size", "base": "footprint", "footprint": "footprint",
@@ -573,6 +589,11 @@ def _relational(text: str) -> str:
         before = re.split(r"[;.]", m.string[:m.start()])[-1]
         if set(re.findall(r"[a-z][a-z'-]*", before)) & NEGATION:
             raise _Refuse(f"a negation before {m.group(0)!r}")
+        # "below it" is the box under, whichever way the stack is read: an orientation or a
+        # position next to it ("..., from the top", "... at the top") can only confuse it
+        after = re.split(r"[;.]|\bthen\b", m.string[m.end():])[0]
+        if _NEIGHBOUR_FRAME.search(before) or _NEIGHBOUR_FRAME.search(after):
+            raise _Refuse(f"an orientation or a position next to {m.group(0)!r}")
         nouns = [n for n in (noun_a, noun_b, noun_c) if n and not (n is noun_a and degree and n in ADJECTIVES)]
         if len(nouns) > 1 or any(n not in _REL_NOUNS for n in nouns):
             raise _Refuse(f"cannot tell what {m.group(0)!r} compares")
@@ -581,10 +602,12 @@ def _relational(text: str) -> str:
             if noun_key not in (None, "weight"):
                 raise _Refuse(f"cannot tell what {m.group(0)!r} compares")
             noun_key = "weight"
-        if degree and noun_a in ADJECTIVES and not (noun_b or noun_c):
-            # "each box more stable than the one below it"
+        if degree and noun_a in ADJECTIVES:
+            # "each box more stable than the one below it", "more compact in size"
             key, sign = ADJECTIVES[noun_a]
             sign = sign if degree == "more" else -sign
+            if noun_key is not None and noun_key != key:
+                raise _Refuse(f"cannot tell what {m.group(0)!r} compares")
         elif degree:
             if noun_key is None:
                 raise _Refuse(f"'{degree}' without what it compares in {m.group(0)!r}")
@@ -648,9 +671,22 @@ def _comparative(text: str) -> tuple[str, list[Reading]]:
         # "the more floor space a box occupies", "the less space it takes up", "the steadier the
         # contents", "the more the contents slide around": verbs of having and the contents
         mid_ok = {"is", "box", "a", "the", "gets", "occupies", "occupy", "covers", "cover", "uses", "use",
-                  "fills", "fill", "contents", "content", "around", "about", "inside", "its", "it"}
+                  "fills", "fill", "contents", "content", "inside", "its", "it"}
         if re.search(r"\btakes? up\b", mid):
             mid_ok |= {"takes", "take", "up"}
+        elif set(words) & {"take", "takes", "gets", "get", "carries", "bears"}:
+            # "the more weight a box takes": the load it bears, not its own weight
+            raise ReadError(f"cannot tell what {m.group(0)!r} compares")
+        if re.search(r"\b(?:slides?|shifts?|moves?|rattles?|slosh(?:es)?|rolls?|bounces?) (?:around|about)\b", mid):
+            mid_ok |= {"around", "about"}
+        # other boxes, the space around a box, or the contents' room: about something else than the
+        # box's own property ("the heavier the others", "the more space around it", "the more room
+        # the contents have")
+        if set(words) & {"others", "other", "rest", "everything", "else", "all", "near", "nearer", "close",
+                         "closer", "around", "about", "next", "beside", "with", "from", "neighbours",
+                         "neighbors", "surrounding"} - mid_ok or \
+                (set(words) & {"contents", "content", "inside"} and key != "stability"):
+            raise ReadError(f"cannot tell what {m.group(0)!r} compares")
         unknown = [w for w in rest if w not in NEUTRAL and w not in mid_ok]
         if unknown or any(w in NEGATION for w in words):
             raise ReadError(f"cannot read the comparison {m.group(0)!r} (words: {', '.join(unknown) or 'not'})")
@@ -1335,6 +1371,10 @@ def read_preference(text: str) -> list[Reading]:
         return composed
     t = text.lower().replace("\u2019", "'").replace("\u2018", "'").replace("\u2014", ", ").replace("\u2013", ", ")
     t = t.strip().rstrip(".!")
+    if re.search(r"\b(?:for|among|with) (?:all )?(?:the )?(?:others|rest|remaining(?: boxes| ones)?|other boxes|other ones)\b"
+                 r"|\bfor everything else\b", t):
+        # "heaviest at the bottom; for the others, widest lower": a rule for some boxes only
+        raise ReadError(f"cannot read preference {text!r}: a rule for some of the boxes only (try {EXAMPLES})")
     # "bottom area", "table area", "floor area": the base area (the footprint)
     t = re.sub(r"\b(?:bottom|table|floor|ground|footprint|contact)(?: surface)? area\b", "base area", t)
     t = re.sub(r"^(\s*(?:please\s+)?(?:can|could|would|will)\s+you\b.*?)\s*\?\s*$", r"\1", t)
