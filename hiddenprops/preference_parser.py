@@ -1053,11 +1053,23 @@ def _droppable(clause: str) -> bool:
     return not _has_key_words(clause) and not _ORDERISH.search(clause)
 
 
+#: a purpose that only says the stack should not fall: "so it doesn't tip over", "so that the pile
+#: won't topple", "so nothing falls": dropped wherever it stands (its negation is about the stack)
+_FALL = r"(?:topple|topples|tip|tips|fall|falls|collapse|collapses|wobble|wobbles|lean|leans|crash|crashes|tumble|tumbles|shift|shifts)(?: over| down)?"
+_STACK_PURPOSE = re.compile(
+    r"(?:^|(?<=[,;.])|\s)\s*,?\s*(?:so(?: that)?|to make sure|to ensure|to be sure)\s+"
+    r"(?:nothing\s+" + _FALL + r"|(?:it|the (?:stack|pile|tower|load|whole thing)|everything|things)\s+"
+    r"(?:(?:doesn't|does not|won't|will not|can't|cannot|wouldn't|would not|never|don't|do not)\s+"
+    rf"{_FALL}(?:\s+or\s+{_FALL})?|(?:stays|remains|is|keeps|stands)\s+(?:upright|balanced|standing)))"
+    r"\s*(?=[,;.]|$)")
+
+
 def _courtesy(t: str) -> str:
     """``t`` without greetings, thanks, fillers and reason clauses that carry no preference word:
     "hi robot, ...", "..., thanks!", "um, ...", "the gripper is weak, so ...", "... because the
     truck is waiting".  A dropped part must have no key word, position, negation or condition
     (:func:`_has_key_words`), so what it removes cannot change the reading."""
+    t = _STACK_PURPOSE.sub("", t).strip(" ,;")
     t = re.sub(r"^\s*(?:hi|hello|hey|ok|okay|um+|uh+|well|so|alright|right)(?: (?:robot|there|then))?\s*[,!.:;]+\s*", "", t)
     t = re.sub(r"^\s*(?:um+|uh+|okay so|ok so|so|well|i guess|i think|i suppose|basically|just)\s+", "", t)
     t = re.sub(r"\s*[,.;!]?\s*(?:thanks|thank you|thx|cheers|ta)(?: (?:a lot|very much|so much|robot))?[.!]*\s*$", "", t)
@@ -1102,22 +1114,30 @@ _MARKER_KEYS = {"weigh": "weight", "weighs": "weight", "weight": "weight", "weig
                 "footprint": "footprint", "footprints": "footprint", "base": "footprint",
                 "bases": "footprint", "wide": "footprint", "area": "footprint", "areas": "footprint"}
 #: a closed grammar of tie-break markers; each may name the key it breaks ties of (checked)
-_TN = r"(?P<{}>weight|weights|mass|heft|size|sizes|volume|volumes|footprint|footprints|base area|base areas|stability|steadiness|sturdiness)"
+_TN = r"(?P<{}>weight|weights|mass|heft|size|sizes|volume|volumes|footprint|footprints|base area|base areas|bases|stability|steadiness|sturdiness)"
 _TW = r"(?P<{}>[a-z-]+)"
 _TIE_FORMS = [
     # "if two weigh the same", "when both are equally stable", "where the two have the same volume"
-    r"(?:if|when|where|whenever) (?:the )?(?:two|both)(?: boxes| of them)? (?:weigh the same|are (?:equally|just as) "
+    r"(?:if|when|where|whenever) (?:the )?(?:two|both|some|any|several)(?: boxes| of them| ones)? (?:weigh the same|are (?:equally|just as) "
     + _TW.format("a1") + r"|are the same " + _TN.format("n1") + r"|have the same " + _TN.format("n2")
     + r"|are of (?:equal|the same) " + _TN.format("n3") + r"|are (?:tied|equal))",
-    # "if weights are equal", "when sizes match", "where weights tie"
-    r"(?:if|when|where) (?:the )?" + _TN.format("n4") + r" (?:are (?:equal|the same|tied)|is (?:equal|the same|tied)|match|tie)",
-    r"(?:if|when) (?:still |they are |they're )?(?:tied|equal)|if (?:it's|it is|there's|there is) (?:still )?a tie"
-    r"|in (?:the )?case of (?:a )?tie",
+    # "for boxes that weigh the same", "among the ones that are equally stable"
+    r"(?:for|among|between) (?:the )?(?:two |any )?(?:boxes|ones) (?:that|which) (?:weigh the same|are (?:equally|just as) "
+    + _TW.format("a3") + r"|are the same " + _TN.format("n7") + r"|have the same " + _TN.format("n8")
+    + r"|are of (?:equal|the same) " + _TN.format("n9") + r")",
+    # "if weights are equal", "when sizes match", "where weights tie", "if two bases are the same"
+    r"(?:if|when|where) (?:the )?(?:two )?" + _TN.format("n4") + r" (?:are (?:equal|the same|tied)|is (?:equal|the same|tied)|match|tie)",
+    # "if they're equally stable", "when both are equally heavy"
+    r"(?:if|when) (?:they(?:'re| are)|both are|the two are) (?:equally|just as) " + _TW.format("a4"),
+    r"(?:if|when) (?:still |they are |they're )?(?:tied|equal)|(?:if|when) (?:it's|its|it is|there's|there is|that's|that is) (?:still )?a tie"
+    r"|in (?:the )?case of (?:a )?tie|(?:for|on|with) a tie in " + _TN.format("n10"),
+    # "for same-sized boxes"
+    r"(?:for|among|between) (?:the )?(?P<s1>same[- ]sized?) (?:boxes|ones)",
     # "for boxes of equal volume", "among boxes with the same weight", "for equal weights", "with the same sturdiness"
     r"(?:among|between|for|with) (?:(?:the )?(?:boxes|ones|two boxes) (?:of|with) )?(?:equal|the same|identical) " + _TN.format("n5")
     + r"(?: boxes| ones)?",
     # "among equally stable boxes", "for equally heavy ones"
-    r"(?:among|between|for) (?:the )?(?:boxes |ones )?(?:that are )?equally " + _TW.format("a2") + r"(?: boxes| ones)?",
+    r"(?:among|between|for) (?:the )?(?:two )?(?:boxes |ones )?(?:that are )?equally " + _TW.format("a2") + r"(?: boxes| ones)?",
     # "for a tie", "on ties", "for a further tie"
     r"(?:for|on|in|at) (?:a |any )?(?:further |second |remaining )?ties?",
     # "equal weights:"
@@ -1159,7 +1179,7 @@ def _phrase_key(phrase: str) -> str | None:
 
 _TIE_NOUN_KEY = {"weight": "weight", "weights": "weight", "mass": "weight", "heft": "weight", "size": "size",
                  "sizes": "size", "volume": "size", "volumes": "size", "footprint": "footprint",
-                 "footprints": "footprint", "base area": "footprint", "base areas": "footprint",
+                 "footprints": "footprint", "base area": "footprint", "base areas": "footprint", "bases": "footprint",
                  "stability": "stability", "steadiness": "stability", "sturdiness": "stability"}
 
 
@@ -1171,6 +1191,8 @@ def _marker_key(m) -> str | None:
     for g, v in m.groupdict().items():
         if not v:
             continue
+        if g.startswith("s"):
+            return "size"  # "same-sized"
         if g.startswith("a"):
             if v not in ADJECTIVES:
                 raise _Refuse(f"{m.group(0).strip(' ,;:')!r}: {v!r} is not a property")

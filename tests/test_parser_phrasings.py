@@ -334,6 +334,25 @@ CASES = {
         # two starting points for one order
         ("bottom to top, decreasing size from the top", None), ("bottom to top, size descending from the top", None),
     ],
+    "a purpose that the stack stays up, and more tie-break markers": [
+        ("put the ones with the largest base area underneath so it doesn't tip over", F),
+        ("so it doesn't tip over, put the heaviest boxes lowest", W),
+        ("heaviest at the bottom so that the stack won't fall over", W), ("heaviest at the bottom so nothing falls", W),
+        ("heaviest on top so it doesn't tip over", WA),
+        # the purpose is dropped only when it is about the stack as a whole
+        ("heaviest at the bottom so it doesn't fall on the light ones", None),
+        ("so the heavy box doesn't fall, lightest at the bottom", None),
+        ("lightest at the bottom. for boxes that weigh the same, the more stable one goes lower", "weight ascending & stability"),
+        ("heaviest lowest, and if some weigh the same, put the bulkier one lower", "weight & size"),
+        ("put the rattly ones on top. between two equally rattly boxes, the bigger one goes lower", "stability & size"),
+        ("widest base at the bottom. if two bases are the same, the heavier box goes underneath", "footprint & weight"),
+        ("stable contents at the bottom, and when that's a tie, widest base lower", "stability & footprint"),
+        ("lightest at the bottom; for a tie in weight, put the bigger one lower", "weight ascending & size"),
+        ("heaviest at the bottom; if they're equally heavy, the widest lower", "weight & footprint"),
+        # the marker names another key than the one before it
+        ("heaviest at the bottom; if they're equally stable, the widest lower", None),
+        ("widest at the bottom; for a tie in weight, the heaviest lower", None),
+    ],
     "bad text": [
         ("", None), ("   ", None), ("x" * 501, None), ("\x00\x01\x02 binary", None),
         ("最重的箱子放在下面", None), ("les plus lourds en bas", None), ("schwerste Kisten unten", None),
