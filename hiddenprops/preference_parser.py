@@ -1210,6 +1210,9 @@ def _composed(text: str) -> list[Reading] | None:
     t = text.lower().replace("\u2019", "'").replace("\u2018", "'")
     t = re.sub(r"^\s*(?:pls|plz|please)\b[,!]?\s*", "", t)
     t = re.sub(r"\s+", " ", t).strip().rstrip(".!")
+    # a purpose that the stack stays up goes before the parts are found: its own negation ("so
+    # nothing falls") must not pass for a part's negation
+    t = _STACK_PURPOSE.sub("", t).strip(" ,;")
     dismissed = None
     m = _DISMISS.match(t)
     if m:
@@ -1229,6 +1232,16 @@ def _composed(text: str) -> list[Reading] | None:
     if marks:
         if marks[0].start() == 0:
             refuse("a tie-break before the rule it breaks ties of")
+        for mk in marks:
+            ends = mk.group(0).rstrip()[-1:]
+            if ends in (";", ":") and t[:mk.start()].rstrip()[-1:] == ",":
+                # "the sturdier one lower, if it's a tie; heaviest at the bottom": the marker ends
+                # the clause before it, which is then the tie-break, not the main rule
+                refuse(f"does {mk.group(0).strip(' ,;:')!r} belong to the rule before it or after it?")
+        if re.match(r"\s*(?:(?:put|place|stack|set) )?the [a-z-]+er one\b", t[:marks[0].start()]):
+            # "the wider one lower, for a tie, ...": "the X-er one" compares the two tied boxes, so
+            # the rule before the marker reads as the tie-break itself
+            refuse("the rule before the tie-break compares two boxes ('the ...er one'): which rule is the main one?")
         if _TIE_DOUBT.search(t):
             refuse(f"{_TIE_DOUBT.search(t).group(0)!r} leaves the scope of the tie-break unclear")
         if _ORIENT_CUE.search(t) and _ORDER_WORDS.search(_ORIENT_CUE.sub(" ", t)):

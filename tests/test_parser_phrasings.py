@@ -349,6 +349,11 @@ CASES = {
         ("stable contents at the bottom, and when that's a tie, widest base lower", "stability & footprint"),
         ("lightest at the bottom; for a tie in weight, put the bigger one lower", "weight ascending & size"),
         ("heaviest at the bottom; if they're equally heavy, the widest lower", "weight & footprint"),
+        # a purpose's own negation is not the tie-break part's: the negation before the marker may hold
+        ("don't put heavy boxes on top; if two weigh the same, wide ones on top so nothing falls", None),
+        # a marker that ends the clause before it, or a rule before it about "the ...er one": which is main?
+        ("the sturdier one lower, when that's a tie; heaviest at the bottom", None),
+        ("the wider one lower, for a tie, heaviest at the bottom", None),
         # the marker names another key than the one before it
         ("heaviest at the bottom; if they're equally stable, the widest lower", None),
         ("widest at the bottom; for a tie in weight, the heaviest lower", None),
@@ -392,7 +397,7 @@ ADVERSARIAL = json.loads((Path(__file__).parent / "data" / "adversarial_phrasing
 
 
 def test_adversarial_phrasings_are_read_right_or_refused():
-    """3,209 phrasings written to trick the parser (session 5: four reviewers reading the grammar, then 424 realistic ones written blind; session 6: 271 aimed at tie-break clauses, 291 at priority labels, base adjectives and reason clauses; session 7: 240 aimed at the continuation, restatement and "supports the Y ones" rules; session 8: 446 aimed at neighbour comparisons, area nouns, comparisons with verbs and oriented sorts):
+    """3,541 phrasings written to trick the parser (session 5: four reviewers reading the grammar, then 424 realistic ones written blind; session 6: 271 aimed at tie-break clauses, 291 at priority labels, base adjectives and reason clauses; session 7: 240 aimed at the continuation, restatement and "supports the Y ones" rules; session 8: 446 aimed at neighbour comparisons, area nouns, comparisons with verbs and oriented sorts, 332 at stack purposes and tie-break markers):
     stack adjectives ("make the stack stable"), boxes named after a preposition ("nothing below
     the heaviest"), relations between two keys, tie-breaks before the main key, orientations
     against a key name, "a little", permissions, preference verbs.  "preference": the reading
