@@ -219,6 +219,8 @@ def _base_adjective(m) -> str:
 
 
 _PHRASES = [
+    # "boxes with contents that don't move" is "boxes whose contents don't move"
+    (r"\bwith (?:contents|insides) that\b", "whose contents"),
     # "from the most stable at the bottom to the least stable at the top": two positioned ends
     (r"\bfrom (.+?) ((?:at|on|near) the (?:bottom|base|top|floor|ground)|on top|up top) to (.+?) "
      r"((?:at|on|near) the (?:bottom|base|top|floor|ground)|on top|up top)\b", r"\1 \2, \3 \4"),
@@ -236,7 +238,7 @@ _PHRASES = [
     (r"\b(?:that|which|who) weighs? (?:more|a lot|the most)\b", "heavier"),
     (r"\b(?:that|which|who) weighs? (?:less|little|the least)\b", "lighter"),
     # packing: "well packed" contents do not move, "loosely packed" ones do
-    (r"\b(?:well|tightly|firmly|snugly|securely)[- ]packed\b|\bpacked (?:tight|tightly|firmly|securely|snugly)\b",
+    (r"\b(?:well|tightly|firmly|snugly|securely|solidly|densely)[- ]packed\b|\bpacked (?:tight|tightly|firmly|securely|snugly)\b",
      "stable"),
     (r"\b(?:loosely|poorly|badly)[- ]packed\b|\bpacked loosely\b", "loose"),
     # "the largest base" is the footprint, not the volume
@@ -386,7 +388,8 @@ _PHRASES = [
      "heaviest"),
     (r"\b(?:that|which|whatever|whichever(?: box)?) weighs? (?:the )?least\b|\bwith the least mass\b",
      "lightest"),
-    (r"\bwhose (?:contents|insides|innards) (?:do not|don't|never) move\b"
+    (r"\bwhose (?:contents|insides|innards) (?:do not|don't|dont|never) (?:move|shift|slide|rattle|slosh|budge)(?: at all| around| about)?\b"
+     r"|\bwhose (?:contents|insides|innards) stay (?:put|still)\b"
      r"|\bwith (?:the )?(?:steadiest|fixed|still) contents\b", "steadiest"),
     (r"\bwhose (?:contents|insides|innards) (?:rattle|move|shift|slide|slosh)(?: around| about)? (?:very little|little|less|the least|least|hardly at all|not at all)\b", "steadiest"),
     # contents that move: "boxes with loose parts", "with shifting contents", "with stuff sliding around"

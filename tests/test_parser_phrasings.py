@@ -354,6 +354,11 @@ CASES = {
         # a marker that ends the clause before it, or a rule before it about "the ...er one": which is main?
         ("the sturdier one lower, when that's a tie; heaviest at the bottom", None),
         ("the wider one lower, for a tie, heaviest at the bottom", None),
+        # contents that move, or do not
+        ("boxes whose contents don't shift go at the bottom", S), ("boxes with contents that don't move on top", SA),
+        ("can you put the boxes with contents that move around on top", S),
+        ("don't put boxes with contents that move at the bottom", S),
+        ("the sloshing ones should be up high, the solidly packed ones below", S),
         # the marker names another key than the one before it
         ("heaviest at the bottom; if they're equally stable, the widest lower", None),
         ("widest at the bottom; for a tie in weight, the heaviest lower", None),
