@@ -199,7 +199,7 @@ def _owner_before(m) -> bool:
 
 #: an adjective on a base phrase ("wider base", "the smallest footprint"); not "a broad base" (the
 #: stack's), "base-first", "base of" or a box turned "widest base down"
-_BASE_ADJ = re.compile(r"(?<!\ba )\b(?:(more|less|most|least) )?([a-z]+) (?:base area|footprint|base|bottom face|bottom surface|"
+_BASE_ADJ = re.compile(r"(?<!\ba )\b(?:(more|less|most|least) )?([a-z]+) (?:base areas?|footprints?|bases?|bottom face|bottom surface|"
                        r"floor area)\b(?!-)(?! of\b)(?! (?:down|up)\b)")
 
 
@@ -404,7 +404,7 @@ _PHRASES = [
      "biggest"),
     (r"\b(?:with|having) the (?:least|smallest) (?:volume|space)\b|\b(?:that|which) takes? up the least (?:room|space)\b",
      "smallest"),
-    (r"\b(?:with|having) (?:the |a )?([a-z]+) (?:base area|footprint|base|bottom face|bottoms?|floor area)\b",
+    (r"\b(?:with|having) (?:the |a )?([a-z]+) (?:base areas?|footprints?|bases?|bottom face|bottoms?|floor area)\b",
      lambda m: (("widest" if ADJECTIVES[m.group(1)][1] > 0 else "narrowest")
                 if ADJECTIVES.get(m.group(1), ("",))[0] in ("size", "footprint") and _owner_before(m) else m.group(0))),
     (r"\b(?:with|having) (?:the |a )?(?:largest|biggest|widest|broadest|most) (?:base area|footprint|base)\b"

@@ -359,6 +359,9 @@ CASES = {
         ("can you put the boxes with contents that move around on top", S),
         ("don't put boxes with contents that move at the bottom", S),
         ("the sloshing ones should be up high, the solidly packed ones below", S),
+        # plural bases and footprints
+        ("wider bases lower", F), ("narrow bases on the floor, wider bases higher", FA),
+        ("boxes with wide bases at the bottom", F), ("widest bases at the bottom, smaller ones on top", None),
         # the marker names another key than the one before it
         ("heaviest at the bottom; if they're equally stable, the widest lower", None),
         ("widest at the bottom; for a tie in weight, the heaviest lower", None),
