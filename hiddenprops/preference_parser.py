@@ -221,6 +221,18 @@ def _base_adjective(m) -> str:
 _PHRASES = [
     # "boxes with contents that don't move" is "boxes whose contents don't move"
     (r"\bwith (?:contents|insides) that\b", "whose contents"),
+    # "boxes whose contents slide down": where the contents move, not where the box goes
+    (r"\bwhose (?:contents|insides|innards) (?:(?:do not|don't|dont|never|always|often|sometimes|can|may|might|will) )?"
+     r"(?:move|moves|shift|shifts|slide|slides|rattle|rattles|slosh|sloshes|roll|rolls|budge|budges|settle|settles|"
+     r"sink|sinks|fall|falls|drop|drops)(?: around| about)?\s+(?:up|down|upwards?|downwards?|to|toward|towards|into|onto|over)\b",
+     _refuse("where the contents move ({!r}) is not where the box goes")),
+    # "boxes on their widest bases", "resting on their narrow bottoms": the face a box stands on
+    (r"\b(?:on|upon) (?:their|its|the|a|one of their) [a-z]+ (?:bases?|footprints?|sides?|faces?|bottoms?|ends?)\b",
+     _refuse("which face a box stands on ({!r}) is not an order of the boxes")),
+    # "stacks with wide bases", "the stack needs broad bases": the stack's base, not a box's
+    (r"\b(?:stacks?|towers?|piles?|columns?|heaps?)\b(?: (?:should|must|will|needs? to|has to|have to))?"
+     r" (?:with|have|has|having|needs?|gets?|get)\b[^,;.]*\b(?:bases|footprints)\b",
+     _refuse("the stack's base is not a box's ({!r})")),
     # "from the most stable at the bottom to the least stable at the top": two positioned ends
     (r"\bfrom (.+?) ((?:at|on|near) the (?:bottom|base|top|floor|ground)|on top|up top) to (.+?) "
      r"((?:at|on|near) the (?:bottom|base|top|floor|ground)|on top|up top)\b", r"\1 \2, \3 \4"),
@@ -1296,7 +1308,7 @@ _SECTION_NOUN = r"(weight|mass|stability|steadiness|size|volume|footprint|base a
 
 def _sections(t: str) -> str:
     t = re.sub(r"\b(?:packed-tight|packed tight|tight-packed)\b", "tightly packed", t)
-    if re.search(r"\b(?:base|bottom|side|face)[ -](?:down|up)\b", t) and not re.search(
+    if re.search(r"\b(?:bases?|bottoms?|sides?|faces?)[ -](?:down|up)\b", t) and not re.search(
             r"\b(?:from|at|on) (?:the )?(?:base|bottom) up\b|\bbottom[ -]up\b", t):
         # "put each box widest base down": how each box is turned, not an order
         raise _Refuse("how each box is turned is not an order of the boxes")
@@ -1388,8 +1400,10 @@ def _footprint_guard(t: str, text: str) -> None:
         spans = [m.span() for m in _BASE_ADJ.finditer(part) if _base_adjective(m) != m.group(0)]
         spans += [m.span() for m in re.finditer(r"\b(?:footprints?|base area|floor space|floor area|bottom face|"
                                                 r"bottom surface)\b", part)]
-        if not spans or re.search(r"\b(?:size|sizes|volume|bulk)\b", part):
+        if not spans:
             continue
+        # a generic word tied to the volume ("smaller in volume", "the biggest volume") is the size's
+        spans += [m.span() for m in re.finditer(r"\b[a-z]+ (?:in |by )?(?:size|sizes|volume|volumes|bulk)\b", part)]
         # "the larger the base area, the lower": a comparison of the footprint (read by _comparative)
         spans += [m.span() for m in re.finditer(r"\bthe [a-z]+ the (?:base area|footprints?|floor space|floor area|"
                                                 r"bottom face|bottom surface)\b", part)]
