@@ -1160,6 +1160,7 @@ _TIE_FORMS = [
 ]
 #: markers followed directly by the tie-break key ("ties broken by size")
 _TIE_BY = r"ties? (?:are |is )?(?:broken|decided|settled|resolved) (?:by|with|using)|break(?:ing)? (?:any )?ties (?:by|with|using)" \
+          r"|ties (?:by|on|go by)" \
           r"|as (?:a|the) tie-?break(?:er)?,?|the tie-?break(?:er)? is"
 _TIE_MARKER = re.compile(
     r"(?:^|(?<=[,;:.]))\s*(?:and\s+)?(?:(?:" + "|".join(f"(?:{f})" for f in _TIE_FORMS)
@@ -1308,7 +1309,7 @@ _SECTION_NOUN = r"(weight|mass|stability|steadiness|size|volume|footprint|base a
 
 def _sections(t: str) -> str:
     t = re.sub(r"\b(?:packed-tight|packed tight|tight-packed)\b", "tightly packed", t)
-    if re.search(r"\b(?:bases?|bottoms?|sides?|faces?)[ -](?:down|up)\b", t) and not re.search(
+    if re.search(r"\b(?:bases?|bottoms?|sides?|faces?)[ -](?:down|up)\b(?!\s*(?:top|high|higher|highest|low|lower|lowest|below|above))", t) and not re.search(
             r"\b(?:from|at|on) (?:the )?(?:base|bottom) up\b|\bbottom[ -]up\b", t):
         # "put each box widest base down": how each box is turned, not an order
         raise _Refuse("how each box is turned is not an order of the boxes")

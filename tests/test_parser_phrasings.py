@@ -362,6 +362,9 @@ CASES = {
         # plural bases and footprints
         ("wider bases lower", F), ("narrow bases on the floor, wider bases higher", FA),
         ("boxes with wide bases at the bottom", F), ("widest bases at the bottom, smaller ones on top", None),
+        ("sort by footprint, biggest base lowest, ties by weight, heaviest lowest", "footprint & weight"),
+        ("heaviest at the bottom, ties on stability, steadiest lower", "weight & stability"),
+        ("ties by weight, heaviest lowest", None), ("boxes with small bases at the bottom and wide bases up top", FA),
         # the marker names another key than the one before it
         ("heaviest at the bottom; if they're equally stable, the widest lower", None),
         ("widest at the bottom; for a tie in weight, the heaviest lower", None),
