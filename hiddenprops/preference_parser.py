@@ -600,7 +600,7 @@ def _relational(text: str) -> str:
     ("weight"); "each box should have more volume than the one beneath it" is "size ascending".
     A negation before it in its sentence, or a comparative and a noun of different keys, refuse."""
     def sub(m):
-        verb, degree, noun_a, adj, noun_b, noun_c, lower_rel = m.groups()
+        verb, degree, noun_a, adj, noun_b, noun_c, _ = m.groups()
         before = re.split(r"[;.]", m.string[:m.start()])[-1]
         if set(re.findall(r"[a-z][a-z'-]*", before)) & NEGATION:
             raise _Refuse(f"a negation before {m.group(0)!r}")
@@ -609,7 +609,9 @@ def _relational(text: str) -> str:
         after = re.split(r"[;.]|\bthen\b", m.string[m.end():])[0]
         if _NEIGHBOUR_FRAME.search(before) or _NEIGHBOUR_FRAME.search(after):
             raise _Refuse(f"an orientation or a position next to {m.group(0)!r}")
-        nouns = [n for n in (noun_a, noun_b, noun_c) if n and not (n is noun_a and degree and n in ADJECTIVES)]
+        # "more stable than ..." has an adjective where "more volume than ..." has a noun
+        adj_after_degree = bool(degree and noun_a in ADJECTIVES)
+        nouns = [n for i, n in enumerate((noun_a, noun_b, noun_c)) if n and not (i == 0 and adj_after_degree)]
         if len(nouns) > 1 or any(n not in _REL_NOUNS for n in nouns):
             raise _Refuse(f"cannot tell what {m.group(0)!r} compares")
         noun_key = _REL_NOUNS[nouns[0]] if nouns else None
@@ -617,7 +619,7 @@ def _relational(text: str) -> str:
             if noun_key not in (None, "weight"):
                 raise _Refuse(f"cannot tell what {m.group(0)!r} compares")
             noun_key = "weight"
-        if degree and noun_a in ADJECTIVES:
+        if adj_after_degree:
             # "each box more stable than the one below it", "more compact in size"
             key, sign = ADJECTIVES[noun_a]
             sign = sign if degree == "more" else -sign
@@ -1424,7 +1426,7 @@ def read_preference(text: str) -> list[Reading]:
         return composed
     t = text.lower().replace("\u2019", "'").replace("\u2018", "'").replace("\u2014", ", ").replace("\u2013", ", ")
     t = t.strip().rstrip(".!")
-    if re.search(r"\b(?:for|among|with) (?:all )?(?:the )?(?:others|rest|remaining(?: boxes| ones)?|other boxes|other ones)\b"
+    if re.search(r"\b(?:for|among) (?:all )?(?:the )?(?:others|rest|remaining(?: boxes| ones)?|other boxes|other ones)\b"
                  r"|\bfor everything else\b", t):
         # "heaviest at the bottom; for the others, widest lower": a rule for some boxes only
         raise ReadError(f"cannot read preference {text!r}: a rule for some of the boxes only (try {EXAMPLES})")
