@@ -823,7 +823,8 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
     words = re.findall(r"§\d+|[a-z][a-z'-]*", clause)
     if len(words) == 1 and words[0].startswith("§"):
         return [], 0, words[0]
-    m = re.fullmatch(r"(?:from |stack |order |read |listed )?(?:the )?(top to bottom|bottom to top)", clause)
+    m = re.fullmatch(r"(?:(?:going|counting|reading|working|moving) )?(?:from |stack |order |read |listed )?(?:the )?"
+                     r"(top to bottom|bottom to top)", clause)
     if m:
         return [], 1 if m.group(1) == "bottom to top" else -1, "orient"
     if any(w.startswith("§") for w in words):

@@ -330,6 +330,8 @@ CASES = {
         ("bottom to top, decreasing size", Z), ("from bottom to top: increasing weight", WA),
         ("top to bottom, increasing weight", W), ("top down: ascending stability", S),
         ("from the top down, decreasing volume", ZA), ("stack bottom to top, decreasing weight", W),
+        ("going from top to bottom, go from lightest to heaviest", W),
+        ("counting from bottom to top, heaviest first", W), ("going from top to bottom, then heaviest first", None),
         ("bottom up, decreasing weight and size", None),
         # two starting points for one order
         ("bottom to top, decreasing size from the top", None), ("bottom to top, size descending from the top", None),
