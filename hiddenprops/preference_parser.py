@@ -221,6 +221,8 @@ def _base_adjective(m) -> str:
 _PHRASES = [
     # "boxes with contents that don't move" is "boxes whose contents don't move"
     (r"\bwith (?:contents|insides) that\b", "whose contents"),
+    # "anything that weighs a lot", "anything packed tight": at the start of a clause, any box
+    (r"(?:^|(?<=[,;:]\s)|(?<=[,;:]))\s*(?:anything|everything) (?=that\b|which\b|packed\b|tightly\b|with\b|whose\b)", "boxes "),
     # "boxes whose contents slide down": where the contents move, not where the box goes
     (r"\bwhose (?:contents|insides|innards) (?:(?:do not|don't|dont|never|always|often|sometimes|can|may|might|will) )?"
      r"(?:move|moves|shift|shifts|slide|slides|rattle|rattles|slosh|sloshes|roll|rolls|budge|budges|settle|settles|"

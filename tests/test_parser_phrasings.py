@@ -367,6 +367,9 @@ CASES = {
         ("sort by footprint, biggest base lowest, ties by weight, heaviest lowest", "footprint & weight"),
         ("heaviest at the bottom, ties on stability, steadiest lower", "weight & stability"),
         ("ties by weight, heaviest lowest", None), ("boxes with small bases at the bottom and wide bases up top", FA),
+        ("anything that weighs a lot belongs near the floor", W),
+        ("anything packed tight goes underneath, so the stack doesn't shift", S),
+        ("anything but heavy boxes at the bottom", None),
         # the marker names another key than the one before it
         ("heaviest at the bottom; if they're equally stable, the widest lower", None),
         ("widest at the bottom; for a tie in weight, the heaviest lower", None),
