@@ -218,11 +218,17 @@ def _base_adjective(m) -> str:
     return hi if sign > 0 else lo
 
 
+#: an orientation earlier in a text that ends with the other one
+_BOTH_WAYS_DOWN = re.compile(r"\btop to (?:the )?bottom\b|\bfrom (?:the )?top\b")
+_BOTH_WAYS_UP = re.compile(r"\bbottom to (?:the )?top\b|\bfrom (?:the )?(?:bottom|floor|ground)\b")
+
 _PHRASES = [
     # "boxes with contents that don't move" is "boxes whose contents don't move"
     (r"\bwith (?:contents|insides) that\b", "whose contents"),
     # "anything that weighs a lot", "anything packed tight": at the start of a clause, any box
-    (r"(?:^|(?<=[,;:]\s)|(?<=[,;:]))\s*(?:anything|everything) (?=that\b|which\b|packed\b|tightly\b|with\b|whose\b)", "boxes "),
+    (r"(?:^|(?<=[,;:]\s)|(?<=[,;:]))\s*anything (?=that\b|which\b|packed\b|tightly\b|with\b|whose\b)",
+     lambda m: "boxes " if set(re.findall(r"[a-z]+", re.split(r"[,;.]", m.string[m.end():])[0])) & (BOTTOM | TOP)
+     else m.group(0)),
     # "boxes whose contents slide down": where the contents move, not where the box goes
     (r"\bwhose (?:contents|insides|innards) (?:(?:do not|don't|dont|never|always|often|sometimes|can|may|might|will) )?"
      r"(?:move|moves|shift|shifts|slide|slides|rattle|rattles|slosh|sloshes|roll|rolls|budge|budges|settle|settles|"
@@ -337,9 +343,12 @@ _PHRASES = [
     # a trailing orientation holds for the whole text: "lightest first, from top to bottom"
     (r"^(.+?)\s*[,;]?\s*(?:going |read |listed |counted |ordered )?(?:from )?(?:the )?top to (?:the )?bottom\s*$",
      lambda m: _refuse("a 'top to bottom' at the end of several parts: for which of them?")(m)
-     if re.search(r"\b(?:then|after that|followed by|finally|next)\b", m.group(1)) else f"top to bottom, {m.group(1)}"),
+     if re.search(r"\b(?:then|after that|followed by|finally|next)\b", m.group(1))
+     else _refuse("it says both 'top to bottom' and 'bottom to top'")(m) if _BOTH_WAYS_UP.search(m.group(1))
+     else f"top to bottom, {m.group(1)}"),
     (r"^(.+?)\s*[,;]?\s*(?:going |read |listed |counted |ordered )?(?:from )?(?:the )?bottom to (?:the )?top\s*$",
-     r"\1"),
+     lambda m: _refuse("it says both 'top to bottom' and 'bottom to top'")(m) if _BOTH_WAYS_DOWN.search(m.group(1))
+     else m.group(1)),
     (r"^(.+? to .+?)\s*[,;]?\s*(?:going up(?:wards?)?|upwards?|as you go up)\s*$", r"\1"),
     (r"^(.+? to .+?)\s*[,;]?\s*(?:going down(?:wards?)?|downwards?|as you go down)\s*$", r"top to bottom, \1"),
     (r"\s*[,;]?\s*(?:listed |read |going )?(?:from )?(?:the )?bottom (?:first|up)\s*$", ""),
@@ -718,10 +727,11 @@ def _comparative(text: str) -> tuple[str, list[Reading]]:
 
 # --- clauses -----------------------------------------------------------------------------------------
 
-def _split(text: str) -> tuple[list[tuple[int, str]], set[int]]:
+def _split(text: str) -> tuple[list[tuple[int, str]], set[int], set[int]]:
     """(group, clause) pairs: groups are separated by the connectives ("then", "after that"),
-    clauses within a group by , ; & + and "and"; and the groups that start with "then" (a
-    tie-break: it may take the previous key's position)."""
+    clauses within a group by , ; & + and "and"; the groups that start with "then" (a
+    tie-break: it may take the previous key's position); and the indices of the clauses that
+    follow a ";" (a sentence break: a clause before it never takes their position)."""
     t = text
     for c in CONNECTIVES:
         t = re.sub(rf"\b{c}\b", " |^ " if c in ("then", "and then") else " | ", t)
@@ -736,15 +746,23 @@ def _split(text: str) -> tuple[list[tuple[int, str]], set[int]]:
         noun_only = any(w in NOUNS for w in fw) and not any(w in ADJECTIVES for w in fw)
         if not re.search(r"[,;]", head) or own or noun_only:
             t = " " + t[m0.end():]
-    out, tie = [], set()
+    out, tie, after_stop = [], set(), set()
     for g, group in enumerate(t.split("|")):
         if group.startswith("^"):
             tie.add(g)
             group = group[1:]
-        for p in re.split(r"\s*(?:[,;&+]|\band\b)\s*", group):
+        pieces = re.split(r"\s*([,;&+]|\band\b)\s*", group)
+        stop = False
+        for i, p in enumerate(pieces):
+            if i % 2:  # a delimiter
+                stop = stop or p == ";"
+                continue
             if p.strip():
+                if stop:
+                    after_stop.add(len(out))
                 out.append((g, p.strip()))
-    return out, tie
+                stop = False
+    return out, tie, after_stop
 
 
 _RESTATED = re.compile(
@@ -1314,7 +1332,8 @@ _SECTION_NOUN = r"(weight|mass|stability|steadiness|size|volume|footprint|base a
 
 def _sections(t: str) -> str:
     t = re.sub(r"\b(?:packed-tight|packed tight|tight-packed)\b", "tightly packed", t)
-    if re.search(r"\b(?:bases?|bottoms?|sides?|faces?)[ -](?:down|up)\b(?!\s*(?:top|high|higher|highest|low|lower|lowest|below|above))", t) and not re.search(
+    if (re.search(r"\b(?:bases?|bottoms?|sides?|faces?)[ -](?:down|up)\b", t)
+            or re.search(r"\bwith (?:its|their) [a-z-]+ (?:bases?|bottoms?|sides?|faces?|ends?)\b", t)) and not re.search(
             r"\b(?:from|at|on) (?:the )?(?:base|bottom) up\b|\bbottom[ -]up\b", t):
         # "put each box widest base down": how each box is turned, not an order
         raise _Refuse("how each box is turned is not an order of the boxes")
@@ -1480,7 +1499,7 @@ def read_preference(text: str) -> list[Reading]:
             word = sorted(tw & _GENERIC_SIZE)[0]
             raise ReadError(f"cannot read preference {text!r}: {word!r} next to the footprint may mean either "
                             f"(say widest / narrowest, or biggest by volume)")
-    split, tie_groups = _split(t)
+    split, tie_groups, after_stop = _split(t)
     clauses = [(g, c, _clause(c, placeholders, text)) for g, c in split]
     out: list[Reading] = []
     weak: set[int] = set()  # indices in out of bare key names ("sort by weight")
@@ -1515,7 +1534,11 @@ def read_preference(text: str) -> list[Reading]:
         raise ReadError(f"cannot read preference {text!r}: it does not say where the "
                         f"{' and '.join(dict.fromkeys(k for k, _ in pending))} boxes go (try {EXAMPLES})")
 
-    for g, c, (adjs, pos, kind) in clauses:
+    for idx, (g, c, (adjs, pos, kind)) in enumerate(clauses):
+        if pending and idx in after_stop:
+            # "boxes tightly packed; heaviest at the bottom": no position across a sentence break
+            raise ReadError(f"cannot read preference {text!r}: it does not say where the "
+                            f"{' and '.join(dict.fromkeys(k for k, _ in pending))} boxes go (try {EXAMPLES})")
         if g != group:  # a key waiting for a position never takes one from after a "then"
             inherit()
             # an orientation holds until the next "then"; after it, first/last and ranges are
@@ -1525,6 +1548,8 @@ def read_preference(text: str) -> list[Reading]:
             continue
         if kind == "orient":
             # the orientation comes first in its part and holds until the next "then"
+            if carried and pos != carried:
+                raise ReadError(f"cannot read preference {text!r}: it says both 'top to bottom' and 'bottom to top'")
             if orient or any(og == g for og in out_group) or pending:
                 raise ReadError(f"cannot read preference {text!r}: 'top to bottom' / 'bottom to top' must come first")
             orient = pos

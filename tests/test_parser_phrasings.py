@@ -366,7 +366,14 @@ CASES = {
         ("boxes with wide bases at the bottom", F), ("widest bases at the bottom, smaller ones on top", None),
         ("sort by footprint, biggest base lowest, ties by weight, heaviest lowest", "footprint & weight"),
         ("heaviest at the bottom, ties on stability, steadiest lower", "weight & stability"),
-        ("ties by weight, heaviest lowest", None), ("boxes with small bases at the bottom and wide bases up top", FA),
+        ("ties by weight, heaviest lowest", None),
+        # "bases up" / "base down" says how each box is turned, even with a position after it
+        ("boxes with small bases at the bottom and wide bases up top", None), ("each box with its widest base down low", None),
+        ("each box with its widest base at the bottom", None),
+        # a clause before a ";" never takes the position after it; two orientations refuse
+        ("boxes tightly packed; heaviest at the bottom", None),
+        ("going from top to bottom, heaviest first, then from bottom to top", None),
+        ("from top to bottom, then from bottom to top, heaviest first", None),
         ("anything that weighs a lot belongs near the floor", W),
         ("anything packed tight goes underneath, so the stack doesn't shift", S),
         ("anything but heavy boxes at the bottom", None),
@@ -413,7 +420,7 @@ ADVERSARIAL = json.loads((Path(__file__).parent / "data" / "adversarial_phrasing
 
 
 def test_adversarial_phrasings_are_read_right_or_refused():
-    """3,853 phrasings written to trick the parser (session 5: four reviewers reading the grammar, then 424 realistic ones written blind; session 6: 271 aimed at tie-break clauses, 291 at priority labels, base adjectives and reason clauses; session 7: 240 aimed at the continuation, restatement and "supports the Y ones" rules; session 8: 446 aimed at neighbour comparisons, area nouns, comparisons with verbs and oriented sorts, 332 at stack purposes and tie-break markers, 312 at contents clauses and plural bases):
+    """4,237 phrasings written to trick the parser (session 5: four reviewers reading the grammar, then 424 realistic ones written blind; session 6: 271 aimed at tie-break clauses, 291 at priority labels, base adjectives and reason clauses; session 7: 240 aimed at the continuation, restatement and "supports the Y ones" rules; session 8: 446 aimed at neighbour comparisons, area nouns, comparisons with verbs and oriented sorts, 332 at stack purposes and tie-break markers, 312 at contents clauses and plural bases, 384 at 'anything', orientation clauses and 'ties by'):
     stack adjectives ("make the stack stable"), boxes named after a preposition ("nothing below
     the heaviest"), relations between two keys, tie-breaks before the main key, orientations
     against a key name, "a little", permissions, preference verbs.  "preference": the reading
