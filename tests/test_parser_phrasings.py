@@ -420,7 +420,7 @@ ADVERSARIAL = json.loads((Path(__file__).parent / "data" / "adversarial_phrasing
 
 
 def test_adversarial_phrasings_are_read_right_or_refused():
-    """4,237 phrasings written to trick the parser (session 5: four reviewers reading the grammar, then 424 realistic ones written blind; session 6: 271 aimed at tie-break clauses, 291 at priority labels, base adjectives and reason clauses; session 7: 240 aimed at the continuation, restatement and "supports the Y ones" rules; session 8: 446 aimed at neighbour comparisons, area nouns, comparisons with verbs and oriented sorts, 332 at stack purposes and tie-break markers, 312 at contents clauses and plural bases, 384 at 'anything', orientation clauses and 'ties by'):
+    """4,536 phrasings written to trick the parser (session 5: four reviewers reading the grammar, then 424 realistic ones written blind; session 6: 271 aimed at tie-break clauses, 291 at priority labels, base adjectives and reason clauses; session 7: 240 aimed at the continuation, restatement and "supports the Y ones" rules; session 8: 446 aimed at neighbour comparisons, area nouns, comparisons with verbs and oriented sorts, 332 at stack purposes and tie-break markers, 312 at contents clauses and plural bases, 384 at 'anything', orientation clauses and 'ties by', and 299 realistic ones written blind):
     stack adjectives ("make the stack stable"), boxes named after a preposition ("nothing below
     the heaviest"), relations between two keys, tie-breaks before the main key, orientations
     against a key name, "a little", permissions, preference verbs.  "preference": the reading
