@@ -446,7 +446,7 @@ BLIND = {p.name: json.loads(p.read_text()) for p in sorted((Path(__file__).paren
 def test_blind_sets_are_read_right_or_refused(name):
     """The sets written blind (by people who had not read the grammar; measured as they came, then
     kept here so that a later rule cannot start misreading them): none is read wrong."""
-    wrong = [(c["text"], read(c["text"]), c["preference"]) for c in BLIND[name]
-             if read(c["text"]) not in (None, c["preference"])]
+    readings = [(c["text"], read(c["text"]), c["preference"]) for c in BLIND[name]]
+    wrong = [r for r in readings if r[1] not in (None, r[2])]
     assert not wrong, wrong
     assert len(BLIND[name]) >= 40
