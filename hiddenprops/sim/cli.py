@@ -203,13 +203,24 @@ def build_cmd(n_scenes, boxes, seed, preferences, split, episodes, offline, out,
 @click.option("--split", type=click.Choice(["train", "heldout", "all"]), default="train",
               show_default=True, help="Phrasing set (train: no held-out template or word).")
 @click.option("--out", "-o", type=click.Path(path_type=Path), required=True, help="JSONL file to write.")
+@click.option("--texts", multiple=True, type=click.Path(path_type=Path),
+              help="Labelled phrasings (a JSON list of {\"text\", \"preference\"}, as evaluate "
+                   "--phrasings takes; null preferences are left out) to add; repeatable.")
+@click.option("--exclude", multiple=True, type=click.Path(path_type=Path),
+              help="Phrasing files whose texts must not be trained on (the sets the reader is "
+                   "measured on); repeatable.")
+@click.option("--repeat", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Copies of each --texts phrasing.")
+@click.option("--surface", "surface_share", type=click.FloatRange(0, 1), default=0.0, show_default=True,
+              help="Share of texts given sentence case and punctuation, as people type them.")
 @click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
-def readings_cmd(samples, seed, split, out, force):
+def readings_cmd(samples, seed, split, out, texts, exclude, repeat, surface_share, force):
     """Write reading samples (a preference text in, its canonical name out) for training the
     llm-sort planner's reader: `hiddenprops finetune OUT -o ADAPTER`."""
     from .readings import write_readings
 
-    card = write_readings(out, samples, seed, split, overwrite=force)
+    card = write_readings(out, samples, seed, split, overwrite=force, texts=texts, exclude=exclude,
+                          repeat=repeat, surface_share=surface_share)
     click.echo(f"wrote {card['samples']} reading samples ({card['distinct_texts']} distinct texts, "
                f"{card['distinct_readings']} readings) to {out}")
 

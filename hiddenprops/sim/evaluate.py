@@ -113,6 +113,11 @@ def measured_view(scene: Scene, name: str, seed: int, index: int) -> BoxObservat
 def load_phrasings(path) -> list[dict]:
     """A ``--phrasings`` file: a JSON list of ``{"text": ..., "preference": <canonical name>}``.
     Errors name the file and the entry."""
+    return check_phrasings(path, read_json_list(path))
+
+
+def read_json_list(path) -> list:
+    """The non-empty JSON list in the phrasings file ``path`` (errors name the file)."""
     path = Path(path)
     if not path.is_file():
         raise EvaluationError(f"{path}: phrasings file not found")
@@ -122,11 +127,20 @@ def load_phrasings(path) -> list[dict]:
         raise EvaluationError(f"{path}: not valid JSON ({exc})") from None
     if not isinstance(data, list) or not data:
         raise EvaluationError(f"{path}: expected a non-empty JSON list of {{\"text\", \"preference\"}}")
+    return data
+
+
+def check_phrasings(path, data: list, skip_unread: bool = False) -> list[dict]:
+    """Each entry of ``data`` (from ``path``) as ``{"text", "preference": canonical name}``;
+    errors name the file and the entry.  skip_unread: leave out entries whose preference is
+    null (a text with no single reading) instead of refusing them."""
     out = []
     for i, e in enumerate(data):
         if not isinstance(e, dict):
             raise EvaluationError(f"{path}: entry {i} is not an object")
         text, name = e.get("text"), e.get("preference")
+        if skip_unread and name is None:
+            continue
         if not isinstance(text, str) or not text.strip():
             raise EvaluationError(f"{path}: entry {i} has an empty or missing 'text'")
         if len(text) > 500:

@@ -415,9 +415,7 @@ def _extra_training(name: str, parts, have) -> list[str]:
         # every 5th / 1999th combination, but at most about EXTRA_MIXED_MAX of them: each is
         # checked by the rule parser, and 248 readings x thousands of texts took minutes
         stride = max(5 if len(parts) == 2 else 1999, -(-total // EXTRA_MIXED_MAX))
-        for i, combo in enumerate(itertools.product(*[range(len(c)) for c in clauses])):
-            if i % stride != 2:
-                continue
+        for i, combo in _combinations([len(c) for c in clauses], 2, stride):
             picked = [c[j][1] for c, j in zip(clauses, combo)]
             texts.append(joiners[i % len(joiners)].format(a=picked[0], b=picked[1],
                                                            c=picked[2] if len(picked) > 2 else ""))
@@ -431,6 +429,18 @@ def _extra_training(name: str, parts, have) -> list[str]:
         out.append(t)
     return out
 
+
+
+def _combinations(sizes: list[int], start: int, stride: int):
+    """(i, combination) for i = start, start + stride, ... of ``itertools.product`` over
+    ``range(n)`` for each n in ``sizes`` (the last index fastest), without walking the others."""
+    total = math.prod(sizes)
+    for i in range(start, total, stride):
+        combo, rest = [], i
+        for n in reversed(sizes):
+            rest, j = divmod(rest, n)
+            combo.append(j)
+        yield i, tuple(reversed(combo))
 
 
 def _ends(key: str, descending: bool) -> tuple[End, End, Key]:
@@ -489,9 +499,7 @@ def phrasings(name: str, split: str = "train") -> tuple[str, ...]:
                    for k, d in parts]
         joiners = JOINERS if len(parts) == 2 else JOINERS3
         # a deterministic sample of the clause combinations (all of them would be millions)
-        for i, combo in enumerate(itertools.product(*[range(len(c)) for c in clauses])):
-            if i % 7:
-                continue
+        for i, combo in _combinations([len(c) for c in clauses], 0, 7):
             picked = [c[j] for c, j in zip(clauses, combo)]
             j = joiners[i % len(joiners)]
             text = j.format(a=picked[0][1], b=picked[1][1], c=picked[2][1] if len(picked) > 2 else "")

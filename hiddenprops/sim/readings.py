@@ -12,8 +12,10 @@ direction is missing; a few samples give the canonical name itself as the text.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import random
+import re
 from collections import Counter
 from pathlib import Path
 
@@ -49,15 +51,62 @@ def reading_pairs(n: int, seed: int = 0, split: str = "train",
     return out
 
 
+def _norm(text: str) -> str:
+    """A text's words, lower case: two texts that differ only in case and punctuation match."""
+    return " ".join(re.findall(r"[a-z0-9']+", text.lower()))
+
+
+def surface(text: str, rng: random.Random) -> str:
+    """``text`` as a person might type it: sentence case, a full stop or "please" (the
+    generator writes lower case without punctuation)."""
+    t = text[:1].upper() + text[1:] if rng.random() < 0.7 else text
+    return t + rng.choice([".", ".", "!", ", please.", " please", "", " - thanks"])
+
+
+def written_pairs(paths, exclude=()) -> tuple[list[tuple[str, str]], dict]:
+    """(text, canonical name) of each labelled phrasing in the JSON files ``paths`` (a list of
+    ``{"text": ..., "preference": <canonical name>}``, as ``evaluate --phrasings`` takes; an
+    entry whose preference is null, a text with no single reading, is left out), less any text
+    that also appears, up to case and punctuation, in a file of ``exclude`` (the sets a reader
+    is evaluated on).  Returns the pairs and per-file counts for the card."""
+    from .evaluate import check_phrasings, read_json_list
+
+    banned = set()
+    for path in exclude:
+        banned |= {_norm(e["text"]) for e in read_json_list(path) if isinstance(e, dict)
+                   and isinstance(e.get("text"), str)}
+    pairs, stats = [], {}
+    for path in paths:
+        data = read_json_list(path)
+        checked = check_phrasings(path, data, skip_unread=True)
+        kept = [(e["text"], e["preference"]) for e in checked if _norm(e["text"]) not in banned]
+        stats[Path(path).name] = {"entries": len(data), "no single reading": len(data) - len(checked),
+                                  "excluded": len(checked) - len(kept), "used": len(kept),
+                                  "sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest()}
+        pairs += kept
+    return pairs, stats
+
+
 def reading_sample(text: str, name: str, split: str) -> dict:
     """One JSONL row: the chat messages with the canonical name as the answer, and meta."""
     return {"messages": reading_messages(text) + [{"role": "assistant", "content": name}],
             "meta": {"prompt_format": READING_FORMAT, "preference": name, "text": text, "split": split}}
 
 
-def write_readings(out, n: int, seed: int = 0, split: str = "train", overwrite: bool = False) -> dict:
+def write_readings(out, n: int, seed: int = 0, split: str = "train", overwrite: bool = False,
+                   texts=(), exclude=(), repeat: int = 1, surface_share: float = 0.0) -> dict:
     """Write ``n`` reading samples to the JSONL file ``out`` (never over an existing file unless
-    ``overwrite``) and its card ``<out>.card.json``; returns the card."""
+    ``overwrite``) and its card ``<out>.card.json``; returns the card.
+
+    texts: labelled phrasing files (:func:`written_pairs`) whose texts join the generator's,
+    each ``repeat`` times, less those in the ``exclude`` files.  surface_share: the share of
+    generator texts (and of written texts after their first copy) given sentence case and
+    punctuation (:func:`surface`).  With neither, the output is the generator's alone, as before
+    (the shipped reader's recipe reproduces)."""
+    if repeat < 1:
+        raise ParameterError(f"repeat must be at least 1, got {repeat}")
+    if not 0.0 <= surface_share <= 1.0:
+        raise ParameterError(f"surface share must be in [0, 1], got {surface_share}")
     out = Path(out)
     if out.exists() and not overwrite:
         raise ParameterError(f"{out}: already exists (use --force to replace it)")
@@ -66,6 +115,13 @@ def write_readings(out, n: int, seed: int = 0, split: str = "train", overwrite: 
     if not out.parent.is_dir():
         raise ParameterError(f"{out.parent}: no such folder")
     pairs = reading_pairs(n, seed, split)
+    written, stats = written_pairs(texts, exclude) if texts else ([], {})
+    if written or surface_share > 0:
+        rng = random.Random(f"readings-{seed}")
+        pairs = [(surface(t, rng) if rng.random() < surface_share else t, p) for t, p in pairs]
+        for k in range(repeat):
+            pairs += [(surface(t, rng) if k and rng.random() < surface_share else t, p) for t, p in written]
+        rng.shuffle(pairs)
     tmp = out.with_name(out.name + ".tmp")
     with open(tmp, "w", encoding="utf-8") as f:
         for text, name in pairs:
@@ -75,7 +131,13 @@ def write_readings(out, n: int, seed: int = 0, split: str = "train", overwrite: 
     card = {"samples": len(pairs), "seed": seed, "split": split, "prompt_format": READING_FORMAT,
             "distinct_texts": len({t for t, _ in pairs}), "distinct_readings": len({p for _, p in pairs}),
             "samples_by_key_count": {str(k): keys[k] for k in sorted(keys)},
-            "command": f"hiddenprops dataset readings --samples {n} --seed {seed} --split {split} -o {out.name}"}
+            "command": (f"hiddenprops dataset readings --samples {n} --seed {seed} --split {split}"
+                        + "".join(f" --texts {t}" for t in texts) + "".join(f" --exclude {e}" for e in exclude)
+                        + (f" --repeat {repeat}" if texts and repeat != 1 else "")
+                        + (f" --surface {surface_share:g}" if surface_share else "") + f" -o {out.name}")}
+    if texts:
+        card["written"] = stats
+        card["written_samples"] = len(written) * repeat
     Path(str(out) + ".card.json").write_text(json.dumps(card, indent=1) + "\n", encoding="utf-8")
     return card
 
