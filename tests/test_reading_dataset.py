@@ -42,6 +42,7 @@ def test_written_texts_join_with_their_labels_and_the_excluded_ones_do_not(tmp_p
     written = [{"text": "Park the heavy crates low", "preference": "weight"},
                {"text": "rattly ones up top please", "preference": "stability"},
                {"text": "sort by weight", "preference": None},  # no single reading: left out
+               {"text": "heavy ones bases up at the bottom", "preference": "weight", "acceptable": [None]},
                {"text": "Smallest footprint lowest!", "preference": "footprint ascending"}]
     held = [{"text": "smallest  FOOTPRINT lowest", "preference": "footprint ascending"}]
     (tmp_path / "w.json").write_text(json.dumps(written))
@@ -56,7 +57,8 @@ def test_written_texts_join_with_their_labels_and_the_excluded_ones_do_not(tmp_p
     assert not any("footprint lowest" in t.lower() for t, _ in got)  # the evaluation text stays out
     assert not any(t == "sort by weight" for t, _ in got)
     stats = card["written"]["w.json"]
-    assert stats == {**stats, "entries": 4, "no single reading": 1, "excluded": 1, "used": 2}
+    assert stats == {**stats, "entries": 5, "no single reading": 2, "excluded": 1, "used": 2}
+    assert not any("bases up" in t for t, _ in got)
     assert "--texts" in card["command"] and "--exclude" in card["command"]
 
 

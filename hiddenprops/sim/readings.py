@@ -66,7 +66,8 @@ def surface(text: str, rng: random.Random) -> str:
 def written_pairs(paths, exclude=()) -> tuple[list[tuple[str, str]], dict]:
     """(text, canonical name) of each labelled phrasing in the JSON files ``paths`` (a list of
     ``{"text": ..., "preference": <canonical name>}``, as ``evaluate --phrasings`` takes; an
-    entry whose preference is null, a text with no single reading, is left out), less any text
+    entry whose preference is null, a text with no single reading, is left out, and so is one
+    whose "acceptable" list leaves its preference out), less any text
     that also appears, up to case and punctuation, in a file of ``exclude`` (the sets a reader
     is evaluated on).  Returns the pairs and per-file counts for the card."""
     from .evaluate import check_phrasings, read_json_list
@@ -78,6 +79,10 @@ def written_pairs(paths, exclude=()) -> tuple[list[tuple[str, str]], dict]:
     pairs, stats = [], {}
     for path in paths:
         data = read_json_list(path)
+        # an entry whose "acceptable" readings leave its preference out (only a refusal is right)
+        # is not a text to learn a reading from
+        data = [{**e, "preference": None} if isinstance(e, dict) and isinstance(e.get("acceptable"), list)
+                and e.get("preference") not in e["acceptable"] else e for e in data]
         checked = check_phrasings(path, data, skip_unread=True)
         kept = [(e["text"], e["preference"]) for e in checked if _norm(e["text"]) not in banned]
         stats[Path(path).name] = {"entries": len(data), "no single reading": len(data) - len(checked),
