@@ -3,7 +3,10 @@
 (:mod:`hiddenprops.weight_live`, Kalman filter) against the batch static-window method
 (:func:`hiddenprops.weight.estimate_weight`) on the same recordings, in the same run.
 
-    python benchmarks/weight_live.py [--seeds 5]
+    python benchmarks/weight_live.py [--seeds 5] [--first-seed 0] [--masses 0.1,0.5,2,6] [--fs 1000]
+
+(``--first-seed 200 --seeds 20 --masses 0.2,0.8,1.5,3,5`` gives lifts the estimator was not
+tuned on.)
 
 Synthetic lifts (:func:`hiddenprops.synthetic.synthesize_lift`) of 0.1, 0.5, 2 and 6 kg at 1 kHz
 with 0.3 N force noise.  The hold "starts" when the box's oscillation after lift-off has decayed
@@ -67,11 +70,15 @@ def batch_time(series, mass) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--masses", default="0.1,0.5,2,6", help="kg, comma-separated")
+    ap.add_argument("--fs", type=float, default=1000.0, help="sample rate (Hz)")
     args = ap.parse_args()
+    masses = [float(m) for m in args.masses.split(",")]
     live, batch, cost = [], [], []
-    for mass in (0.1, 0.5, 2.0, 6.0):
-        for seed in range(args.seeds):
-            series, _ = synthesize_lift(mass, fs=1000.0, noise_n=0.3, seed=seed, put_down=True)
+    for mass in masses:
+        for seed in range(args.first_seed, args.first_seed + args.seeds):
+            series, _ = synthesize_lift(mass, fs=args.fs, noise_n=0.3, seed=seed, put_down=True)
             t_live, c = live_time(series, mass)
             t_batch = batch_time(series, mass)
             live.append(t_live)
@@ -85,7 +92,7 @@ def main() -> None:
     print(f"running estimate: {statistics.median(cost) * 1e6:.0f} us per sample "
           f"({1 / statistics.median(cost):.0f} samples/s)")
     print(f"target: at most 0.3 s of hold -> {'met' if max(live) <= 0.3 else 'missed'} "
-          f"(worst case {max(live):.3f} s)")
+          f"(worst case {max(live):.3f} s; {sum(t > 0.3 for t in live)} of {len(live)} lifts over)")
 
 
 if __name__ == "__main__":

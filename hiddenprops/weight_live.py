@@ -9,9 +9,12 @@ The batch method (:mod:`hiddenprops.weight`) needs the whole recording.  Here ea
    given;
 2. **moving**: a sample more than MOTION_SIGMA noise deviations from the current filter (grasp,
    lift, swing, put-down) stops the estimate;
-3. **hold**: once HOLD_WINDOW_S of samples lie within the noise again and their mean differs
-   from the baseline by more than the noise, a new filter of the same kind tracks the held force.
-   Each sample shrinks its covariance, so the uncertainty falls as 1/sqrt(samples).
+3. **hold**: once HOLD_WINDOW_S of samples lie within the noise again, their mean differs from
+   the baseline by more than the noise, and the load has stayed off the baseline for AWAY_S (a
+   grasp on the table is shorter), a new filter of the same kind tracks the held force.  Each
+   sample shrinks its covariance, so the uncertainty falls as 1/sqrt(samples).  Once the load
+   has been carried for LOOSE_AWAY_S the still test tolerates what is left of the oscillation
+   after lift-off, and counts it in the reported std.
 
 weight_kg = scale * |F_hold - F_baseline| / g + offset_kg, the standard deviation from both
 filters' covariances projected on the direction of the difference.  A constant-state filter is a
@@ -44,7 +47,19 @@ MIN_NOISE_N = 1e-4
 STILL_RATIO = 1.3
 TREND_SE = 3.5
 MIN_HOLD_KG = 0.05
-
+#: a hold needs the load to have stayed at least MIN_HOLD_KG away from the free-hanging baseline
+#: (a mean over AWAY_TAU_S, so noise does not break it) for AWAY_S seconds: longer than the
+#: above-the-load part of a contact transient on the table (the grasp)
+AWAY_S = 0.3
+AWAY_TAU_S = 0.02
+#: once the load has been carried for LOOSE_AWAY_S (the lift itself is over), the trend test
+#: allows LOOSE_TREND_SE standard errors: what is left of the oscillation after lift-off, not a
+#: transient.  The window's fitted trend then counts in the reported std (TREND_STD times its
+#: RMS, fading as the hold filter takes in more samples), so a hold started on it is not
+#: overconfident.
+LOOSE_AWAY_S = 0.6
+LOOSE_TREND_SE = 6.0
+TREND_STD = 0.5
 
 @dataclass
 class LiveWeight:
@@ -58,7 +73,17 @@ class LiveWeight:
     hold_s: float = 0.0
 
 
-def _still(w: np.ndarray, noise_n: float) -> bool:
+def _trend_rms(w: np.ndarray) -> np.ndarray:
+    """Per axis, the RMS (newtons) of the slope and curvature of a quadratic fitted over the
+    window ``w`` (n, 3): how far what is left of a transient can bias the window's mean."""
+    n = len(w)
+    tau = np.linspace(-1.0, 1.0, n)
+    A = np.column_stack([np.ones(n), tau, tau ** 2 - np.mean(tau ** 2)])
+    coef, *_ = np.linalg.lstsq(A, w, rcond=None)
+    return np.sqrt(coef[1] ** 2 * np.mean(A[:, 1] ** 2) + coef[2] ** 2 * np.mean(A[:, 2] ** 2))
+
+
+def _still(w: np.ndarray, noise_n: float, trend_se: float = TREND_SE) -> bool:
     """Whether the samples ``w`` (n, 3) are a constant force plus noise: their spread is at most
     STILL_RATIO times the noise, and a quadratic fitted over the window has no slope or curvature
     beyond TREND_SE standard errors (the top of a transient is flat, but curved)."""
@@ -70,8 +95,8 @@ def _still(w: np.ndarray, noise_n: float) -> bool:
     coef, *_ = np.linalg.lstsq(A, w, rcond=None)
     se_slope = noise_n * np.sqrt(1.0 / np.sum(tau ** 2))
     se_curve = noise_n * np.sqrt(1.0 / np.sum(A[:, 2] ** 2))
-    return bool(np.all(np.abs(coef[1]) <= TREND_SE * se_slope) and
-                np.all(np.abs(coef[2]) <= TREND_SE * se_curve))
+    return bool(np.all(np.abs(coef[1]) <= trend_se * se_slope) and
+                np.all(np.abs(coef[2]) <= trend_se * se_curve))
 
 
 def _filter(x0: np.ndarray, var0: float, noise_n: float):
@@ -112,6 +137,8 @@ class HoldWeightEstimator:
         self._hold_t0 = None
         self._pending: list[tuple[float, np.ndarray]] = []
         self._base_t = None
+        self._away_since: float | None = None
+        self._ema = None
 
     # --- the two filters -------------------------------------------------------------------------
     def _start_baseline(self) -> None:
@@ -163,8 +190,17 @@ class HoldWeightEstimator:
                     self._step(self.base, z_old, t_old - self._base_t)
                     self._base_t = t_old
                 return LiveWeight(float(t), "baseline")
+        # how long the load has stayed off the baseline (a short mean, so noise does not break it)
+        a = 1.0 - np.exp(-max(dt, 0.0) / AWAY_TAU_S) if self._ema is not None else 1.0
+        self._ema = z if self._ema is None else self._ema + a * (z - self._ema)
+        if float(np.linalg.norm(self._ema - self.base.x[:, 0])) > MIN_HOLD_KG * G:
+            if self._away_since is None:
+                self._away_since = float(t)
+        else:
+            self._away_since = None
         if self.phase == "hold":
             dev = self._step(self.hold, z, dt)
+            self._hold_n += 1
             if dev > MOTION_SIGMA:  # put down, bumped, swinging again
                 self.phase, self.hold = "moving", None
                 self._window, self._window_t0 = [], None
@@ -190,9 +226,12 @@ class HoldWeightEstimator:
         w = np.array(self._window)
         if self._times[-1] - self._times[0] >= HOLD_WINDOW_S and len(w) >= HOLD_MIN_SAMPLES:
             moved = float(np.linalg.norm(w.mean(axis=0) - self.base.x[:, 0]))
-            still = _still(w, self.noise_n)
-            if still and moved > max(MOTION_SIGMA * self.noise_n / np.sqrt(len(w)), MIN_HOLD_KG * G):
+            held = -1.0 if self._away_since is None else float(t) - self._away_since
+            away = held >= AWAY_S
+            still = _still(w, self.noise_n, LOOSE_TREND_SE if held >= LOOSE_AWAY_S else TREND_SE)
+            if still and away and moved > max(MOTION_SIGMA * self.noise_n / np.sqrt(len(w)), MIN_HOLD_KG * G):
                 self.hold = _filter(w.mean(axis=0), self.noise_n ** 2 / len(w), self.noise_n)
+                self._trend, self._window_n, self._hold_n = _trend_rms(w), len(w), len(w)
                 self.phase, self._hold_t0 = "hold", self._window_t0
                 return self._estimate(float(t))
         return LiveWeight(float(t), "moving")
@@ -202,6 +241,7 @@ class HoldWeightEstimator:
         norm = float(np.linalg.norm(diff))
         u = diff / norm if norm > 0 else np.array([0.0, 0.0, 1.0])
         var = float(u @ (self.hold.P + self.base.P) @ u)
+        var += float(TREND_STD * (np.abs(u) * self._trend).sum() * self._window_n / self._hold_n) ** 2
         weight = self.scale * norm / G + self.offset_kg
         std = self.scale * np.sqrt(max(var, 0.0)) / G
         return LiveWeight(t, "hold", weight, std, t - self._hold_t0)

@@ -55,6 +55,29 @@ def test_no_hold_before_the_lift_or_on_the_table():
     assert not [s for s in estimate_stream(series.t, series.force) if s.phase == "hold"]
 
 
+@pytest.mark.parametrize("seed", [100, 104, 106])
+def test_a_grasp_at_twice_the_noise_is_not_a_hold(seed):
+    # at 0.6 N noise the top of these lifts' grasp transient (1.0-1.4 s, on the table) passed the
+    # still test and was reported as a hold of a few grams; the load never stays off the baseline
+    # for AWAY_S during a grasp
+    series, _ = synthesize_lift(2.0, fs=1000.0, noise_n=0.6, seed=seed)
+    holds = [s for s in estimate_stream(series.t, series.force) if s.phase == "hold"]
+    assert holds and holds[0].t > 2.4, holds[:1]
+
+
+@pytest.mark.parametrize("noise,fs,tilt", [(0.3, 1000.0, 0.0), (0.3, 500.0, 0.0), (0.6, 1000.0, 0.0),
+                                          (0.3, 1000.0, 25.0)])
+def test_no_hold_sample_is_confidently_wrong(noise, fs, tilt):
+    # every hold sample of lifts the estimator was not tuned on is within 10 g or 4 reported std
+    # of the truth (the loosened still test's window trend counts in the std)
+    for mass, seed in ((0.2, 214), (0.8, 200), (1.5, 211), (3.0, 214), (5.0, 216)):
+        series, _ = synthesize_lift(mass, fs=fs, noise_n=noise, seed=seed, tilt_deg=tilt)
+        for s in estimate_stream(series.t, series.force):
+            if s.phase == "hold":
+                err = abs(s.weight_kg - mass)
+                assert err <= max(0.010, 4 * s.std_kg), (mass, seed, s)
+
+
 def test_bad_samples_are_one_error():
     est = HoldWeightEstimator()
     est.update(0.0, [0.0, 0.0, -10.0])
