@@ -52,7 +52,9 @@ MIN_HOLD_KG = 0.05
 #: above-the-load part of a contact transient on the table (the grasp)
 AWAY_S = 0.3
 AWAY_TAU_S = 0.02
-#: once the load has been carried for LOOSE_AWAY_S (the lift itself is over), the trend test
+#: once the load has been carried for LOOSE_AWAY_S (since it first stayed off the baseline for
+#: AWAY_S, which a swing through the baseline while a light box decelerates does not undo; the lift
+#: itself is over), the trend test
 #: allows LOOSE_TREND_SE standard errors: what is left of the oscillation after lift-off, not a
 #: transient.  The window's fitted trend then counts in the reported std (TREND_STD times its
 #: RMS, fading as the hold filter takes in more samples), so a hold started on it is not
@@ -139,6 +141,8 @@ class HoldWeightEstimator:
         self._base_t = None
         self._away_since: float | None = None
         self._ema = None
+        self._carry_since: float | None = None
+        self._back_since: float | None = None
 
     # --- the two filters -------------------------------------------------------------------------
     def _start_baseline(self) -> None:
@@ -196,8 +200,15 @@ class HoldWeightEstimator:
         if float(np.linalg.norm(self._ema - self.base.x[:, 0])) > MIN_HOLD_KG * G:
             if self._away_since is None:
                 self._away_since = float(t)
+            self._back_since = None
+            if self._carry_since is None and float(t) - self._away_since >= AWAY_S:
+                self._carry_since = self._away_since  # a load, not a grasp: the carry began
         else:
             self._away_since = None
+            if self._back_since is None:
+                self._back_since = float(t)
+            if float(t) - self._back_since >= AWAY_S:
+                self._carry_since = None  # put down
         if self.phase == "hold":
             dev = self._step(self.hold, z, dt)
             self._hold_n += 1
@@ -228,7 +239,8 @@ class HoldWeightEstimator:
             moved = float(np.linalg.norm(w.mean(axis=0) - self.base.x[:, 0]))
             held = -1.0 if self._away_since is None else float(t) - self._away_since
             away = held >= AWAY_S
-            still = _still(w, self.noise_n, LOOSE_TREND_SE if held >= LOOSE_AWAY_S else TREND_SE)
+            carried = -1.0 if self._carry_since is None else float(t) - self._carry_since
+            still = _still(w, self.noise_n, LOOSE_TREND_SE if carried >= LOOSE_AWAY_S else TREND_SE)
             if still and away and moved > max(MOTION_SIGMA * self.noise_n / np.sqrt(len(w)), MIN_HOLD_KG * G):
                 self.hold = _filter(w.mean(axis=0), self.noise_n ** 2 / len(w), self.noise_n)
                 self._trend, self._window_n, self._hold_n = _trend_rms(w), len(w), len(w)
