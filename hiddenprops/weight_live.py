@@ -63,6 +63,7 @@ LOOSE_AWAY_S = 0.6
 LOOSE_TREND_SE = 6.0
 TREND_STD = 0.5
 
+
 @dataclass
 class LiveWeight:
     """The running estimate after a sample: ``weight_kg`` and ``std_kg`` (None before a hold),
@@ -75,27 +76,31 @@ class LiveWeight:
     hold_s: float = 0.0
 
 
-def _trend_rms(w: np.ndarray) -> np.ndarray:
-    """Per axis, the RMS (newtons) of the slope and curvature of a quadratic fitted over the
-    window ``w`` (n, 3): how far what is left of a transient can bias the window's mean."""
+def _quadratic(w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A constant, a slope and a (mean-free) curvature fitted over the window ``w`` (n, 3), on
+    time scaled to [-1, 1]: (the design matrix (n, 3), the coefficients (3, 3) in newtons)."""
     n = len(w)
     tau = np.linspace(-1.0, 1.0, n)
     A = np.column_stack([np.ones(n), tau, tau ** 2 - np.mean(tau ** 2)])
     coef, *_ = np.linalg.lstsq(A, w, rcond=None)
+    return A, coef
+
+
+def _trend_rms(w: np.ndarray) -> np.ndarray:
+    """Per axis, the RMS (newtons) of the slope and curvature of a quadratic fitted over the
+    window ``w`` (n, 3): how far what is left of a transient can bias the window's mean."""
+    A, coef = _quadratic(w)
     return np.sqrt(coef[1] ** 2 * np.mean(A[:, 1] ** 2) + coef[2] ** 2 * np.mean(A[:, 2] ** 2))
 
 
 def _still(w: np.ndarray, noise_n: float, trend_se: float = TREND_SE) -> bool:
     """Whether the samples ``w`` (n, 3) are a constant force plus noise: their spread is at most
     STILL_RATIO times the noise, and a quadratic fitted over the window has no slope or curvature
-    beyond TREND_SE standard errors (the top of a transient is flat, but curved)."""
-    n = len(w)
+    beyond ``trend_se`` standard errors (the top of a transient is flat, but curved)."""
     if float(np.sqrt(np.mean(np.var(w, axis=0)))) > STILL_RATIO * noise_n:
         return False
-    tau = np.linspace(-1.0, 1.0, n)
-    A = np.column_stack([np.ones(n), tau, tau ** 2 - np.mean(tau ** 2)])
-    coef, *_ = np.linalg.lstsq(A, w, rcond=None)
-    se_slope = noise_n * np.sqrt(1.0 / np.sum(tau ** 2))
+    A, coef = _quadratic(w)
+    se_slope = noise_n * np.sqrt(1.0 / np.sum(A[:, 1] ** 2))
     se_curve = noise_n * np.sqrt(1.0 / np.sum(A[:, 2] ** 2))
     return bool(np.all(np.abs(coef[1]) <= trend_se * se_slope) and
                 np.all(np.abs(coef[2]) <= trend_se * se_curve))
