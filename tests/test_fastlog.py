@@ -116,3 +116,15 @@ def test_damaged_blf_is_left_to_python_can(tmp_path):
     flipped = tmp_path / "flipped.blf"
     flipped.write_bytes(raw[:200] + bytes([raw[200] ^ 0xFF]) + raw[201:])
     assert read_blf(flipped) is None
+
+
+@pytest.mark.parametrize("st", [(2024, 3, 5, 14, 9, 30, 59, 123), (1999, 12, 5, 31, 23, 59, 59, 999),
+                                (0, 0, 0, 0, 0, 0, 0, 0), (2024, 2, 4, 30, 0, 0, 0, 0)])
+def test_blf_start_time_is_python_cans(st):
+    # the BLF fast path converts the header's SYSTEMTIME itself (importing python-can costs
+    # 50-70 ms); it must give python-can's timestamp, and 0 for what is not a date
+    from can.io.blf import systemtime_to_timestamp
+
+    from hiddenprops.io.fastlog import _systemtime
+
+    assert _systemtime(st) == systemtime_to_timestamp(st)

@@ -283,9 +283,7 @@ def read_blf(path: str | Path) -> FrameArrays | None:
             or np.any(rec["header_version"] != 1) or np.any(rec["header_size"] != 32)
             or np.any((rec["obj_type"] != 1) & (rec["obj_type"] != 86)) or np.any(rec["dlc"] > 8)):
         return None
-    from can.io.blf import systemtime_to_timestamp
-
-    start = systemtime_to_timestamp(header[14:22])
+    start = _systemtime(header[14:22])
     ticks = rec["timestamp"].astype(float)
     seconds = np.where(rec["flags"] == 1, ticks / 1e5, ticks / 1e9) + start
     dlc = rec["dlc"].astype(np.int64)
@@ -295,6 +293,19 @@ def read_blf(path: str | Path) -> FrameArrays | None:
     return FrameArrays(seconds, can_id & 0x1FFFFFFF, dlc, payload, (can_id & 0x80000000) != 0,
                        (rec["channel"].astype(np.int64) - 1).tolist(), (rec["msg_flags"] & 1) == 0,
                        (rec["msg_flags"] & 0x80) != 0, np.zeros(len(rec), dtype=bool))
+
+
+def _systemtime(st: tuple) -> float:
+    """A BLF header's SYSTEMTIME (year, month, weekday, day, hour, minute, second, milliseconds)
+    as a UTC POSIX timestamp in seconds, 0 when it is not a date: what python-can's BLF reader
+    does, without importing python-can (50-70 ms) for a file the fast path reads."""
+    import datetime
+
+    try:
+        return datetime.datetime(st[0], st[1], st[3], st[4], st[5], st[6], st[7] * 1000,
+                                 tzinfo=datetime.timezone.utc).timestamp()
+    except ValueError:
+        return 0
 
 
 def read_fast(path: str | Path) -> FrameArrays | None:
