@@ -4,6 +4,7 @@ table is never reported as a hold, and record --live --until-std stops early on 
 
 from __future__ import annotations
 
+import json
 import uuid
 
 import numpy as np
@@ -102,7 +103,26 @@ def test_record_live_until_std_stops_early_and_measure_reads_the_log(tmp_path):
     (tmp_path / "recording.toml").write_text('box = "b"\n[ft]\nfile = "ft.log"\n')
     measured = CliRunner().invoke(main, ["measure", str(tmp_path), "--json"])
     assert measured.exit_code == 0, measured.output
+    # the log ends about 0.4 s into the hold: the static-window method or, when that is too
+    # short for it, the running estimate (with a warning) reads it
+    assert json.loads(measured.stdout)[0]["weight_kg"] == pytest.approx(1.5, abs=0.03)
+
+
+def test_measure_reads_a_hold_too_short_for_the_static_window(tmp_path):
+    # a lift cut 0.3 s after its oscillation settled: the batch method needs 0.4 s of hold, the
+    # running estimate has the weight to 10 g, and the warning says which method was used
+    from hiddenprops.io.csv import write_ft_csv
+    from hiddenprops.records import WrenchSeries
+
+    series, _ = synthesize_lift(2.0, fs=1000.0, noise_n=0.3, seed=0)
+    keep = series.t <= _settled(2.0) + 0.3
+    write_ft_csv(tmp_path / "ft.csv", WrenchSeries(series.t[keep], series.force[keep],
+                                                  series.torque[keep], "cut"))
+    (tmp_path / "recording.toml").write_text('box = "b"\n[ft]\nfile = "ft.csv"\n')
+    measured = CliRunner().invoke(main, ["measure", str(tmp_path), "--json"])
+    assert measured.exit_code == 0, measured.output
     assert "too short for the static-window method" in measured.stderr
+    assert json.loads(measured.stdout)[0]["weight_kg"] == pytest.approx(2.0, abs=0.010)
 
 
 def test_until_std_needs_live(tmp_path):
