@@ -4,6 +4,7 @@
 (:func:`hiddenprops.weight.estimate_weight`) on the same recordings, in the same run.
 
     python benchmarks/weight_live.py [--seeds 5] [--first-seed 0] [--masses 0.1,0.5,2,6] [--fs 1000]
+        [--noise 0.3] [--tilt 0]
 
 (``--first-seed 200 --seeds 20 --masses 0.2,0.8,1.5,3,5`` gives lifts the estimator was not
 tuned on.)

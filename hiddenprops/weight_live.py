@@ -52,13 +52,12 @@ MIN_HOLD_KG = 0.05
 #: above-the-load part of a contact transient on the table (the grasp)
 AWAY_S = 0.3
 AWAY_TAU_S = 0.02
-#: once the load has been carried for LOOSE_AWAY_S (since it first stayed off the baseline for
-#: AWAY_S, which a swing through the baseline while a light box decelerates does not undo; the lift
-#: itself is over), the trend test
-#: allows LOOSE_TREND_SE standard errors: what is left of the oscillation after lift-off, not a
-#: transient.  The window's fitted trend then counts in the reported std (TREND_STD times its
-#: RMS, fading as the hold filter takes in more samples), so a hold started on it is not
-#: overconfident.
+#: once the load has been carried for LOOSE_AWAY_S (counted from when it first stayed off the
+#: baseline for AWAY_S; a swing through the baseline while a light box decelerates does not
+#: restart it), the lift itself is over and the trend test allows LOOSE_TREND_SE standard errors:
+#: what is left of the oscillation after lift-off, not a transient.  The window's fitted trend
+#: then counts in the reported std (TREND_STD times its RMS, fading as the hold filter takes in
+#: more samples), so a hold started on it is not overconfident.
 LOOSE_AWAY_S = 0.6
 LOOSE_TREND_SE = 6.0
 TREND_STD = 0.5
@@ -242,11 +241,11 @@ class HoldWeightEstimator:
         w = np.array(self._window)
         if self._times[-1] - self._times[0] >= HOLD_WINDOW_S and len(w) >= HOLD_MIN_SAMPLES:
             moved = float(np.linalg.norm(w.mean(axis=0) - self.base.x[:, 0]))
-            held = -1.0 if self._away_since is None else float(t) - self._away_since
-            away = held >= AWAY_S
-            carried = -1.0 if self._carry_since is None else float(t) - self._carry_since
-            still = _still(w, self.noise_n, LOOSE_TREND_SE if carried >= LOOSE_AWAY_S else TREND_SE)
-            if still and away and moved > max(MOTION_SIGMA * self.noise_n / np.sqrt(len(w)), MIN_HOLD_KG * G):
+            away = self._away_since is not None and float(t) - self._away_since >= AWAY_S
+            carried = self._carry_since is not None and float(t) - self._carry_since >= LOOSE_AWAY_S
+            # the still test (a least-squares fit) only where the other two conditions hold
+            if (away and moved > max(MOTION_SIGMA * self.noise_n / np.sqrt(len(w)), MIN_HOLD_KG * G)
+                    and _still(w, self.noise_n, LOOSE_TREND_SE if carried else TREND_SE)):
                 self.hold = _filter(w.mean(axis=0), self.noise_n ** 2 / len(w), self.noise_n)
                 self._trend, self._window_n, self._hold_n = _trend_rms(w), len(w), len(w)
                 self.phase, self._hold_t0 = "hold", self._window_t0
