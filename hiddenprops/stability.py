@@ -153,6 +153,18 @@ def _running_median(g: np.ndarray, k: int) -> np.ndarray:
     return np.partition(windows, k // 2, axis=1)[:, k // 2]
 
 
+def _column_median(a: np.ndarray) -> np.ndarray:
+    """Median of each column of the 2-D ``a`` (``np.median(a, axis=0)``), partitioned along
+    contiguous rows of the transpose: the frames of one bin lie next to each other."""
+    rows = np.ascontiguousarray(a.T)
+    n = rows.shape[1]
+    half = n // 2
+    if n % 2:
+        return np.partition(rows, half, axis=1)[:, half]
+    part = np.partition(rows, (half - 1, half), axis=1)
+    return (part[:, half - 1] + part[:, half]) / 2.0
+
+
 def detect_tilt(band_power: np.ndarray, hop_s: float, frame_s: float) -> tuple[float, float] | None:
     """Tilt window (s) from per-frame band power: the longest stretch where the median-smoothed
     level is ``TILT_CONTRAST`` times the quiet level.  None when there is no such contrast."""
@@ -269,8 +281,9 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
         p = p[sel]
         # spectral shape of the stationary noise: per-bin median of the level-normalised spectra
         # (the motor level follows the joint speed), as a mean (/ ln 2 for exponential bins)
-        total = _noise_level(p.sum(axis=1), hop_s)[:, None]
-        stationary = np.maximum(np.median(p / total, axis=0) / np.log(2) * np.median(total), 1e-30)
+        total = _noise_level(p.sum(axis=1), hop_s)
+        stationary = np.maximum(_column_median(p / total[:, None]) / np.log(2) * np.median(total),
+                                1e-30)
         # the motor's own spectrum: the calibrated one scaled to this recording through its
         # lower bins, or the recording's spectrum with broad bumps opened away
         if cal_psd is not None:
@@ -310,7 +323,8 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
         energies.append(float(max(use.sum(), 0.0)))
         per_frame.append(use)
         events += int(np.sum(np.diff(np.concatenate([[0], gated.astype(int)])) == 1))
-        noise.append(np.median(floor, axis=0) / df)
+        # the per-bin median of the floor over frames: level * shape, shape fixed per bin
+        noise.append(shape * np.median(level) / df)
     return ExcessEnergy(
         energy=float(np.mean(energies)), per_channel=energies, tilt_s=tilt, tilt_detected=detected,
         events=events, freq_hz=freqs, noise_psd=np.mean(noise, axis=0), frame_energy=per_frame,
