@@ -128,3 +128,59 @@ def test_blf_start_time_is_python_cans(st):
     from hiddenprops.io.fastlog import _systemtime
 
     assert _systemtime(st) == systemtime_to_timestamp(st)
+
+
+@pytest.mark.parametrize("suffix", [".log", ".asc"])
+@pytest.mark.parametrize("edit", ["crlf", "blank line", "comment line", "trailing blanks", "tabs"])
+def test_layouts_off_the_column_path_read_the_same(tmp_path, suffix, edit):
+    """The column-at-a-time readers take only files of one plain layout; a file with CR LF line
+    ends, a blank or comment line among the frames, trailing blanks or tabs goes through the
+    line regex, and either way reads as python-can reads it (or is left to python-can)."""
+    from hiddenprops.io import fastlog
+
+    path = tmp_path / f"plain{suffix}"
+    _write(path, _messages(random.Random(21), 200))
+    lines = path.read_bytes().split(b"\n")
+    frame_rows = [i for i, x in enumerate(lines) if x.strip()[:1].isdigit() or x.startswith(b"(")]
+    mid = frame_rows[len(frame_rows) // 2]
+    if edit == "crlf":
+        lines = [x + b"\r" if x else x for x in lines]
+    elif edit == "blank line":
+        lines.insert(mid, b"")
+    elif edit == "comment line":
+        lines.insert(mid, b"// a comment" if suffix == ".asc" else b"# a comment")
+    elif edit == "trailing blanks":
+        lines = [x + b"  " if i in frame_rows else x for i, x in enumerate(lines)]
+    else:
+        lines = [x.replace(b" ", b"\t", 1) if i in frame_rows else x for i, x in enumerate(lines)]
+    path.write_bytes(b"\n".join(lines))
+    raw = path.read_bytes()
+    if edit in ("crlf", "blank line", "comment line"):
+        columns = (fastlog._candump_columns(raw) if suffix == ".log" else
+                   fastlog._asc_columns(raw, fastlog._ASC_FRAME.search(raw).start()))
+        assert columns is None
+    try:
+        ref = python_can(path)
+    except Exception:
+        ref = None
+    fast = read_fast(path)
+    if fast is not None:
+        assert ref is not None
+        same(fast, ref)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_column_path_is_taken_for_plain_logs(tmp_path, seed):
+    """python-can's own writers give the plain layout: the column readers take those files (so
+    the speed-up is real) and read them frame for frame as python-can does."""
+    from hiddenprops.io import fastlog
+
+    for suffix in (".log", ".asc"):
+        path = tmp_path / f"p{seed}{suffix}"
+        _write(path, _messages(random.Random(30 + seed), 300))
+        raw = path.read_bytes()
+        if suffix == ".log":
+            assert fastlog._candump_columns(raw) is not None
+        else:
+            assert fastlog._asc_columns(raw, fastlog._ASC_FRAME.search(raw).start()) is not None
+        same(read_fast(path), python_can(path))

@@ -142,17 +142,59 @@ def _hex_ids(texts) -> np.ndarray:
     return np.frombuffer(bytes.fromhex(joined.decode()), dtype=">u4").astype(np.int64)
 
 
+_CANDUMP_TS = re.compile(rb"(?:\(\d+(?:\.\d+)?\)\n)*\(\d+(?:\.\d+)?\)")
+_CANDUMP_FRAME = re.compile(rb"(?:[0-9A-Fa-f]{1,8}#[0-9A-Fa-f]*\n)*[0-9A-Fa-f]{1,8}#[0-9A-Fa-f]*")
+
+
+def _candump_columns(raw: bytes) -> tuple | None:
+    """(timestamps, channels, ids, data, directions) of a candump file whose every line is
+    ``(ts) channel id#data [R|T]`` with the same number of fields, split at once on whitespace
+    and checked a column at a time (3-4x faster than matching each line); None for any other
+    layout (blank or indented lines, CR, form feeds, mixed fields): the line regex decides then.
+
+    Why the columns are the lines' fields: every line starts with "(" and the file holds no
+    other "(", so the timestamp column's tokens, which all start with "(", are the lines' first
+    fields in order, and each line has exactly ``len(tokens) / lines`` fields."""
+    if not raw.startswith(b"(") or any(c in raw for c in (b"\r", b"\x0b", b"\x0c")):
+        return None
+    lines = _line_count(raw)
+    if raw.count(b"\n(") != lines - 1 or raw.count(b"(") != lines or raw.count(b")") != lines:
+        return None
+    tokens = raw.split()
+    k, extra = divmod(len(tokens), lines)
+    if extra or k not in (3, 4):
+        return None
+    ts, chans, frames = tokens[0::k], tokens[1::k], tokens[2::k]
+    if k == 4:
+        rxs = tokens[3::4]
+        if not set(rxs) <= {b"R", b"T"}:
+            return None
+    else:
+        rxs = [b""] * lines
+    stamps = b"\n".join(ts)
+    if _CANDUMP_TS.fullmatch(stamps) is None:
+        return None
+    joined = b"\n".join(frames)
+    if _CANDUMP_FRAME.fullmatch(joined) is None:
+        return None
+    parts = joined.replace(b"#", b"\n").split(b"\n")
+    return stamps.translate(None, b"()").split(b"\n"), chans, parts[0::2], parts[1::2], rxs
+
+
 def read_candump(path: str | Path) -> FrameArrays | None:
     """Frames of a candump log, or None when the file is outside the fast subset (see module)."""
     raw = Path(path).read_bytes()
-    found = _CANDUMP.findall(raw)
-    if not found or (len(found) != _line_count(raw) and len(found) != _lines(raw)):
-        return None
-    ts, chans, cids, datas, rxs = zip(*found)
+    columns = _candump_columns(raw)
+    if columns is None:
+        found = _CANDUMP.findall(raw)
+        if not found or (len(found) != _line_count(raw) and len(found) != _lines(raw)):
+            return None
+        columns = zip(*found)
+    ts, chans, cids, datas, rxs = columns
     ids = _hex_ids(cids)
     if np.any(ids & _CAN_ERR_FLAG):
         return None  # error frames: python-can's rules
-    n = len(found)
+    n = len(ts)
     sizes = np.fromiter(map(len, datas), np.int64, n)
     if np.any(sizes % 2):
         return None  # an odd number of hex digits: python-can's rules
@@ -182,6 +224,60 @@ _ASC_LINE = re.compile(rb"^(?:" + _ASC_FRAME_BODY + rb"|" + _ASC_SKIP_BODY + rb"
                        re.MULTILINE)
 
 
+_ASC_OTHER = re.compile(_ASC_SKIP_BODY + rb"|[ \t\r\f\v]*")
+_ASC_TS = re.compile(rb"(?:\d+\.\d+\n)*\d+\.\d+")
+_ASC_CHANNEL = re.compile(rb"(?:\d+\n)*\d+")
+_ASC_ID = re.compile(rb"(?:[0-9A-Fa-f]{1,8}x?\n)*[0-9A-Fa-f]{1,8}x?")
+_HEX_BYTE = np.zeros(256, dtype=bool)
+_HEX_BYTE[np.frombuffer(b"0123456789abcdefABCDEF", np.uint8)] = True
+_BLANK_BYTE = np.zeros(256, dtype=bool)
+_BLANK_BYTE[np.frombuffer(b" \t\n", np.uint8)] = True
+
+
+def _hex_pairs_only(text: bytes) -> bool:
+    """True when ``text`` is hex digits in runs of exactly two, between blanks (spaces, tabs,
+    newlines): what the line regex's data group ``([ \t]+[0-9A-Fa-f]{2})*`` accepts per line."""
+    a = np.frombuffer(text, np.uint8)
+    hexes = _HEX_BYTE[a]
+    if not np.all(hexes | _BLANK_BYTE[a]):
+        return False
+    edges = np.diff(np.concatenate(([False], hexes, [False])).astype(np.int8))
+    return bool(np.all(np.flatnonzero(edges == -1) - np.flatnonzero(edges == 1) == 2))
+_DLC_TEXT = {str(i).encode() for i in range(9)}
+
+
+def _asc_columns(raw: bytes, first: int) -> tuple | None:
+    """(timestamps, channels, ids, extended flags, directions, DLCs, data) of an ASC file whose
+    frame lines run unbroken from the one at byte ``first`` to the trailer: each line split into
+    its fields once and the fields checked a column at a time (2-3x faster than the line regex);
+    None for any other layout (the line regex decides then)."""
+    if any(c in raw for c in (b"\r", b"\x0b", b"\x0c")):
+        return None
+    lines = raw.split(b"\n")
+    i0 = raw.count(b"\n", 0, first)
+    i1 = len(lines)
+    while i1 > i0 and _ASC_FRAME.fullmatch(lines[i1 - 1]) is None:
+        i1 -= 1
+    if i1 == i0 or any(_ASC_OTHER.fullmatch(x) is None for x in lines[:i0] + lines[i1:]):
+        return None
+    rows = [x.split(None, 6) for x in lines[i0:i1]]
+    for r in rows:
+        if len(r) != 7:
+            if len(r) != 6:
+                return None
+            r.append(b"")
+    ts, chans, ids, dirs, ds, dlcs, datas = zip(*rows)
+    if not (set(ds) == {b"d"} and set(dirs) <= {b"Rx", b"Tx"} and set(dlcs) <= _DLC_TEXT):
+        return None
+    ids_text = b"\n".join(ids)
+    if (_ASC_TS.fullmatch(b"\n".join(ts)) is None or _ASC_CHANNEL.fullmatch(b"\n".join(chans)) is None
+            or _ASC_ID.fullmatch(ids_text) is None or not _hex_pairs_only(b"\n".join(datas))):
+        return None
+    text = np.frombuffer(ids_text + b"\n", np.uint8)
+    extended = text[np.flatnonzero(text == ord("\n")) - 1] == ord("x")  # the id's last character
+    return ts, chans, ids_text.replace(b"x", b"").split(b"\n"), extended, dirs, dlcs, datas
+
+
 def read_asc(path: str | Path) -> FrameArrays | None:
     """Frames of a Vector ASC log, or None when the file is outside the fast subset."""
     raw = Path(path).read_bytes()
@@ -191,13 +287,15 @@ def read_asc(path: str | Path) -> FrameArrays | None:
         return None
     if _header_eats_a_frame(raw[:first.end() + 1]):
         return None
-    lines = _ASC_LINE.findall(raw)
-    if len(lines) != raw.count(b"\n") + 1:
-        return None  # a line that is neither a frame nor a header line: python-can decides
-    found = [f for f in lines if f[0]]
-    ts, chans, cids, exts, dirs, dlcs, datas = zip(*found)
+    columns = _asc_columns(raw, first.start())
+    if columns is None:
+        lines = _ASC_LINE.findall(raw)
+        if len(lines) != raw.count(b"\n") + 1:
+            return None  # a line that is neither a frame nor a header line: python-can decides
+        columns = zip(*[f for f in lines if f[0]])
+    ts, chans, cids, exts, dirs, dlcs, datas = columns
     hexes = [d.translate(None, b" \t") for d in datas]
-    n = len(found)
+    n = len(ts)
     dlc = np.array(dlcs, dtype=np.bytes_).astype(np.int64)
     have = np.fromiter(map(len, hexes), np.int64, n) // 2
     if np.any(have < dlc):
@@ -209,7 +307,7 @@ def read_asc(path: str | Path) -> FrameArrays | None:
     names = {c: int(c) - 1 for c in set(chans)}
     channel = [names[chans[0]]] * n if len(names) == 1 else [names[c] for c in chans]
     return FrameArrays(_floats(list(ts)), _hex_ids(cids), dlc, data,
-                       np.array(exts, dtype=np.bytes_) == b"x", channel,
+                       (exts if isinstance(exts, np.ndarray) else np.array(exts, dtype=np.bytes_) == b"x"), channel,
                        np.array(dirs, dtype=np.bytes_) == b"Rx", np.zeros(n, dtype=bool),
                        np.zeros(n, dtype=bool))
 
