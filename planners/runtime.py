@@ -20,6 +20,7 @@ import platform
 from functools import lru_cache
 from pathlib import Path
 
+from hiddenprops.cache import cache_root
 from hiddenprops.errors import PlannerError
 
 DTYPES = ("auto", "float32", "bfloat16")
@@ -86,14 +87,6 @@ def choose_dtype(device: str, dtype: str | None = "auto"):
     if str(device) == "cpu" and cpu_supports_bf16():
         return torch.bfloat16
     return torch.float32
-
-
-def cache_root() -> Path:
-    """``$HIDDENPROPS_CACHE``, else ``$XDG_CACHE_HOME/hiddenprops``, else ``~/.cache/hiddenprops``."""
-    if os.environ.get("HIDDENPROPS_CACHE"):
-        return Path(os.environ["HIDDENPROPS_CACHE"])
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "hiddenprops"
 
 
 def file_sha256(path: str | os.PathLike, chunk: int = 1 << 22) -> str:

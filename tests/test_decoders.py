@@ -1,5 +1,7 @@
 """CAN log formats through python-can and the ATI / DBC decoders, against known wrenches."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -229,3 +231,123 @@ def test_a_dbc_edited_in_place_is_parsed_again(tmp_path):
     got = {s.name: s.scale for m in _load_dbc(a).messages for s in m.signals}
     assert got["Fx"] == pytest.approx(4 * scales["Fx"])
     assert {s.name: s.scale for m in _load_dbc(b).messages for s in m.signals} == scales
+
+
+def _random_stream(rng):
+    import can
+
+    msgs, t = [], 10.0
+    for _ in range(60):
+        fid = int(rng.choice([0x1A0, 0x1A1]))
+        t += 0.001
+        msgs.append(can.Message(timestamp=t, arbitration_id=fid, is_extended_id=False,
+                                data=bytes(rng.integers(0, 256, 8, dtype=np.uint8).tolist())))
+    return msgs
+
+
+def _forget_parsed_dbcs(monkeypatch):
+    """A new process: nothing parsed in memory, and cantools may not be asked to parse."""
+    import hiddenprops.io.decoders as decoders
+
+    monkeypatch.setattr(decoders, "_LAYOUTS", {})
+    monkeypatch.setattr(decoders, "_DBC_CACHE", {})
+
+    def no_cantools(path):
+        raise AssertionError("cantools parsed the DBC although its layout was in the cache")
+
+    monkeypatch.setattr(decoders, "_load_dbc", no_cantools)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_dbc_layout_from_the_cache_decodes_as_cantools(tmp_path, seed, monkeypatch):
+    """The first decode parses the DBC with cantools and keeps its layout in the cache folder;
+    a later run reads the layout instead (no cantools import) and gives the same series, on
+    random layouts of both byte orders."""
+    from hiddenprops.io.decoders import decode_dbc
+
+    import hiddenprops.io.decoders as decoders
+
+    monkeypatch.setattr(decoders, "_LAYOUTS", {})
+    monkeypatch.setenv("HIDDENPROPS_CACHE", str(tmp_path / "cache"))
+    rng = np.random.default_rng(100 + seed)
+    dbc = tmp_path / "ft.dbc"
+    _random_dbc(rng, dbc)
+    msgs = _random_stream(rng)
+    want = decode_dbc(msgs, "mem", dbc)
+    assert len(list((tmp_path / "cache" / "dbc").glob("*.json"))) == 1
+    _forget_parsed_dbcs(monkeypatch)
+    got = decode_dbc(msgs, "mem", dbc)
+    np.testing.assert_array_equal(got.t, want.t)
+    np.testing.assert_array_equal(got.force, want.force)
+    np.testing.assert_array_equal(got.torque, want.torque)
+
+
+def test_a_damaged_or_unwritable_dbc_cache_costs_only_the_speed(tmp_path, monkeypatch):
+    from hiddenprops.io.decoders import decode_dbc
+
+    import hiddenprops.io.decoders as decoders
+
+    rng = np.random.default_rng(7)
+    dbc = tmp_path / "ft.dbc"
+    _random_dbc(rng, dbc)
+    msgs = _random_stream(rng)
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("HIDDENPROPS_CACHE", str(cache))
+    monkeypatch.setattr(decoders, "_LAYOUTS", {})
+    want = decode_dbc(msgs, "mem", dbc)
+    (layout,) = (cache / "dbc").glob("*.json")
+    for damage in ("{not json", '{"version": 1, "messages": [{"frame_id": 416}]}', ""):
+        layout.write_text(damage)
+        monkeypatch.setattr(decoders, "_LAYOUTS", {})
+        got = decode_dbc(msgs, "mem", dbc)
+        np.testing.assert_array_equal(got.force, want.force)
+        assert json.loads(layout.read_text())["version"] == decoders.DBC_LAYOUT_VERSION  # rewritten
+    blocked = tmp_path / "file"
+    blocked.write_text("a file where the cache folder should be")
+    monkeypatch.setenv("HIDDENPROPS_CACHE", str(blocked))
+    monkeypatch.setattr(decoders, "_LAYOUTS", {})
+    got = decode_dbc(msgs, "mem", dbc)
+    np.testing.assert_array_equal(got.torque, want.torque)
+    assert blocked.read_text().startswith("a file")
+
+
+def test_a_dbc_edited_in_place_is_not_read_from_a_stale_layout(tmp_path, monkeypatch):
+    from hiddenprops.io.decoders import decode_dbc
+
+    import hiddenprops.io.decoders as decoders
+
+    monkeypatch.setenv("HIDDENPROPS_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(decoders, "_LAYOUTS", {})
+    rng = np.random.default_rng(5)
+    dbc = tmp_path / "ft.dbc"
+    _random_dbc(rng, dbc)
+    msgs = _random_stream(rng)
+    before = decode_dbc(msgs, "mem", dbc)
+    text = dbc.read_text()
+    scale = text.split("SG_ Fx :")[1].split("(")[1].split(",")[0]
+    dbc.write_text(text.replace(f"({scale},", f"({float(scale) * 4:g},", 1))
+    monkeypatch.setattr(decoders, "_LAYOUTS", {})
+    after = decode_dbc(msgs, "mem", dbc)
+    fx_offset = float(text.split("SG_ Fx :")[1].split("(")[1].split(",")[1].split(")")[0])
+    np.testing.assert_allclose(after.force[:, 0] - fx_offset, 4 * (before.force[:, 0] - fx_offset),
+                               rtol=1e-9, atol=1e-9)
+
+
+def test_measure_with_a_cached_dbc_layout_does_not_import_cantools(tmp_path, samples, sample_calibration):
+    """The second `measure` of a DBC recording reads the layout from the cache folder: the same
+    numbers, without importing cantools (with python-can, about 65 ms of every worker's start)."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import sys, json\n"
+            "from pathlib import Path\n"
+            "from hiddenprops.calibration import load_calibration\n"
+            "from hiddenprops.recording import measure\n"
+            f"o = measure([Path({str(samples / 'box5')!r})], load_calibration(Path({str(sample_calibration)!r})))[0]\n"
+            "print(json.dumps([o.weight_kg, o.weight_std_kg, 'cantools' in sys.modules, 'can' in sys.modules]))\n")
+    env = {**os.environ, "HIDDENPROPS_CACHE": str(tmp_path / "cache")}
+    runs = [json.loads(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                                      text=True, check=True).stdout) for _ in range(2)]
+    assert runs[0][2] is True and runs[1][2:] == [False, False]
+    assert runs[0][:2] == runs[1][:2]

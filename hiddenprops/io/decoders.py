@@ -294,6 +294,104 @@ def _load_dbc(dbc_path: Path):
         raise RecordingError(f"{dbc_path}: cannot read DBC file: {_one_line(exc)}") from None
 
 
+#: format of the DBC layouts kept in the cache folder (hiddenprops.cache): bump when it changes
+DBC_LAYOUT_VERSION = 1
+_LAYOUTS: dict[str, "DbcLayout"] = {}
+
+
+@dataclass(frozen=True)
+class DbcSignal:
+    """What the array decoder reads of a cantools signal (the same attribute names)."""
+
+    name: str
+    start: int
+    length: int
+    byte_order: str
+    is_signed: bool
+    scale: float
+    offset: float
+    is_float: bool
+    is_multiplexer: bool
+    multiplexer_ids: tuple | None
+
+
+@dataclass(frozen=True)
+class DbcMessage:
+    """What the array decoder reads of a cantools message (the same attribute names)."""
+
+    frame_id: int
+    length: int
+    multiplexed: bool
+    signals: tuple[DbcSignal, ...]
+
+    def is_multiplexed(self) -> bool:
+        return self.multiplexed
+
+
+@dataclass(frozen=True)
+class DbcLayout:
+    """The messages and signals of a DBC file, as cantools parsed it once: kept in the cache folder
+    by the file's SHA-1, so later runs decode integer signals without importing cantools (with
+    python-can, about 65 ms of every worker's start)."""
+
+    messages: tuple[DbcMessage, ...]
+
+    @classmethod
+    def from_cantools(cls, db) -> "DbcLayout":
+        return cls(tuple(DbcMessage(int(m.frame_id), int(m.length), bool(m.is_multiplexed()), tuple(
+            DbcSignal(s.name, int(s.start), int(s.length), str(s.byte_order), bool(s.is_signed),
+                      float(s.scale), float(s.offset), bool(s.is_float), bool(s.is_multiplexer),
+                      tuple(s.multiplexer_ids) if s.multiplexer_ids else None)
+            for s in m.signals)) for m in db.messages))
+
+    def to_json(self) -> str:
+        import json
+        from dataclasses import asdict
+
+        return json.dumps({"version": DBC_LAYOUT_VERSION, "messages": [asdict(m) for m in self.messages]})
+
+    @classmethod
+    def from_json(cls, text: str) -> "DbcLayout":
+        import json
+
+        d = json.loads(text)
+        if d.get("version") != DBC_LAYOUT_VERSION:
+            raise ValueError("another layout version")
+        return cls(tuple(DbcMessage(m["frame_id"], m["length"], m["multiplexed"], tuple(
+            DbcSignal(**{**s, "multiplexer_ids": tuple(s["multiplexer_ids"]) if s["multiplexer_ids"] else None})
+            for s in m["signals"])) for m in d["messages"]))
+
+
+def _dbc_layout(dbc_path: Path):
+    """The DBC's :class:`DbcLayout` from this process or the cache folder, else the cantools
+    database (parsed now, and its layout saved for the next run)."""
+    import hashlib
+
+    from ..cache import cache_root, write_atomic
+
+    try:
+        digest = hashlib.sha1(Path(dbc_path).read_bytes()).hexdigest()
+    except FileNotFoundError:
+        raise RecordingError(f"{dbc_path}: DBC file not found") from None
+    except OSError as exc:
+        raise RecordingError(f"{dbc_path}: cannot read DBC file: {exc.strerror or exc}") from None
+    if digest in _LAYOUTS:
+        return _LAYOUTS[digest]
+    cached = cache_root() / "dbc" / f"{digest}.json"
+    try:
+        layout = DbcLayout.from_json(cached.read_text())
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        layout = None  # none yet, or damaged: parse again
+    if layout is None:
+        db = _load_dbc(dbc_path)
+        layout = DbcLayout.from_cantools(db)
+        write_atomic(cached, layout.to_json())
+        _LAYOUTS[digest] = layout
+        return db
+    _LAYOUTS[digest] = layout
+    return layout
+
+
 def _dbc_columns(db, dbc_path: Path) -> dict[str, int]:
     """Signal name -> wrench column (0-2 force, 3-5 torque)."""
     names: dict[str, int] = {}
@@ -346,7 +444,7 @@ def decode_dbc(messages: Iterable, source: str, dbc_path: str | Path) -> WrenchS
     from .fastlog import FrameArrays
 
     dbc_path = Path(dbc_path)
-    db = _load_dbc(dbc_path)
+    db = _dbc_layout(dbc_path)
     names = _dbc_columns(db, dbc_path)
     fr = FrameArrays.from_messages(messages)
     backwards = _time_order(fr, source)
@@ -361,6 +459,8 @@ def decode_dbc(messages: Iterable, source: str, dbc_path: str | Path) -> WrenchS
                 or not all(_simple_signal(sg) for sg in m.signals if sg.name in names)):
             simple = False
     if not simple:
+        if isinstance(db, DbcLayout):
+            db = _load_dbc(dbc_path)  # frame by frame: cantools itself
         return _decode_dbc_frames(fr, source, db, names, dbc_path)
     if backwards is not None:
         raise RecordingError(f"{source}: {backwards[1]}")
