@@ -126,7 +126,8 @@ def _frames_power(x: np.ndarray, fs: float, band_hz: tuple[float, float] | None 
     xt = np.ascontiguousarray(x.T)  # (ch, n): each frame contiguous in memory
     frames = np.lib.stride_tricks.sliding_window_view(xt, nfft, axis=1)[:, ::hop]  # (ch, frames, nfft)
     win = np.hanning(nfft)
-    win = win / np.sqrt(np.mean(win ** 2))
+    # unit mean-square window, with the one-sided power scale 2 / nfft^2 folded in (sqrt)
+    win = win * (np.sqrt(2.0) / nfft / np.sqrt(np.mean(win ** 2)))
     spec = np.fft.rfft(frames * win, axis=-1)
     freqs = np.fft.rfftfreq(nfft, 1.0 / fs)
     if band_hz is not None:
@@ -135,7 +136,7 @@ def _frames_power(x: np.ndarray, fs: float, band_hz: tuple[float, float] | None 
         spec, freqs = spec[..., lo_bin:hi_bin], freqs[lo_bin:hi_bin]
     else:
         lo_bin = 0
-    power = (spec.real ** 2 + spec.imag ** 2) * (2.0 / nfft ** 2)
+    power = spec.real ** 2 + spec.imag ** 2
     if lo_bin == 0 and power.shape[-1]:
         power[..., 0] /= 2
     return power, freqs, hop / fs, nfft / fs
@@ -244,9 +245,8 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
         raise RecordingError(f"{source}: {exc}") from None
     # the band-pass, as a weight per frequency bin of each frame: |H(f)|^2 of the Butterworth
     gain2 = butter_gain(freqs, BAND_ORDER, (float(lo), float(hi)), float(fs), "bandpass") ** 2
-    spectra = list(power * gain2)
     duration = len(x) / fs
-    level = np.mean([p.sum(axis=1) for p in spectra], axis=0)
+    level = np.mean(power @ gain2, axis=0)  # band power per frame, mean over channels
     detected = tilt_s is None
     if tilt_s is None:
         found = detect_tilt(level, hop_s, frame_s)
@@ -277,11 +277,12 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
         cal_psd = np.maximum(cal_psd, 1e-30)
     energies, noise, per_frame = [], [], []
     events = 0
-    for p in spectra:
-        p = p[sel]
+    for p in power:
+        p = p[sel] * gain2  # the band-passed spectra of the tilt's frames
         # spectral shape of the stationary noise: per-bin median of the level-normalised spectra
         # (the motor level follows the joint speed), as a mean (/ ln 2 for exponential bins)
-        total = _noise_level(p.sum(axis=1), hop_s)
+        frame_total = p.sum(axis=1)
+        total = _noise_level(frame_total, hop_s)
         stationary = np.maximum(_column_median(p / total[:, None]) / np.log(2) * np.median(total),
                                 1e-30)
         # the motor's own spectrum: the calibrated one scaled to this recording through its
@@ -297,9 +298,11 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
         shape = np.where(content, np.minimum(envelope, stationary), stationary)
         shape = np.maximum(shape, 1e-30)
         ref = ~content  # bins the contents' noise cannot raise: the level comes from them
-        g_ref = np.mean(p[:, ref] / shape[ref], axis=1)
+        # whitened levels as products with the inverse shape (no frames x bins temporaries)
+        inverse = 1.0 / shape
+        g_ref = p @ np.where(ref, inverse, 0.0) / ref.sum()
         level = _noise_level(g_ref, hop_s)
-        g = np.mean(p / shape, axis=1)          # whitened level of each frame
+        g = p @ inverse / len(shape)             # whitened level of each frame
         d = g / np.maximum(level, 1e-30) - 1.0   # relative excess, ~0 for motor noise alone
         if content.any():
             # the spread of the whole band's statistic, from the reference bins (fewer bins
@@ -310,15 +313,17 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
         else:
             med = np.median(d)
             sigma = max(1.4826 * np.median(np.abs(d - med)), 1e-3)
-        floor = level[:, None] * shape
-        e = (p - floor).sum(axis=1)
+        # the floor is level (per frame) x shape (per bin): its sums over bins are level x sums
+        shape_content, shape_ref = float(shape[content].sum()), float(shape[ref].sum())
+        e = frame_total - level * (shape_content + shape_ref)
         gated = _hysteresis(d > med + GATE_SIGMA * sigma, d > med + EXTEND_SIGMA * sigma) & (e > 0)
         # sparse impacts: the energy of the event frames (low variance); a dense rattle raises
         # every frame, so the signed excess of all frames over the floor counts it (the floor
         # does not follow the contents: its level comes from the reference bins)
         frames_gated = np.where(gated, e, 0.0) * hop_s
-        frames_dense = (p[:, content] - floor[:, content]).sum(axis=1) * hop_s + \
-            np.where(gated, (p[:, ref] - floor[:, ref]).sum(axis=1), 0.0) * hop_s
+        p_content = p @ content.astype(float)
+        frames_dense = (p_content - level * shape_content) * hop_s + \
+            np.where(gated, frame_total - p_content - level * shape_ref, 0.0) * hop_s
         use = frames_dense if content.any() and frames_dense.sum() > frames_gated.sum() else frames_gated
         energies.append(float(max(use.sum(), 0.0)))
         per_frame.append(use)
