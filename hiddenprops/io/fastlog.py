@@ -234,23 +234,22 @@ _BLANK_BYTE = np.zeros(256, dtype=bool)
 _BLANK_BYTE[np.frombuffer(b" \t\n", np.uint8)] = True
 
 
-def _hex_pairs_only(text: bytes) -> bool:
-    """True when ``text`` is hex digits in runs of exactly two, between blanks (spaces, tabs,
-    newlines): what the line regex's data group ``([ \t]+[0-9A-Fa-f]{2})*`` accepts per line."""
-    a = np.frombuffer(text, np.uint8)
+def _hex_pairs_only(a: np.ndarray) -> bool:
+    """True when the bytes ``a`` (uint8) are hex digits in runs of exactly two, between blanks
+    (spaces, tabs, newlines): what the line regex's data group ``([ \t]+[0-9A-Fa-f]{2})*``
+    accepts on each line."""
     hexes = _HEX_BYTE[a]
     if not np.all(hexes | _BLANK_BYTE[a]):
         return False
     edges = np.diff(np.concatenate(([False], hexes, [False])).astype(np.int8))
     return bool(np.all(np.flatnonzero(edges == -1) - np.flatnonzero(edges == 1) == 2))
-_DLC_TEXT = {str(i).encode() for i in range(9)}
 
 
 def _asc_columns(raw: bytes, first: int) -> tuple | None:
-    """(timestamps, channels, ids, extended flags, directions, DLCs, data) of an ASC file whose
+    """(timestamps, channels, ids, extended, directions, DLCs, data hex) of an ASC file whose
     frame lines run unbroken from the one at byte ``first`` to the trailer: each line split into
-    its fields once and the fields checked a column at a time (2-3x faster than the line regex);
-    None for any other layout (the line regex decides then)."""
+    its fields once and the fields checked a column at a time (about 2x faster than the line
+    regex); None for any other layout (the line regex decides then)."""
     if any(c in raw for c in (b"\r", b"\x0b", b"\x0c")):
         return None
     lines = raw.split(b"\n")
@@ -260,22 +259,31 @@ def _asc_columns(raw: bytes, first: int) -> tuple | None:
         i1 -= 1
     if i1 == i0 or any(_ASC_OTHER.fullmatch(x) is None for x in lines[:i0] + lines[i1:]):
         return None
-    rows = [x.split(None, 6) for x in lines[i0:i1]]
-    for r in rows:
-        if len(r) != 7:
-            if len(r) != 6:
-                return None
-            r.append(b"")
-    ts, chans, ids, dirs, ds, dlcs, datas = zip(*rows)
-    if not (set(ds) == {b"d"} and set(dirs) <= {b"Rx", b"Tx"} and set(dlcs) <= _DLC_TEXT):
+    # time, channel, id, direction, "d", then the DLC and the data bytes as one field
+    rows = [x.split(None, 5) for x in lines[i0:i1]]
+    if set(map(len, rows)) != {6}:
+        return None
+    ts, chans, ids, dirs, ds, rests = zip(*rows)
+    if not (set(ds) == {b"d"} and set(dirs) <= {b"Rx", b"Tx"}):
         return None
     ids_text = b"\n".join(ids)
     if (_ASC_TS.fullmatch(b"\n".join(ts)) is None or _ASC_CHANNEL.fullmatch(b"\n".join(chans)) is None
-            or _ASC_ID.fullmatch(ids_text) is None or not _hex_pairs_only(b"\n".join(datas))):
+            or _ASC_ID.fullmatch(ids_text) is None):
         return None
-    text = np.frombuffer(ids_text + b"\n", np.uint8)
-    extended = text[np.flatnonzero(text == ord("\n")) - 1] == ord("x")  # the id's last character
-    return ts, chans, ids_text.replace(b"x", b"").split(b"\n"), extended, dirs, dlcs, datas
+    text = np.frombuffer(b"\n".join(rests), np.uint8).copy()
+    starts = np.concatenate(([0], np.flatnonzero(text == ord("\n")) + 1))
+    dlc = text[starts].astype(np.int64) - ord("0")
+    after = text[np.minimum(starts + 1, len(text) - 1)]
+    one_digit = (starts + 1 >= len(text)) | _BLANK_BYTE[after]  # the DLC field ends there
+    if np.any((dlc < 0) | (dlc > 8)) or not np.all(one_digit):
+        return None
+    text[starts] = ord(" ")
+    if not _hex_pairs_only(text):
+        return None
+    hexes = text.tobytes().translate(None, b" \t").split(b"\n")
+    ends = np.frombuffer(ids_text + b"\n", np.uint8)
+    extended = ends[np.flatnonzero(ends == ord("\n")) - 1] == ord("x")  # the id's last character
+    return ts, chans, ids_text.replace(b"x", b"").split(b"\n"), extended, dirs, dlc, hexes
 
 
 def read_asc(path: str | Path) -> FrameArrays | None:
@@ -292,11 +300,13 @@ def read_asc(path: str | Path) -> FrameArrays | None:
         lines = _ASC_LINE.findall(raw)
         if len(lines) != raw.count(b"\n") + 1:
             return None  # a line that is neither a frame nor a header line: python-can decides
-        columns = zip(*[f for f in lines if f[0]])
-    ts, chans, cids, exts, dirs, dlcs, datas = columns
-    hexes = [d.translate(None, b" \t") for d in datas]
+        ts, chans, cids, exts, dirs, dlcs, datas = zip(*[f for f in lines if f[0]])
+        hexes = [d.translate(None, b" \t") for d in datas]
+        dlc = np.array(dlcs, dtype=np.bytes_).astype(np.int64)
+        extended = np.array(exts, dtype=np.bytes_) == b"x"
+    else:
+        ts, chans, cids, extended, dirs, dlc, hexes = columns
     n = len(ts)
-    dlc = np.array(dlcs, dtype=np.bytes_).astype(np.int64)
     have = np.fromiter(map(len, hexes), np.int64, n) // 2
     if np.any(have < dlc):
         return None  # fewer bytes than the DLC: python-can's rules
@@ -306,8 +316,7 @@ def read_asc(path: str | Path) -> FrameArrays | None:
     data[np.arange(8)[None, :] >= dlc[:, None]] = 0  # bytes past the DLC are dropped
     names = {c: int(c) - 1 for c in set(chans)}
     channel = [names[chans[0]]] * n if len(names) == 1 else [names[c] for c in chans]
-    return FrameArrays(_floats(list(ts)), _hex_ids(cids), dlc, data,
-                       (exts if isinstance(exts, np.ndarray) else np.array(exts, dtype=np.bytes_) == b"x"), channel,
+    return FrameArrays(_floats(list(ts)), _hex_ids(cids), dlc, data, extended, channel,
                        np.array(dirs, dtype=np.bytes_) == b"Rx", np.zeros(n, dtype=bool),
                        np.zeros(n, dtype=bool))
 
