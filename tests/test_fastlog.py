@@ -184,3 +184,19 @@ def test_column_path_is_taken_for_plain_logs(tmp_path, seed):
         else:
             assert fastlog._asc_columns(raw, fastlog._ASC_FRAME.search(raw).start()) is not None
         same(read_fast(path), python_can(path))
+
+
+@pytest.mark.parametrize("edit", ["a byte short of the DLC", "DLC of two digits", "a byte of three digits",
+                                  "a lone hex digit"])
+def test_asc_frames_outside_the_subset_are_left_to_python_can(tmp_path, edit):
+    path = tmp_path / "odd.asc"
+    _write(path, _messages(random.Random(22), 100))
+    lines = path.read_bytes().split(b"\n")
+    i = next(i for i, x in enumerate(lines) if b" d 8 " in x)
+    head, data = lines[i].split(b" d 8 ")
+    lines[i] = head + {"a byte short of the DLC": b" d 8 " + data[:-3],
+                       "DLC of two digits": b" d 80 " + data,
+                       "a byte of three digits": b" d 8 " + data[:-2] + b"ABC",
+                       "a lone hex digit": b" d 8 " + data + b" A"}[edit]
+    path.write_bytes(b"\n".join(lines))
+    assert read_fast(path) is None
