@@ -34,6 +34,7 @@ import numpy as np
 from .errors import CalibrationError, HiddenPropsError, ParameterError
 from .io.decoders import AtiCalibration
 from .stability import AudioCalibration
+from .order_stats import median
 
 
 @dataclass
@@ -315,12 +316,12 @@ def fit_audio(rigid: list, loose: list, band_hz: tuple[float, float]) -> AudioCa
         raise CalibrationError("audio calibration needs at least one rigid and one loose reference")
     er = np.array([r.energy for r in rigid])
     el = np.array([r.energy for r in loose])
-    e1 = float(np.median(el))
+    e1 = float(median(el))
     e0 = max(float(er.mean() + 3 * er.std()), 3e-3 * e1, 1e-12)
     if not e1 > 4 * e0:
         raise CalibrationError(f"loose references (median excess energy {e1:.3g}) are not clearly "
                                f"louder than rigid ones ({e0:.3g}); check the reference recordings")
     freqs = rigid[0].freq_hz
     psd = np.mean([np.interp(freqs, r.freq_hz, r.noise_psd) for r in rigid], axis=0)
-    tilt = float(np.median([r.tilt_s[1] - r.tilt_s[0] for r in list(rigid) + list(loose)]))
+    tilt = float(median([r.tilt_s[1] - r.tilt_s[0] for r in list(rigid) + list(loose)]))
     return AudioCalibration(e0, e1, band_hz, freqs.tolist(), psd.tolist(), tilt)

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import ParameterError, RecordingError
+from .order_stats import median, percentile, uniform_indices
 from .records import StabilityEstimate
 
 
@@ -175,7 +176,7 @@ def detect_tilt(band_power: np.ndarray, hop_s: float, frame_s: float) -> tuple[f
         smooth = _running_median(band_power, k)
     else:
         smooth = band_power
-    quiet = np.percentile(smooth, 5)
+    quiet = percentile(smooth, 5)
     active = smooth > TILT_CONTRAST * max(quiet, 1e-20)
     if not active.any() or active.all():
         return None
@@ -209,7 +210,7 @@ def _noise_level(g: np.ndarray, hop_s: float) -> np.ndarray:
     motor speed, and an impact (one or two frames) does not move it."""
     k = max(3, int(round(LEVEL_WINDOW_S / hop_s)) | 1)
     if len(g) <= k:
-        return np.full_like(g, np.median(g))
+        return np.full_like(g, median(g))
     return _running_median(g, k)
 
 
@@ -283,13 +284,13 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
         # (the motor level follows the joint speed), as a mean (/ ln 2 for exponential bins)
         frame_total = p.sum(axis=1)
         total = _noise_level(frame_total, hop_s)
-        stationary = np.maximum(_column_median(p / total[:, None]) / np.log(2) * np.median(total),
+        stationary = np.maximum(_column_median(p / total[:, None]) / np.log(2) * median(total),
                                 1e-30)
         # the motor's own spectrum: the calibrated one scaled to this recording through its
         # lower bins, or the recording's spectrum with broad bumps opened away
         if cal_psd is not None:
             ratio = stationary / (cal_psd * df)
-            envelope = cal_psd * df * np.percentile(ratio, REFERENCE_PERCENTILE)
+            envelope = cal_psd * df * percentile(ratio, REFERENCE_PERCENTILE)
         else:
             envelope = _opening(stationary, freqs)
         content = _content_bins(stationary, envelope, freqs)
@@ -308,11 +309,11 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
             # the spread of the whole band's statistic, from the reference bins (fewer bins
             # average less: scale by the square root of the counts)
             d_ref = g_ref / np.maximum(level, 1e-30) - 1.0
-            med = np.median(d_ref)
-            sigma = max(1.4826 * np.median(np.abs(d_ref - med)) * np.sqrt(ref.sum() / ref.size), 1e-3)
+            med = median(d_ref)
+            sigma = max(1.4826 * median(np.abs(d_ref - med)) * np.sqrt(ref.sum() / ref.size), 1e-3)
         else:
-            med = np.median(d)
-            sigma = max(1.4826 * np.median(np.abs(d - med)), 1e-3)
+            med = median(d)
+            sigma = max(1.4826 * median(np.abs(d - med)), 1e-3)
         # the floor is level (per frame) x shape (per bin): its sums over bins are level x sums
         shape_content, shape_ref = float(shape[content].sum()), float(shape[ref].sum())
         e = frame_total - level * (shape_content + shape_ref)
@@ -329,7 +330,7 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
         per_frame.append(use)
         events += int(np.sum(np.diff(np.concatenate([[0], gated.astype(int)])) == 1))
         # the per-bin median of the floor over frames: level * shape, shape fixed per bin
-        noise.append(shape * np.median(level) / df)
+        noise.append(shape * median(level) / df)
     return ExcessEnergy(
         energy=float(np.mean(energies)), per_channel=energies, tilt_s=tilt, tilt_detected=detected,
         events=events, freq_hz=freqs, noise_psd=np.mean(noise, axis=0), frame_energy=per_frame,
@@ -388,7 +389,7 @@ def _short_tilt(tilt, detected, level, hop_s, frame_s, duration, given, cal) -> 
     if given and tilt[1] > duration + frame_s:
         return (f"the audio ends at {duration:.2f} s, before the end of the tilt "
                 f"({tilt[1]:g} s in recording.toml): truncated?")
-    if detected and tilt[1] >= duration - 2 * hop_s and level[-1] > TILT_CONTRAST * np.percentile(level, 5):
+    if detected and tilt[1] >= duration - 2 * hop_s and level[-1] > TILT_CONTRAST * percentile(level, 5):
         return f"the motor is still running when the audio ends at {duration:.2f} s: truncated?"
     need = MIN_TILT_S
     what = f"{MIN_TILT_S:g} s"
@@ -409,9 +410,8 @@ def _bootstrap_std(ex: ExcessEnergy, calibration, seed: int = 0) -> float:
     hop = (ex.tilt_s[1] - ex.tilt_s[0]) / max(n, 1)
     block = max(1, min(n, int(round(BLOCK_S / max(hop, 1e-9)))))
     starts = np.arange(0, n - block + 1)
-    rng = np.random.default_rng(seed)
     k = int(np.ceil(n / block))
-    picks = rng.choice(starts, size=(BOOTSTRAP, k))
+    picks = starts[uniform_indices(seed, (BOOTSTRAP, k), len(starts))]
     # each resample is k blocks laid end to end and cut to n frames: k - 1 whole blocks and the
     # first ``last`` frames of the k-th, summed through the cumulative sum of each channel
     last = n - (k - 1) * block

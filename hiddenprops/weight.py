@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import ParameterError, RecordingError
+from .order_stats import median, percentile
 from .records import WeightEstimate, WrenchSeries
 
 #: standard gravity, m/s^2
@@ -26,7 +27,7 @@ def static_windows(t: np.ndarray, force: np.ndarray, cutoff_hz: float = 10.0, wi
                    margin_s: float = 0.05) -> list[tuple[int, int]]:
     """Index ranges [start, stop) of a uniformly sampled force (n, 3) where the sensor is at rest."""
     n = len(t)
-    fs = 1.0 / float(np.median(np.diff(t)))
+    fs = 1.0 / float(median(np.diff(t)))
     from .filters import fft_filter
 
     cutoff = float(min(cutoff_hz, 0.25 * fs))
@@ -42,7 +43,7 @@ def static_windows(t: np.ndarray, force: np.ndarray, cutoff_hz: float = 10.0, wi
     s2 = c2[w:] - c2[:-w]
     var = np.maximum(s2 / w - (s1 / w) ** 2, 0.0).sum(axis=1)
     std = np.sqrt(var)  # len n - w + 1, window starting at index i
-    floor = np.percentile(std, 10)
+    floor = percentile(std, 10)
     if floor <= 0:
         floor = np.max(std) * 1e-6 + 1e-12
     quiet = std <= static_factor * floor
@@ -75,7 +76,7 @@ def _uniform(series: WrenchSeries) -> tuple[np.ndarray, np.ndarray]:
     if np.any(dt <= 0):
         i = int(np.nonzero(dt <= 0)[0][0])
         raise RecordingError(f"{series.source}: timestamps do not increase at sample {i + 1}")
-    step = float(np.median(dt))
+    step = float(median(dt))
     grid = np.arange(t[0], t[-1] + step / 2, step)
     force = np.column_stack([np.interp(grid, t, series.force[:, k]) for k in range(3)])
     return grid, force

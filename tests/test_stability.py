@@ -184,6 +184,7 @@ def test_bootstrap_std_matches_resampling_the_frames_directly():
     """The block bootstrap through cumulative sums equals drawing the frames themselves (blocks of
     BLOCK_S laid end to end, cut to the tilt's frame count) with the same random picks."""
     from hiddenprops import stability as S
+    from hiddenprops.order_stats import uniform_indices
 
     rng = np.random.default_rng(5)
     for n in (37, 120, 301):
@@ -195,7 +196,8 @@ def test_bootstrap_std_matches_resampling_the_frames_directly():
         f = np.vstack(frames)
         block = max(1, min(n, int(round(S.BLOCK_S / 0.016))))
         k = int(np.ceil(n / block))
-        picks = np.random.default_rng(2).choice(np.arange(0, n - block + 1), size=(S.BOOTSTRAP, k))
+        starts = np.arange(0, n - block + 1)
+        picks = starts[uniform_indices(2, (S.BOOTSTRAP, k), len(starts))]
         idx = (picks[:, :, None] + np.arange(block)[None, None, :]).reshape(S.BOOTSTRAP, -1)[:, :n]
         energy = f[:, idx].sum(axis=2).mean(axis=0)
         want = float(np.std(S._stability_array(np.maximum(energy, 0.0), None)))

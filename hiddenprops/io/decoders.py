@@ -21,6 +21,7 @@ from typing import Iterable
 import numpy as np
 
 from ..errors import CalibrationError, RecordingError
+from ..order_stats import distinct
 from ..records import WrenchSeries
 
 DEFAULT_BASE_ID = 0x20
@@ -155,7 +156,7 @@ def decode_ati(messages: Iterable, source: str, base_id: int = DEFAULT_BASE_ID,
     t, aid, dlc, data = fr.timestamp, fr.arbitration_id, fr.length, fr.data  # dlc: data bytes
     usable = ~(fr.is_error_frame | fr.is_remote_frame)
     mine = usable & ((aid >> 4) == base_id) & ~fr.is_extended_id
-    other_ids = set(np.unique(aid[usable & ~mine]).tolist())
+    other_ids = set(distinct(aid[usable & ~mine]))
     op = aid & 0xF
     sg_idx = np.nonzero(mine & (((op == OP_SG0) & (dlc != 0)) | (op == OP_SG1)))[0]
     kind = (op[sg_idx] == OP_SG1).astype(np.int8)  # 0: first half, 1: second half
@@ -452,7 +453,7 @@ def decode_dbc(messages: Iterable, source: str, dbc_path: str | Path) -> WrenchS
     relevant = np.isin(fr.arbitration_id, list(by_id)) & ~fr.is_error_frame
     idx = np.nonzero(relevant)[0]
     simple = fr.data.shape[1] == 8
-    for fid in np.unique(fr.arbitration_id[idx]).tolist():
+    for fid in distinct(fr.arbitration_id[idx]):
         m = by_id[fid]
         rows = idx[fr.arbitration_id[idx] == fid]
         if (m.length > 8 or m.is_multiplexed() or np.any(fr.length[rows] < m.length)
@@ -468,7 +469,7 @@ def decode_dbc(messages: Iterable, source: str, dbc_path: str | Path) -> WrenchS
     values = np.full((len(idx), 6), np.nan)
     bits = np.zeros(len(idx), dtype=np.int64)
     ids = fr.arbitration_id[idx]
-    for fid in np.unique(ids).tolist():
+    for fid in distinct(ids):
         sel = ids == fid
         data = fr.data[idx[sel]]
         for sg in by_id[fid].signals:
