@@ -9,7 +9,10 @@
    shipped samples copied 20 times), from start to exit, against a process that only reads those
    files; the steady rate, from the same command over 400 recordings (300 more recordings over the
    extra time: the cold start left out); and the batch of 100 through
-   `hiddenprops.recording.measure` in an already-running process.
+   `hiddenprops.recording.measure` in an already-running process.  The batch runs use a cache
+   folder of their own: its first run (reported too) parses the DBC with cantools and keeps the
+   layout, as a user's first measure does; the medians are of the runs after it.  The package is
+   byte-compiled first, as a regular (non-editable) install is.
 3. the CAN log readers: python-can's against the fast candump/ASC/BLF readers on the same files.
 Targets on the 2-core reference machine (issue 12): cold start under 0.8 s, batch at least 150
 recordings/s (earlier: 2 s and 50/s).
@@ -18,6 +21,7 @@ recordings/s (earlier: 2 s and 50/s).
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import statistics
 import subprocess
@@ -50,6 +54,19 @@ def main() -> None:
     args = ap.parse_args()
     exe = [sys.executable, "-m", "hiddenprops.cli"]
     one = SAMPLES / "box2"
+    # byte-compile the package first, as pip does on a regular install: with an editable install
+    # and PYTHONDONTWRITEBYTECODE set (as on the reference machine) every process would otherwise
+    # compile the modules it imports again (about 40 ms of a batch)
+    import compileall
+
+    for pkg in ("hiddenprops", "planners"):
+        compileall.compile_dir(str(ROOT / pkg), quiet=1)
+    print(f"byte-compiled hiddenprops and planners (PYTHONDONTWRITEBYTECODE="
+          f"{os.environ.get('PYTHONDONTWRITEBYTECODE', '')!r} in this environment)")
+    # a cache folder of this run (parsed DBC layouts): the first batch below fills it, as a user's
+    # first measure with a DBC does; the batch readings are of later runs
+    cache = tempfile.mkdtemp(prefix="hiddenprops-bench-cache-")
+    os.environ["HIDDENPROPS_CACHE"] = cache
     measure_one = [wall(exe + ["measure", str(one), "-c", str(CAL), "--json"]) for _ in range(args.repeat)]
     read_one = [wall([sys.executable, "-c", READ_ONLY, str(one)]) for _ in range(args.repeat)]
     m1, r1 = statistics.median(measure_one), statistics.median(read_one)
@@ -68,7 +85,8 @@ def main() -> None:
                 shutil.copytree(src, dst)
                 toml = (dst / "recording.toml").read_text()
                 (dst / "recording.toml").write_text(toml.replace(f'box = "{src.name}"', f'box = "b{i:04d}"'))
-        runs = max(1, args.repeat // 2)
+        runs = max(1, args.repeat)
+        first = wall(exe + ["measure", str(small), "-c", str(CAL), "--json"])  # fills the cache
         mb = statistics.median(wall(exe + ["measure", str(small), "-c", str(CAL), "--json"])
                                for _ in range(runs))
         ml = statistics.median(wall(exe + ["measure", str(large), "-c", str(CAL), "--json"])
@@ -87,10 +105,13 @@ def main() -> None:
     steady = (big - args.batch) / (ml - mb)
     print(f"batch of {args.batch}, one process from start to exit: measure {mb:.2f} s = {rate:.0f} "
           f"recordings/s, read-only {rb:.2f} s = {read_rate:.0f}/s, ratio {mb / rb:.1f}x")
+    print(f"the same batch's first run, with an empty cache folder (the DBC parsed by cantools): "
+          f"{first:.2f} s = {args.batch / first:.0f} recordings/s")
     print(f"batch of {big}: {ml:.2f} s; steady rate (the {big - args.batch} more recordings over "
           f"the extra time, start-up left out) {steady:.0f} recordings/s")
     print(f"batch of {args.batch} in a warm process (imports done): {warm:.2f} s = "
           f"{args.batch / warm:.0f} recordings/s, ratio to read-only {warm / rb:.1f}x")
+    shutil.rmtree(cache, ignore_errors=True)
     print(f"targets of issue 12: batch >= 150 recordings/s: steady {steady:.0f}/s "
           f"({'met' if steady >= 150 else 'missed'}), whole run of {args.batch} {rate:.0f}/s "
           f"({'met' if rate >= 150 else 'missed'}); cold start < 0.8 s: "
