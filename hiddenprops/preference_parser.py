@@ -415,6 +415,13 @@ _PHRASES = [
      r"|\bwhose (?:contents|insides|innards) stay (?:put|still)\b"
      r"|\bwith (?:the )?(?:steadiest|fixed|still) contents\b", "steadiest"),
     (r"\bwhose (?:contents|insides|innards) (?:rattle|move|shift|slide|slosh)(?: around| about)? (?:very little|little|less|the least|least|hardly at all|not at all)\b", "steadiest"),
+    # "the one whose contents rattle more", "with the most movement inside": the loosest of them
+    (r"\bwhose (?:contents|insides|innards) (?:rattle|move|shift|slide|slosh)(?: around| about)? (?:more|the most|most)\b"
+     r"(?! than)|\bwith (?:the )?(?:more|most) (?:movement|motion|rattling|sloshing) (?:inside|in it|within)\b", "loosest"),
+    (r"\bwith (?:the )?(?:less|least) (?:movement|motion|rattling|sloshing) (?:inside|in it|within)\b", "steadiest"),
+    # "the one with less base area", "with more floor space"
+    (r"\bwith (?:the )?(?:more|most) (?:base area|floor space|footprint)\b(?! than)", "widest"),
+    (r"\bwith (?:the )?(?:less|least) (?:base area|floor space|footprint)\b(?! than)", "narrowest"),
     # contents that move: "boxes with loose parts", "with shifting contents", "with stuff sliding around"
     (r"\bwith (?:loose|rattling|shifting|sliding|moving|sloshing) (?:parts|items|pieces|bits|stuff|things|objects|contents|insides)\b"
      r"|\bwith (?:stuff|things|items|parts|contents) (?:sliding|rolling|shifting|moving|rattling|sloshing) (?:around|about)\b",
@@ -1178,16 +1185,54 @@ _TIE_FORMS = [
     r"(?:among|between|for) (?:the )?(?:two )?(?:boxes |ones )?(?:that are )?equally " + _TW.format("a2") + r"(?: boxes| ones)?",
     # "for a tie", "on ties", "for a further tie"
     r"(?:for|on|in|at) (?:a |any )?(?:further |second |remaining )?ties?",
-    # "equal weights:"
-    r"(?:equal|same) " + _TN.format("n6") + r"(?=\s*:)",
+    # "equal weights:", "same size?"
+    r"(?:equal|same|identical|matching) " + _TN.format("n6") + r"(?=\s*[:?])",
+    # "if they're the same size", "if they have the same footprint", "when they match in volume"
+    r"(?:if|when|where) they(?:'re| are) (?:the same|equal in|of (?:equal|the same)) " + _TN.format("p1")
+    + r"|(?:if|when|where) they (?:weigh the same|have (?:the same|equal|identical) " + _TN.format("p2")
+    + r"|match (?:in|on) " + _TN.format("p3") + r"|tie (?:in|on) " + _TN.format("p4") + r")",
+    # "if size also ties", "if size is equal too", "when stability ties", "if the volumes match as well"
+    r"(?:if|when|where) (?:the )?" + _TN.format("p5") + r" (?:also |too |as well |still )?(?:ties|tie|matches|match|"
+    r"(?:is|are) (?:also |still )?(?:equal|the same|tied|a tie))(?: too| as well)?",
+    # "if that ties too", "when that matches too", "if that's tied as well", "if it's a tie too"
+    r"(?:if|when) (?:that|it|this|those)(?:'s| is| are)? (?:also |still )?(?:ties|tie|tied|a tie|matches|match|equal|"
+    r"the same)(?: too| as well| again)?",
+    # "if they also match in footprint", "if the two also tie on volume"
+    r"(?:if|when) (?:they|the two|both) (?:also |still )(?:match|tie|are equal|are the same) (?:in|on) "
+    + _TN.format("p6"),
+    # "if two boxes weigh about the same", "when two are roughly the same size", "if two have a
+    # similar base area", "if two tie on that", "if the two are tied on weight"
+    r"(?:if|when|where) (?:the )?(?:two|both|some|any)(?: boxes| of them| ones| things| items)? (?:weigh (?:about|roughly|"
+    r"nearly|approximately|more or less) the same|are (?:about|roughly|nearly|approximately|more or less) the same "
+    + _TN.format("q1") + r"|have (?:about|roughly|nearly|approximately|more or less) the same " + _TN.format("q2")
+    + r"|have (?:a )?similar " + _TN.format("q3") + r"|tie (?:on|in) " + _TN.format("q4")
+    + r"|tie (?:on|in) that|are tied (?:on|in) " + _TN.format("q5") + r")",
+    # "among boxes of similar weight", "for items with roughly the same footprint", "two boxes of
+    # equal weight?"
+    r"(?:(?:for|among|between|with) )?(?:the )?(?:two |any )?(?:boxes|ones|things|items|crates|packages|cartons|parcels) "
+    r"(?:of|with) (?:a )?(?:similar|(?:about|roughly|nearly|approximately|more or less) the same|equal|the same|identical|"
+    r"matching) " + _TN.format("q6"),
+    # "when the weight is a tie", "if the size is tied"
+    r"(?:if|when) (?:the )?" + _TN.format("q7") + r" is (?:a tie|tied)",
+    # "if weight and size both tie", "for equal weight and size", "same size and weight?"
+    r"(?:if|when|where) (?:the )?" + _TN.format("m1") + r" and (?:the )?" + _TN.format("m2")
+    + r" (?:both |also |still )?(?:tie|are (?:both |also |still )?(?:equal|the same|tied)|match)(?: too| as well)?",
+    r"(?:(?:for|among|between|with) )?(?:(?:the )?(?:boxes|ones|two boxes) (?:of|with) )?(?:equal|the same|identical|same) "
+    + _TN.format("m3") + r" and " + _TN.format("m4") + r"(?: boxes| ones)?",
+    # "tie?", "ties:", "still tied:"
+    r"(?:a )?ties?(?=\s*[:?])|(?:still |if still )tied(?=\s*[:?,])|(?:for|if|on) (?:a )?(?:further|second|remaining) tie",
 ]
 #: markers followed directly by the tie-break key ("ties broken by size")
-_TIE_BY = r"ties? (?:are |is )?(?:broken|decided|settled|resolved) (?:by|with|using)|break(?:ing)? (?:any )?ties (?:by|with|using)" \
+_TIE_BY = r"ties? (?:are |is )?(?:broken|decided|settled|resolved) (?:by|with|using)" \
+          r"|break(?:ing)? (?:any |the |remaining |further )?ties (?:first )?(?:by|with|using|on)" \
           r"|ties (?:by|on|go by)" \
-          r"|as (?:a|the) tie-?break(?:er)?,?|the tie-?break(?:er)? is"
+          r"|as (?:a|the) tie-?break(?:er)?,?|the tie-?break(?:er)? is" \
+          r"|(?:(?:a|the|then|final|last|second|third|next|further) )?tie-?break(?:er)? (?:on|by|with|using|so)" \
+          r"|(?:then |and )?(?:use )?(?:the )?" + _TN.format("b2") + r" (?:only )?(?:to )?breaks? (?:the |any )?ties,?(?: with)?" \
+          r"|(?:then )?use (?:the )?" + _TN.format("b1") + r" as (?:a|the) (?:final |second |last )?tie-?break(?:er)?,?"
 _TIE_MARKER = re.compile(
-    r"(?:^|(?<=[,;:.]))\s*(?:and\s+)?(?:(?:" + "|".join(f"(?:{f})" for f in _TIE_FORMS)
-    + r")\s*(?:,|:|;|\s+then\b)|(?:" + _TIE_BY + r")\b)\s*")
+    r"(?:^|(?<=[,;:.?]))\s*(?:and\s+)?(?:then\s+)?(?:(?:" + "|".join(f"(?:{f})" for f in _TIE_FORMS)
+    + r")\s*(?:,|:|;|\?(?:\s*then\b)?|\s+then\b|\s+(?=(?:put|place|stack|set|keep|the)\s))|(?:" + _TIE_BY + r")\b)\s*")
 #: words that make a tie-break's scope or order unclear: refuse when composing
 _TIE_DOUBT = re.compile(r"\b(?:generally|usually|always|mostly|normally|in general|overall|otherwise|except|unless|"
                         r"too|also|as well|either|neither|nor)\b")
@@ -1222,22 +1267,32 @@ _TIE_NOUN_KEY = {"weight": "weight", "weights": "weight", "mass": "weight", "hef
                  "stability": "stability", "steadiness": "stability", "sturdiness": "stability"}
 
 
-def _marker_key(m) -> str | None:
-    """The key a tie-break marker names ("weigh the same" -> weight, "equally stable" ->
-    stability), None when it names none; _Refuse for a word in its key slot that is no key."""
-    if "weigh the same" in m.group(0):
-        return "weight"
+_WEIGH_SAME = re.compile(r"\bweigh (?:(?:about|roughly|nearly|approximately|more or less) )?the same\b")
+
+
+def _marker_key(m) -> tuple[tuple[str, ...] | None, str | None]:
+    """(the keys a tie-break marker says are tied, the key it says breaks the tie): ("weigh the
+    same" -> (weight,), "equally stable" -> (stability,), "for equal weight and size" -> (weight,
+    size), "use stability as the tie-breaker" -> breaking key stability); None where it names
+    none.  _Refuse for a word in a key slot that is no key."""
+    tied: list[str] = ["weight"] if _WEIGH_SAME.search(m.group(0)) else []
+    breaking = None
     for g, v in m.groupdict().items():
         if not v:
             continue
         if g.startswith("s"):
-            return "size"  # "same-sized"
-        if g.startswith("a"):
+            tied.append("size")  # "same-sized"
+        elif g.startswith("a"):
             if v not in ADJECTIVES:
-                raise _Refuse(f"{m.group(0).strip(' ,;:')!r}: {v!r} is not a property")
-            return ADJECTIVES[v][0]
-        return _TIE_NOUN_KEY[v]
-    return None
+                raise _Refuse(f"{m.group(0).strip(' ,;:?')!r}: {v!r} is not a property")
+            tied.append(ADJECTIVES[v][0])
+        elif g.startswith("b"):
+            breaking = _TIE_NOUN_KEY[v]
+        else:
+            tied.append(_TIE_NOUN_KEY[v])
+    if len(set(tied)) != len(tied):
+        raise _Refuse(f"{m.group(0).strip(' ,;:?')!r} names one key twice")
+    return (tuple(tied) or None), breaking
 
 
 def _composed(text: str) -> list[Reading] | None:
@@ -1249,6 +1304,8 @@ def _composed(text: str) -> list[Reading] | None:
     t = text.lower().replace("\u2019", "'").replace("\u2018", "'")
     t = re.sub(r"^\s*(?:pls|plz|please)\b[,!]?\s*", "", t)
     t = re.sub(r"\s+", " ", t).strip().rstrip(".!")
+    # "could you ..., and if two tie, ...?": a request, not a question about the last part
+    t = re.sub(r"^(\s*(?:please\s+)?(?:can|could|would|will)\s+you\b.*?)\s*\?\s*$", r"\1", t)
     # a purpose that the stack stays up goes before the parts are found: its own negation ("so
     # nothing falls") must not pass for a part's negation
     t = _STACK_PURPOSE.sub("", t).strip(" ,;")
@@ -1273,7 +1330,9 @@ def _composed(text: str) -> list[Reading] | None:
             refuse("a tie-break before the rule it breaks ties of")
         for mk in marks:
             ends = mk.group(0).rstrip()[-1:]
-            if ends in (";", ":") and t[:mk.start()].rstrip()[-1:] == ",":
+            body = mk.group(0).strip(" ,;:?")
+            label = re.fullmatch(r"(?:and )?(?:then )?(?:a )?(?:ties?|still tied|(?:equal|same|identical|matching) [a-z ]+)", body)
+            if ends in (";", ":") and t[:mk.start()].rstrip()[-1:] == "," and not label:
                 # "the sturdier one lower, if it's a tie; heaviest at the bottom": the marker ends
                 # the clause before it, which is then the tie-break, not the main rule
                 refuse(f"does {mk.group(0).strip(' ,;:')!r} belong to the rule before it or after it?")
@@ -1281,9 +1340,16 @@ def _composed(text: str) -> list[Reading] | None:
             # "the wider one lower, for a tie, ...": "the X-er one" compares the two tied boxes, so
             # the rule before the marker reads as the tie-break itself
             refuse("the rule before the tie-break compares two boxes ('the ...er one'): which rule is the main one?")
-        if _TIE_DOUBT.search(t):
-            refuse(f"{_TIE_DOUBT.search(t).group(0)!r} leaves the scope of the tie-break unclear")
-        if _ORIENT_CUE.search(t) and _ORDER_WORDS.search(_ORIENT_CUE.sub(" ", t)):
+        # words that blur the scope, outside the markers ("if size also ties" says which tie)
+        unmarked = _TIE_MARKER.sub(" | ", t)
+        if _TIE_DOUBT.search(unmarked):
+            refuse(f"{_TIE_DOUBT.search(unmarked).group(0)!r} leaves the scope of the tie-break unclear")
+        # an orientation ("from the top down") in one part and an order word (first, last, to ...)
+        # in another: does the orientation hold for both?  Within one part the grammar decides.
+        pieces = unmarked.split(" | ")
+        oriented = [bool(_ORIENT_CUE.search(x)) for x in pieces]
+        ordered = [bool(_ORDER_WORDS.search(_ORIENT_CUE.sub(" ", x))) for x in pieces]
+        if any(oriented[j] and ordered[i] for i in range(len(pieces)) for j in range(len(pieces)) if i != j):
             refuse("an orientation and a tie-break: does the orientation hold for both? (use positions: "
                    "lower, higher, at the bottom)")
     parts, keys = [], []
@@ -1314,8 +1380,15 @@ def _composed(text: str) -> list[Reading] | None:
         except ReadError as exc:
             reason = str(exc).split(": ", 1)[-1] if str(exc).startswith("cannot read") else str(exc)
             raise ReadError(f"cannot read preference {text!r}: in {part!r}: {reason}") from None
-        if i > 0 and keys[i - 1] is not None and keys[i - 1] != out[-1].key:
-            refuse(f"the tie-break is about ties of {keys[i - 1]}, but the key before it is {out[-1].key}")
+        if i > 0:
+            tied, breaking = keys[i - 1]
+            if tied is not None and len(tied) == 1 and tied[0] != out[-1].key:
+                refuse(f"the tie-break is about ties of {tied[0]}, but the key before it is {out[-1].key}")
+            if tied is not None and len(tied) > 1 and set(tied) != {o.key for o in out}:
+                refuse(f"the tie-break is about ties of {' and '.join(tied)}, but the keys before it are "
+                       f"{' and '.join(o.key for o in out)}")
+            if breaking is not None and got[0].key != breaking:
+                refuse(f"the tie-break names {breaking} but reads as {got[0].key}")
         for r in got:
             if any(o.key == r.key for o in out):
                 refuse(f"{r.key} both decides and breaks ties")

@@ -13,6 +13,40 @@ from hiddenprops.preferences import PreferenceError, parse_preference
 W, WA, S, SA, Z, ZA, F, FA = ("weight", "weight ascending", "stability", "stability ascending",
                               "size", "size ascending", "footprint", "footprint ascending")
 
+#: tie-break markers written for session 11 (questions, bare "ties:", approximate ties, "also" and
+#: "too" naming the tie, two tied keys, the breaking key named in the marker, no comma after it)
+TIE_MARKERS_11 = [
+    ("heaviest at the bottom. same weight? the bigger one lower", "weight & size"),
+    ("widest base at the bottom; tie? then the heavier one lower", "footprint & weight"),
+    ("most stable at the bottom; if they have the same stability, the lighter one goes lower", "stability & weight ascending"),
+    ("biggest at the bottom, and among items with roughly the same volume the heavier one goes lower", "size & weight"),
+    ("heaviest at the bottom; if two weigh about the same, the wider one goes lower", "weight & footprint"),
+    ("lightest at the bottom; if weights tie, the bigger box goes lower; if size also ties, the steadier one goes lower",
+     "weight ascending & size & stability"),
+    ("heaviest at the bottom; if weights tie, bigger lower; for equal weight and size, the more stable one goes lower",
+     "weight & size & stability"),
+    ("heaviest at the bottom, ties: bigger lower, still tied: steadier lower", "weight & size & stability"),
+    ("biggest at the bottom; use weight as the tie-breaker, heavier lower", "size & weight"),
+    ("heaviest at the bottom, and volume only breaks ties, with the smaller box lower", "weight & size ascending"),
+    ("heaviest at the bottom; then for equal weights, narrower base lower", "weight & footprint ascending"),
+    ("could you put the heaviest at the bottom, and if two weigh the same, the bigger one lower?", "weight & size"),
+    ("heaviest at the bottom; if weights match, the one whose contents rattle more goes lower", "weight & stability ascending"),
+    ("most stable at the bottom; when stability ties, the one with less base area goes lower",
+     "stability & footprint ascending"),
+    ("biggest at the bottom; if sizes match, heavier lower; if that ties too, wider base lower", "size & weight & footprint"),
+    ("lightest at the bottom, and for equal weights put the steadier one underneath", "weight ascending & stability"),
+    # the marker names keys that are not the ones before it, or names one twice
+    ("heaviest at the bottom; for equal weight and stability, the bigger one lower", None),
+    ("heaviest at the bottom; use size as the tie-breaker, steadier lower", None),
+    ("heaviest at the bottom; same size? the steadier one lower", None),
+    ("heaviest at the bottom; if size also ties, the steadier one lower", None),
+    ("heaviest at the bottom; if weights tie, bigger lower; if weight and weight tie, steadier lower", None),
+    # an orientation in one part and an order word in another; a word that blurs the scope
+    ("from the top down, light to heavy; if weights tie, the wider one first", None),
+    ("heaviest at the bottom; if two weigh the same the bigger one goes lower, generally", None),
+    ("heaviest at the bottom; if two weigh the same, usually the bigger one lower", None),
+]
+
 CASES = {
     "synonyms": [
         ("hefty boxes at the bottom", W), ("feather-light boxes on top", W),
@@ -381,6 +415,7 @@ CASES = {
         ("heaviest at the bottom; if they're equally stable, the widest lower", None),
         ("widest at the bottom; for a tie in weight, the heaviest lower", None),
     ],
+    "tie-break markers said as people say them (session 11)": TIE_MARKERS_11,
     "bad text": [
         ("", None), ("   ", None), ("x" * 501, None), ("\x00\x01\x02 binary", None),
         ("最重的箱子放在下面", None), ("les plus lourds en bas", None), ("schwerste Kisten unten", None),
@@ -408,6 +443,12 @@ def test_right_or_refused_never_wrong(phenomenon, text, want):
         assert got is None, f"read {text!r} as {got!r}: it must be refused"
     else:
         assert got in (want, None), f"MISREAD {text!r}: {got!r}, not {want!r}"
+
+
+def test_session_11_tie_markers_are_read():
+    """Every readable tie-break of the session-11 group is read (not only never misread)."""
+    unread = [(t, read(t), w) for t, w in TIE_MARKERS_11 if w is not None and read(t) != w]
+    assert not unread, unread
 
 
 def test_most_readable_phrasings_are_read():
