@@ -92,6 +92,7 @@ for reserve reserved reserving preferably ideally
 try trying aim aiming kindly now robot standing sitting resting
 lying made built build building consist consists consisting composed generally usually
 based according considering regarding terms respect ever move use
+progressively increasingly gradually successively
 """.split())
 #: the nouns for a box, and what may stand in a clause that waits for the next clause's position
 #: ("heavy, stable boxes at the bottom")
@@ -226,6 +227,11 @@ _PHRASES = [
     # "boxes with contents that don't move" is "boxes whose contents don't move"
     (r"\bwith (?:contents|insides) that\b", "whose contents"),
     # "anything that weighs a lot", "anything packed tight": at the start of a clause, any box
+    # "avoid putting anything heavy on top", "don't place anything that rattles at the bottom":
+    # after a verb of placing, "anything" is any box ("anything heavy": heavy boxes)
+    (r"\b(put|putting|place|placing|stack|stacking|set|setting|lay|laying) anything ([a-z-]+)\b",
+     lambda m: f"{m.group(1)} {m.group(2)} boxes" if m.group(2) in ADJECTIVES else
+     (f"{m.group(1)} boxes {m.group(2)}" if m.group(2) in ("that", "which", "whose", "with") else m.group(0))),
     (r"(?:^|(?<=[,;:]\s)|(?<=[,;:]))\s*anything (?=that\b|which\b|packed\b|tightly\b|with\b|whose\b)",
      lambda m: "boxes " if set(re.findall(r"[a-z]+", re.split(r"[,;.]", m.string[m.end():])[0])) & (BOTTOM | TOP)
      else m.group(0)),
@@ -1138,6 +1144,12 @@ def _courtesy(t: str) -> str:
     m = re.match(r"^(.+?)\s*[,;]?\s*\b(?:because|since|as|given that|seeing that)\b\s+(.+)$", t)
     if m and _droppable(m.group(2)) and re.search(r"\b(?:is|are|was|were|has|have|will|can|could|might|must)\b", m.group(2)):
         t = m.group(1)
+    # a trailing purpose with no preference word: "..., so the operator can reach them", "... so
+    # they're easy to spot" (a purpose about the stack falling is dropped above)
+    m = re.match(r"^(.+?)\s*[,;]?\s*\bso(?: that)?\s+(.+)$", t)
+    if m and _has_key_words(m.group(1)) and _droppable(m.group(2)) and re.search(
+            r"\b(?:is|are|was|were|can|could|will|won't|doesn't|don't|isn't|aren't|stays?|gets?)\b|'re\b|'s\b", m.group(2)):
+        t = m.group(1)
     return t
 
 
@@ -1511,11 +1523,39 @@ def _footprint_guard(t: str, text: str) -> None:
                                 f"either (say widest / narrowest, or biggest by volume)")
 
 
+#: "like a pyramid", "pyramid-style", "an upside-down pyramid": wider (or bigger) boxes lower, or
+#: higher when the pyramid is upside down
+_PYRAMID = re.compile(r"(?:\b(?:make|build|stack|arrange|shape)(?: it| them| the (?:stack|boxes|pile|tower))? )?"
+                      r"(?:\b(?:like|as|into|in the shape of|shaped like) )?(?:\ban? )?"
+                      r"(?:\b(?P<inv>upside[- ]down|inverted|reversed?|reverse|flipped|overturned) )?"
+                      r"\bpyramids?(?:[- ](?:style|shape|shaped|like|fashion))?\b")
+
+
+def _pyramid(text: str, m: re.Match) -> list[Reading]:
+    """A pyramid says bigger (by volume or by base) lower, an upside-down one bigger higher, but
+    not which of the two keys: the rest of the text must say it, as one key in that direction."""
+    t = text.lower()
+    rest = (t[:m.start()] + " " + t[m.end():]).strip()
+    rest = re.sub(r"^[\s,;:.-]+|[\s,;:-]+$", "", re.sub(r"\s*[,;:]\s*[,;:]\s*", ", ", rest))
+    up = 1 if m.group("inv") else 0  # 1: the bigger boxes go higher
+    if not rest or not _has_key_words(rest):
+        raise ReadError(f"cannot read preference {text!r}: a pyramid of what, volume or base area? "
+                        f"(say 'widest base at the bottom' or 'biggest at the bottom')")
+    got = read_preference(rest)
+    if len(got) != 1 or got[0].key not in ("size", "footprint") or got[0].descending == bool(up):
+        raise ReadError(f"cannot read preference {text!r}: the pyramid and {rest!r} do not say the same "
+                        f"(try {EXAMPLES})")
+    return got
+
+
 def read_preference(text: str) -> list[Reading]:
     """The keys and directions ``text`` asks for, in order; :class:`ReadError` otherwise.
     Tie-break clauses ("...; if two weigh the same, the sturdier one lower") and a dismissed key
     ("ignore the weight; ...") are read part by part (:func:`_composed`)."""
     check_text(text)
+    pyramid = _PYRAMID.search(text.lower())
+    if pyramid:
+        return _pyramid(text, pyramid)
     composed = _composed(text)
     if composed is not None:
         return composed
@@ -1528,6 +1568,11 @@ def read_preference(text: str) -> list[Reading]:
     # "bottom area", "table area", "floor area": the base area (the footprint)
     t = re.sub(r"\b(?:bottom|table|floor|ground|footprint|contact)(?: surface)? area\b", "base area", t)
     t = re.sub(r"^(\s*(?:please\s+)?(?:can|could|would|will)\s+you\b.*?)\s*\?\s*$", r"\1", t)
+    # "put the large boxes down first", "the weightiest go down first": placed first is the bottom,
+    # which "down" says already (unless an orientation elsewhere says where counting starts)
+    if not _ORIENT_CUE.search(re.sub(r"\b(?:go|goes|went|going) down first\b", " ", t)):
+        t = re.sub(r"\b(go|goes|went|put|place|placed|set|lay|laid|stack|stacked)((?: [a-z'-]+){0,6}?) down first\b",
+                   r"\1\2 down", t)
     t = _courtesy(t)
     # "next" is a connective ("heaviest first, next the sturdiest"); "next to" never is
     t = re.sub(r"\bnext to\b", "beside", t)

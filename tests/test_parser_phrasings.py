@@ -47,6 +47,27 @@ TIE_MARKERS_11 = [
     ("heaviest at the bottom; if two weigh the same, usually the bigger one lower", None),
 ]
 
+#: more everyday forms (session 11): intensifiers, "anything" after a verb of placing, a trailing
+#: purpose with no preference word, "down first", pyramids
+EVERYDAY_11 = [
+    ("the steadiest box at the base, then gradually looser ones above", "stability"),
+    ("progressively lighter boxes toward the top", "weight"),
+    ("never place anything heavy up high", "weight"),
+    ("don't put anything that sloshes at the top", "stability ascending"),
+    ("biggest boxes at the bottom so the scanner can read the labels", "size"),
+    ("lightest at the bottom so it's easier for me to unpack", None),  # "unpack" may carry an order
+    ("put the widest ones down first", "footprint"),
+    ("the steadiest ones go down first", "stability"),
+    ("from the top, the lightest ones go down first", None),  # first counted from where?
+    ("stack them like a pyramid: big boxes low, small ones high", "size"),
+    ("an inverted pyramid, please: narrowest base at the bottom", "footprint ascending"),
+    # the pyramid must agree with the rest, and name volume or base area through it
+    ("like a pyramid: narrow boxes at the bottom", None),
+    ("like a pyramid, heaviest at the bottom", None),
+    ("build it like a pyramid", None),
+    ("an upside-down pyramid with the biggest at the bottom", None),
+]
+
 CASES = {
     "synonyms": [
         ("hefty boxes at the bottom", W), ("feather-light boxes on top", W),
@@ -416,6 +437,7 @@ CASES = {
         ("widest at the bottom; for a tie in weight, the heaviest lower", None),
     ],
     "tie-break markers said as people say them (session 11)": TIE_MARKERS_11,
+    "intensifiers, anything, purposes, down first, pyramids (session 11)": EVERYDAY_11,
     "bad text": [
         ("", None), ("   ", None), ("x" * 501, None), ("\x00\x01\x02 binary", None),
         ("最重的箱子放在下面", None), ("les plus lourds en bas", None), ("schwerste Kisten unten", None),
@@ -445,9 +467,9 @@ def test_right_or_refused_never_wrong(phenomenon, text, want):
         assert got in (want, None), f"MISREAD {text!r}: {got!r}, not {want!r}"
 
 
-def test_session_11_tie_markers_are_read():
-    """Every readable tie-break of the session-11 group is read (not only never misread)."""
-    unread = [(t, read(t), w) for t, w in TIE_MARKERS_11 if w is not None and read(t) != w]
+def test_session_11_tie_markers_and_everyday_forms_are_read():
+    """Every readable phrasing of the session-11 groups is read (not only never misread)."""
+    unread = [(t, read(t), w) for t, w in TIE_MARKERS_11 + EVERYDAY_11 if w is not None and read(t) != w]
     assert not unread, unread
 
 
