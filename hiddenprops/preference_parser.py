@@ -1046,8 +1046,15 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
     pos = 1 if bottom else -1 if top else 0
     ordinal = bool(bottom or top) and set(bottom + top) <= {"first", "last"}
     if set(bottom + top) & {"first", "last"} and set(bottom + top) - {"first", "last"}:
-        # "lightest last from the top": first/last count from an end that the clause also names
-        raise ReadError(f"cannot read preference {full!r}: first/last and a position in {clause!r}")
+        # "lightest last from the top": first/last count from an end that the clause also names.
+        # With no orientation anywhere in the text, "first ... at the bottom" and "finish with ...
+        # on top" count up from the floor, as placing does, and name one end twice
+        placing = re.sub(r"\b(?:start|starts|starting|begin|begins|beginning) with\b", " ", full.lower())
+        if _ORIENT_CUE.search(placing) or re.search(r"\b(?:from|counting|counted|reading|read|down|downwards?)\b", clause) \
+                or not ((set(bottom) >= {"first"} and not top) or (set(top) >= {"last"} and not bottom)):
+            raise ReadError(f"cannot read preference {full!r}: first/last and a position in {clause!r}")
+        bottom = [w for w in bottom if w != "first"]
+        top = [w for w in top if w != "last"]
     if len(adjs) > 1 and len(keys) == 1 and len({s for _, s, _ in adjs}) > 1:
         raise ReadError(f"cannot read preference {full!r}: {clause!r} names both ends of {adjs[0][0]}")
     if neg:

@@ -66,6 +66,11 @@ EVERYDAY_11 = [
     ("like a pyramid, heaviest at the bottom", None),
     ("build it like a pyramid", None),
     ("an upside-down pyramid with the biggest at the bottom", None),
+    # first ... at the bottom, last ... on top: placing order, when nothing says where counting starts
+    ("begin with the heaviest box and finish with the lightest one on top", "weight"),
+    ("steadiest first, at the bottom", "stability"),
+    ("heaviest first, on top", None), ("heaviest last at the bottom", None),
+    ("from the top, lightest last, at the bottom", None),
 ]
 
 CASES = {
