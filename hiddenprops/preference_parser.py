@@ -1314,6 +1314,22 @@ def _marker_key(m) -> tuple[tuple[str, ...] | None, str | None]:
     return (tuple(tied) or None), breaking
 
 
+_TIE_CONDITION = re.compile(r"(?:" + "|".join(f"(?:{f})" for f in _TIE_FORMS) + r")")
+_TRAILING_TIE = re.compile(r"(?P<pre>(?:^|[,;.])\s*(?:and\s+)?(?:then\s+)?)(?P<rule>(?!(?:if|when|where|and|then|but|or|so)\b)[^,;.?:]+?)\s+"
+                           r"(?P<cond>(?:if|when|where)\s[^,;.?:]+?)\s*(?=[,;.]|$)")
+
+
+def _trailing_tie(t: str) -> str:
+    """A tie-break whose condition comes after its rule ("..., then the steadier one lower if
+    sizes tie") with the condition put first, as the markers expect; only a condition that is
+    one whole tie-break form moves (any other "if" or "when" stays, and is read or refused)."""
+    def move(m: re.Match) -> str:
+        if m.start() == 0 or not _TIE_CONDITION.fullmatch(m.group("cond")) or not _has_key_words(m.group("rule")):
+            return m.group(0)
+        return f"{m.group('pre')}{m.group('cond')}, {m.group('rule')}"
+    return _TRAILING_TIE.sub(move, t)
+
+
 def _composed(text: str) -> list[Reading] | None:
     """The reading of ``text`` when it dismisses a key or has tie-break clauses, read part by part;
     None when it has neither (the grammar reads it whole).  Refused, whatever the parts say: a
@@ -1337,6 +1353,7 @@ def _composed(text: str) -> list[Reading] | None:
             raise ReadError(f"cannot read preference {text!r}: which property does {phrase.strip()!r} "
                             f"set aside? (try {EXAMPLES})")
         t = t[m.end():]
+    t = _trailing_tie(t)
     marks = [mk for mk in _TIE_MARKER.finditer(t) if mk.group(0).strip(" ,;:.")]
     if not marks and dismissed is None:
         return None

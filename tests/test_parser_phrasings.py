@@ -35,6 +35,11 @@ TIE_MARKERS_11 = [
      "stability & footprint ascending"),
     ("biggest at the bottom; if sizes match, heavier lower; if that ties too, wider base lower", "size & weight & footprint"),
     ("lightest at the bottom, and for equal weights put the steadier one underneath", "weight ascending & stability"),
+    # the condition after the rule it governs
+    ("biggest at the bottom, then the heavier one lower if sizes tie", "size & weight"),
+    ("most stable at the bottom; the lighter one lower when they have the same stability", "stability & weight ascending"),
+    ("heaviest at the bottom, then the bigger one lower if sizes tie", None),
+    ("heaviest at the bottom, then the bigger one lower if possible", None),
     # the marker names keys that are not the ones before it, or names one twice
     ("heaviest at the bottom; for equal weight and stability, the bigger one lower", None),
     ("heaviest at the bottom; use size as the tie-breaker, steadier lower", None),
