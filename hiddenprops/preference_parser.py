@@ -1455,6 +1455,26 @@ _LABEL = re.compile(r"(?:^|(?<=[;.,]))\s*(?:the\s+)?(primary|secondary|tertiary)
 _ORDINAL = re.compile(r"(?:^|(?<=[;,]))\s*(?:and\s+)?(secondarily|secondly|second|thirdly|third)\s*,?\s+(?=by\b)")
 
 
+_RANK_NOUN = r"(?:priority|rule|criterion|key|concern|consideration|sort key)"
+_RANKS = (("primary", r"first|1st|main|top|primary|highest|number one"), ("secondary", r"second|2nd|secondary|next"),
+          ("tertiary", r"third|3rd|tertiary"))
+
+
+def _rank_labels(t: str) -> str:
+    """Spoken priority labels as the primary / secondary / tertiary labels: "first priority is
+    stability, ...", "priority two: ...", "main rule: ...", "weight is the main criterion, ...",
+    "footprint is secondary, ..." (each section is then checked to name one key and its
+    direction, and the labels to come in order)."""
+    for label, words in _RANKS:
+        num = {"primary": "one", "secondary": "two", "tertiary": "three"}[label]
+        t = re.sub(rf"(?:^|(?<=[;.,]))\s*(?:the\s+|my\s+|our\s+)?(?:{words})\s+{_RANK_NOUN}\s*(?:is\b|:)\s*",
+                   f" {label}: ", t)
+        t = re.sub(rf"(?:^|(?<=[;.,]))\s*{_RANK_NOUN}\s+{num}\s*(?:is\b|:)\s*", f" {label}: ", t)
+        t = re.sub(rf"(?:^|(?<=[;.,]))\s*{_SECTION_NOUN}\s+(?:is|comes)\s+(?:the\s+)?(?:{words})"
+                   rf"(?:\s+{_RANK_NOUN}|\s+thing|\s+one)?\s*[,:]\s*", lambda m: f" {label}: {m.group(1)}, ", t)
+    return t.strip()
+
+
 def _one_key_section(section: str) -> None:
     """A labelled section ("primary key: weight, heaviest at the bottom") names one key and only
     that key's adjectives; _Refuse otherwise ("primary key: weight, biggest at the bottom")."""
@@ -1489,6 +1509,7 @@ def _priority(t: str) -> str:
             raise _Refuse(f"({m.group(1)}) names another key than {noun}")
         return f", {m.group(1)},"
     t = re.sub(r"\s*\(([^()]*)\)\s*,?", paren, t)
+    t = _rank_labels(t)
     labels = list(_LABEL.finditer(t))
     if labels:
         names = [m.group(1) for m in labels]
@@ -1498,7 +1519,8 @@ def _priority(t: str) -> str:
         bounds = [m.end() for m in labels] + [len(t)]
         sections = [t[bounds[i]:labels[i + 1].start() if i + 1 < len(labels) else len(t)] for i in range(len(labels))]
         for sec in sections:
-            _one_key_section(sec)
+            # a label's own part ends where a "then" or a new sentence starts the next key
+            _one_key_section(re.split(r";|\.\s|\b(?:and then|then|after that|and finally|finally|next)\b", sec)[0])
         t = "; then ".join(sec.strip(" ,;.") for sec in sections)
     # only at the start: "by size, primarily by weight" puts weight first
     t = re.sub(r"^\s*(?:sort\s+|order\s+)?(?:mainly|primarily|chiefly|above all)\s+(?=by\b)", "", t)

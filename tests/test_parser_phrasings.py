@@ -76,6 +76,17 @@ EVERYDAY_11 = [
     ("steadiest first, at the bottom", "stability"),
     ("heaviest first, on top", None), ("heaviest last at the bottom", None),
     ("from the top, lightest last, at the bottom", None),
+    # spoken priority labels: each part names one key and its direction, in order
+    ("first priority is weight, heaviest at the bottom. second priority is size, smallest lower",
+     "weight & size ascending"),
+    ("main rule: footprint, widest base lower; second rule: stability, steadiest lower", "footprint & stability"),
+    ("stability is the top priority, loosest at the bottom. then weight, heaviest at the bottom",
+     "stability ascending & weight"),
+    ("priority one: size, biggest lower. priority two: weight, lightest lower. priority three: stability, "
+     "steadiest lower", "size & weight ascending & stability"),
+    ("first priority is weight, biggest at the bottom", None),
+    ("size is secondary, big lower", None),
+    ("second rule: weight, heaviest lower. main rule: size, biggest lower", None),
 ]
 
 CASES = {
