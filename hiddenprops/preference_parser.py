@@ -224,6 +224,13 @@ _BOTH_WAYS_DOWN = re.compile(r"\btop to (?:the )?bottom\b|\bfrom (?:the )?top\b"
 _BOTH_WAYS_UP = re.compile(r"\bbottom to (?:the )?top\b|\bfrom (?:the )?(?:bottom|floor|ground)\b")
 
 _PHRASES = [
+    # "on the table", "directly on the floor": the bottom of the stack
+    (r"\b(?:directly |right )?(?:on|onto) the (?:table|tabletop|bare floor)\b", "at the bottom"),
+    (r"\bdirectly (?=on the (?:floor|ground)\b)", ""),
+    # "with loose, sloshing contents": two adjectives of one end of one key, as one
+    (r"\bwith ([a-z-]+), ([a-z-]+) (contents|insides|stuff|items|parts)\b",
+     lambda m: f"with {m.group(1)} {m.group(3)}" if m.group(1) in ADJECTIVES
+     and ADJECTIVES.get(m.group(1)) == ADJECTIVES.get(m.group(2)) else m.group(0)),
     # "boxes with contents that don't move" is "boxes whose contents don't move"
     (r"\bwith (?:contents|insides) that\b", "whose contents"),
     # "anything that weighs a lot", "anything packed tight": at the start of a clause, any box
@@ -396,7 +403,7 @@ _PHRASES = [
      _refuse("cannot place the degree {!r}")),
     (r"\b(?:it is|it's|is it) (?:okay|ok|fine|alright|allowed)\b|\b(?:can|could|may|might) (?:go|be|sit|stay|end)\b",
      _refuse("{!r} allows, it does not ask")),
-    (r"^\s*(?:please )?(?:can|could|would|will) you(?: please)?\b", ""),
+    (r"^\s*(?:please )?(?:can|could|would|will) you(?: please)?(?: mind)?\b", ""),
     (r"^\s*(?:i|we)(?:'d| would)? (?:prefer|like)(?: it| that| to have| having| to see)?\b",
      lambda m: _refuse("a preference of one over another is not a stacking order: {!r}")(m)
      if re.search(r"\b(?:over|than|rather|instead)\b", m.string[m.end():]) or

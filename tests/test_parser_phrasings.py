@@ -87,6 +87,12 @@ EVERYDAY_11 = [
     ("first priority is weight, biggest at the bottom", None),
     ("size is secondary, big lower", None),
     ("second rule: weight, heaviest lower. main rule: size, biggest lower", None),
+    # the table is the bottom; two adjectives of one end before "contents"; "would you mind"
+    ("the biggest box goes directly on the table", "size"),
+    ("boxes with loose, rattling contents on the table", "stability ascending"),
+    ("would you mind putting the narrowest base at the bottom?", "footprint ascending"),
+    ("boxes with loose, rigid contents at the bottom", None),
+    ("the lightest go on the table last", None),
 ]
 
 CASES = {
