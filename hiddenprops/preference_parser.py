@@ -1601,6 +1601,25 @@ def _pyramid(text: str, m: re.Match) -> list[Reading]:
     return got
 
 
+def _negation_restated(text: str) -> list[Reading] | None:
+    """"Don't put heavy boxes on top; heaviest at the bottom": a negated rule, then the same rule
+    said positively, as two sentences.  Each is read on its own; when both read as the same one
+    key and direction, that is the reading.  None otherwise: the grammar reads the text whole, as
+    it did before (and refuses a negation with a second position)."""
+    t = text.lower().replace("\u2019", "'").strip().rstrip(".!")
+    parts = [x.strip() for x in re.split(r"\s*[;:]\s*|\.\s+", t) if x.strip()]
+    if len(parts) != 2:
+        return None
+    words = [set(re.findall(r"[a-z][a-z'-]*", x)) for x in parts]
+    if not (words[0] & NEGATION) or (words[1] & NEGATION) or _TIE_MARKER.search(t) or _TIE_CONDITION.search(parts[1]):
+        return None
+    try:
+        first, second = read_preference(parts[0]), read_preference(parts[1])
+    except ReadError:
+        return None
+    return first if len(first) == 1 and first == second else None
+
+
 def read_preference(text: str) -> list[Reading]:
     """The keys and directions ``text`` asks for, in order; :class:`ReadError` otherwise.
     Tie-break clauses ("...; if two weigh the same, the sturdier one lower") and a dismissed key
@@ -1609,6 +1628,9 @@ def read_preference(text: str) -> list[Reading]:
     pyramid = _PYRAMID.search(text.lower())
     if pyramid:
         return _pyramid(text, pyramid)
+    restated = _negation_restated(text)
+    if restated is not None:
+        return restated
     composed = _composed(text)
     if composed is not None:
         return composed
@@ -1621,6 +1643,17 @@ def read_preference(text: str) -> list[Reading]:
     # "bottom area", "table area", "floor area": the base area (the footprint)
     t = re.sub(r"\b(?:bottom|table|floor|ground|footprint|contact)(?: surface)? area\b", "base area", t)
     t = re.sub(r"^(\s*(?:please\s+)?(?:can|could|would|will)\s+you\b.*?)\s*\?\s*$", r"\1", t)
+    # "biggest at the bottom, working up to the smallest": the other end on top
+    def up_to(m):
+        # only the other end of the key before it ("biggest ..., working up to the smallest")
+        end = ADJECTIVES.get(m.group(1).split()[1])
+        before = [ADJECTIVES[w] for w in re.findall(r"[a-z][a-z'-]*", re.split(r"[;:.]", m.string[:m.start()])[-1])
+                  if w in ADJECTIVES]
+        if end is None or not before or before[-1][0] != end[0] or before[-1][1] == end[1]:
+            return m.group(0)
+        return f", {m.group(1)} on top"
+    t = re.sub(r"(?:,\s*|\s+)(?:and\s+)?(?:then\s+)?(?:work|works|working|go|going|move|moving|build|building)\s+up\s+to\s+"
+               r"(the\s+[a-z-]+(?:\s+(?:one|ones|box|boxes))?)\s*(?=[,;.]|$)", up_to, t)
     # "put the large boxes down first", "the weightiest go down first": placed first is the bottom,
     # which "down" says already (unless an orientation elsewhere says where counting starts)
     if not _ORIENT_CUE.search(re.sub(r"\b(?:go|goes|went|going) down first\b", " ", t)):

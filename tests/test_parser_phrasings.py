@@ -93,6 +93,13 @@ EVERYDAY_11 = [
     ("would you mind putting the narrowest base at the bottom?", "footprint ascending"),
     ("boxes with loose, rigid contents at the bottom", None),
     ("the lightest go on the table last", None),
+    # a negated rule restated positively (both must say the same); a range "working up to"
+    ("never put rattly boxes at the bottom. the most stable ones go at the bottom", "stability"),
+    ("don't put small boxes underneath: biggest at the bottom", "size"),
+    ("don't put heavy boxes on top; lightest at the bottom", None),
+    ("avoid wide boxes up high; heaviest at the bottom", None),
+    ("lightest at the bottom, working up to the heaviest", "weight ascending"),
+    ("biggest at the bottom, working up to the heaviest", None),
 ]
 
 CASES = {
