@@ -92,7 +92,7 @@ for reserve reserved reserving preferably ideally
 try trying aim aiming kindly now robot standing sitting resting
 lying made built build building consist consists consisting composed generally usually
 based according considering regarding terms respect ever move use
-progressively increasingly gradually successively
+progressively increasingly gradually successively rank ranked ranking
 """.split())
 #: the nouns for a box, and what may stand in a clause that waits for the next clause's position
 #: ("heavy, stable boxes at the bottom")
@@ -1517,6 +1517,10 @@ def _priority(t: str) -> str:
         return f", {m.group(1)},"
     t = re.sub(r"\s*\(([^()]*)\)\s*,?", paren, t)
     t = _rank_labels(t)
+    # "next comes weight, ..." is "then by weight, ..."; "sort first by size" is "sort by size"
+    t = re.sub(rf"(?:^|(?<=[;.,]))\s*(?:and\s+)?(?:next|then|after that)\s+comes\s+{_SECTION_NOUN}\s*[,:]\s*",
+               lambda m: f" then by {m.group(1)}, ", t)
+    t = re.sub(r"\b(sort|order|stack|rank)(\s+them|\s+the\s+boxes)?\s+first\s+by\b", r"\1\2 by", t)
     labels = list(_LABEL.finditer(t))
     if labels:
         names = [m.group(1) for m in labels]
@@ -1551,7 +1555,8 @@ def _priority(t: str) -> str:
             return f"{m.group(1)}by {m.group(3)}, "
         return m.group(0)
     return re.sub(rf"(^|[,;]\s*|\bthen\s+)(sort\s+|order\s+|stack\s+)?(?:first\s+)?(?:by\s+)?{_SECTION_NOUN}"
-                  r"\s+(?:first|decides|comes first|is first|matters most|takes priority|is the priority)\s*[,:]\s*",
+                  r"\s+(?:first|decides|decides first|goes first|comes first|is first|matters most|takes priority|is the priority|"
+                  r"comes before anything else|matters above all|is what matters most|is the most important)\s*[,:]\s*",
                   first, t)
 
 
@@ -1836,8 +1841,9 @@ def read_preference(text: str) -> list[Reading]:
     if len(out_group) == len(out):
         for i in weak:
             same = [j for j in range(len(out)) if j not in weak and out_group[j] == out_group[i]]
-            if same and all(out[j].key != out[i].key for j in same) and \
-                    not any(out[j].key == out[i].key for j in range(len(out)) if j not in weak):
+            # (whatever other parts say: "by weight, biggest lower; then by size, heaviest lower"
+            # gives each key the other's direction)
+            if same and all(out[j].key != out[i].key for j in same):
                 # "by weight, biggest at the bottom": the biggest weight, or size after weight?
                 raise ReadError(f"cannot read preference {text!r}: {out[i].key} is named with the direction of "
                                 f"{out[same[0]].key} (say 'heaviest', or 'then by size')")

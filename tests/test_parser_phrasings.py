@@ -100,6 +100,13 @@ EVERYDAY_11 = [
     ("avoid wide boxes up high; heaviest at the bottom", None),
     ("lightest at the bottom, working up to the heaviest", "weight ascending"),
     ("biggest at the bottom, working up to the heaviest", None),
+    # "X decides first", "next comes X", "sort first by X", "rank by X"
+    ("weight decides first (heavier lower), then volume breaks ties (smaller lower)", "weight & size ascending"),
+    ("stability matters most: steadiest lower. next comes footprint, wider lower", "stability & footprint"),
+    ("rank them first by size, biggest at the bottom", "size"),
+    # each key named with the other's direction, whatever the other part says (misread before)
+    ("by weight, biggest lower; then by size, heaviest at the bottom", None),
+    ("weight matters most: smallest lower; then size, heaviest lower", None),
 ]
 
 CASES = {
