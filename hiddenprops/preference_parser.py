@@ -340,10 +340,14 @@ _PHRASES = [
     # where the stack starts and ends: "start (the stack) with", "finish the stack with", "crown
     # the stack with" (the "with" stays for the noun phrases below), "X finish the stack"
     (r"\b(?:start|starts|begin|begins) (?:(?:the|your) (?:stack|pile) )?with\b", "first with"),
-    (r"\b(?:end|ends|finish|finishes|crown|crowns|cap|caps|top off|tops off) (?:(?:the|your) (?:stack|pile) )?"
+    # crowning or capping the stack is its top whichever way the boxes are counted
+    (r"\b(?:crown|crowns|cap|caps|top off|tops off) (?:(?:the|your) (?:stack|pile|tower) )?with ([^,;.:]+)",
+     r"\1 on top"),
+    (r"\b(?:end|ends|finish|finishes) (?:(?:the|your) (?:stack|pile) )?"
      r"with\b", "last with"),
     (r"\b(?:start|starts|begin|begins) (?:the|your) (?:stack|pile)\b", "first"),
-    (r"\b(?:end|ends|finish|finishes|crown|crowns|cap|caps) (?:the|your) (?:stack|pile)\b", "last"),
+    (r"\b(?:crown|crowns|cap|caps) (?:the|your) (?:stack|pile|tower)\b", "at the top"),
+    (r"\b(?:end|ends|finish|finishes) (?:the|your) (?:stack|pile)\b", "last"),
     (r"\bmake the (foundation|base|bottom) (?:out )?of\b", r"at the \1 put"),
     # a box that anchors / forms the base of the stack
     (r"\b(?:anchors?|grounds?) (?:the |your )?(?:stack|pile|tower|column)\b", "at the bottom"),
@@ -1560,6 +1564,22 @@ def _priority(t: str) -> str:
                   first, t)
 
 
+def _orientation_guard(t: str, text: str) -> None:
+    """Refuse an orientation ("from the top down", "top to bottom") in one sentence and an order
+    word (first, last, start, finish, to, ...) in another: "from the top down: lightest first.
+    the tiniest items finish the stack" may count the second sentence from the top or from the
+    floor.  Within one sentence the grammar reads the orientation as it always has."""
+    pieces = [x for x in re.split(r"\s*[;.]\s*", t) if x.strip()]
+    if len(pieces) < 2:
+        return
+    oriented = [bool(_ORIENT_CUE.search(x)) for x in pieces]
+    ordered = [bool(_ORDER_WORDS.search(_ORIENT_CUE.sub(" ", x)) or re.search(r"\b(?:finish|finishes|start|starts)\b", x))
+               for x in pieces]
+    if any(oriented[j] and ordered[i] for i in range(len(pieces)) for j in range(len(pieces)) if i != j):
+        raise ReadError(f"cannot read preference {text!r}: an orientation in one sentence and first / last / "
+                        f"a range in another: does the orientation hold for both? (try {EXAMPLES})")
+
+
 def _footprint_guard(t: str, text: str) -> None:
     """Refuse a generic size word ("smaller", "biggest") in a part that talks of the footprint
     ("wider base lower, smaller on top"): small in volume, or in base area?  Words that are part
@@ -1673,6 +1693,7 @@ def read_preference(text: str) -> list[Reading]:
     except _Refuse as exc:
         raise ReadError(f"cannot read preference {text!r}: {exc} (try {EXAMPLES})") from None
     _footprint_guard(t, text)
+    _orientation_guard(t, text)
     t = re.sub(r"[()\"]", " ", t)
     t = re.sub(r"\.\s+(?=[a-z])", "; ", t)  # "heaviest at the bottom. lightest on top"
     # "bottom layer: the heaviest; top: the lightest": a label, before ":" becomes a clause break
@@ -1681,8 +1702,14 @@ def read_preference(text: str) -> list[Reading]:
         raise ReadError(f"cannot read preference {text!r}: numbers are not read (try {EXAMPLES})")
 
     def label(m):
+        # the label's position goes to each part of its list, up to a "then" (after it comes the
+        # next key, which the label does not place: "top: the lightest, then footprint ascending")
         parts = [p.strip() for p in re.split(r",", m.group(3)) if p.strip()]
-        return m.group(1) + ", ".join(f"{p} at the {m.group(2)}" for p in parts)
+        out, placed = [], True
+        for p in parts:
+            placed = placed and not re.match(r"(?:and )?(?:then|after that|next|followed by|finally)\b", p)
+            out.append(f"{p} at the {m.group(2)}" if placed else p)
+        return m.group(1) + ", ".join(out)
     t = re.sub(r"(^|[;,]\s*)(?:(?:on|at) )?(?:the )?(bottom|top)(?:-?most| most)?(?: layer| level| row| tier)?\s*:\s*([^;:]+?)"
                r"(?=;|$|,\s*(?:(?:on|at) )?(?:the )?(?:bottom|top)\b[^,;]*:)", label, t)
     t = re.sub(r":", ",", t)

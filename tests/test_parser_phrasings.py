@@ -107,6 +107,15 @@ EVERYDAY_11 = [
     # each key named with the other's direction, whatever the other part says (misread before)
     ("by weight, biggest lower; then by size, heaviest at the bottom", None),
     ("weight matters most: smallest lower; then size, heaviest lower", None),
+    # found by pairing single-key clauses (misread before): crowning is the top whichever way the
+    # boxes are counted; a label places its list up to a "then", not the key after it; an
+    # orientation in one sentence and first / last / a range in another refuses
+    ("from the top down: lightest first. crown the pile with the biggest box", None),
+    ("crown the pile with the biggest box", "size ascending"),
+    ("top: the lightest, then footprint ascending", "weight & footprint ascending"),
+    ("top layer: wobbly boxes, then weight ascending", "stability & weight ascending"),
+    ("going from top to bottom, go from lightest to heaviest. widest first", None),
+    ("from the top down: lightest first. the tiniest items finish the stack", None),
 ]
 
 CASES = {
