@@ -563,3 +563,33 @@ def test_blind_sets_are_read_right_or_refused(name):
     wrong = [r for r in readings if r[1] not in (None, r[2])]
     assert not wrong, wrong
     assert len(BLIND[name]) >= 40
+
+
+def test_generated_tie_breaks_are_read_right_or_refused():
+    """Main rule x tie-break marker naming a key x tie-break rule, in both orders of condition
+    and rule: read right exactly when the marker names the main rule's key and the tie-break is
+    another key; refused otherwise (never a reading that breaks ties of the wrong key)."""
+    import itertools
+
+    mains = [("heaviest at the bottom", "weight"), ("smallest at the bottom", "size ascending"),
+             ("widest base at the bottom", "footprint"), ("loosest contents at the bottom", "stability ascending")]
+    words = {"weight": "weight", "size": "size", "footprint": "base area", "stability": "stability"}
+    tails = [("the bigger one lower", "size"), ("the lighter one goes lower", "weight ascending"),
+             ("the steadier one lower", "stability"), ("the narrower one lower", "footprint ascending")]
+    marks = ["same {w}?", "if they have the same {w},", "if the {w} is tied,", "among boxes of similar {w},"]
+    trailing = ["if {w} ties", "when they have the same {w}"]
+    wrong, unread, readable = [], [], 0
+    for (mt, mk), k, (tt, tk) in itertools.product(mains, words, tails):
+        key = mk.split()[0]
+        want = f"{mk} & {tk}" if k == key and tk.split()[0] != key else None
+        texts = [f"{mt}; {m.format(w=words[k])} {tt}" for m in marks]
+        texts += [f"{mt}, then {tt} {c.format(w=words[k])}" for c in trailing]
+        for text in texts:
+            got = read(text)
+            readable += want is not None
+            if got is not None and got != want:
+                wrong.append((text, got, want))
+            elif want is not None and got is None:
+                unread.append(text)
+    assert not wrong, wrong[:5]
+    assert readable == 72 and not unread, unread[:5]
