@@ -270,17 +270,22 @@ _DBC_CACHE: dict[tuple[str, str], object] = {}
 _DBC_CACHE_MAX = 32
 
 
-def _load_dbc(dbc_path: Path):
+def _dbc_digest(dbc_path: Path) -> str:
+    """SHA-1 of the DBC file's content; RecordingError naming the file when it cannot be read."""
     import hashlib
 
-    import cantools
-
     try:
-        key = (Path(dbc_path).suffix.lower(), hashlib.sha1(Path(dbc_path).read_bytes()).hexdigest())
+        return hashlib.sha1(Path(dbc_path).read_bytes()).hexdigest()
     except FileNotFoundError:
         raise RecordingError(f"{dbc_path}: DBC file not found") from None
     except OSError as exc:
         raise RecordingError(f"{dbc_path}: cannot read DBC file: {exc.strerror or exc}") from None
+
+
+def _load_dbc(dbc_path: Path):
+    import cantools
+
+    key = (Path(dbc_path).suffix.lower(), _dbc_digest(dbc_path))
     if key in _DBC_CACHE:
         return _DBC_CACHE[key]
     try:
@@ -366,16 +371,9 @@ class DbcLayout:
 def _dbc_layout(dbc_path: Path):
     """The DBC's :class:`DbcLayout` from this process or the cache folder, else the cantools
     database (parsed now, and its layout saved for the next run)."""
-    import hashlib
-
     from ..cache import cache_root, write_atomic
 
-    try:
-        digest = hashlib.sha1(Path(dbc_path).read_bytes()).hexdigest()
-    except FileNotFoundError:
-        raise RecordingError(f"{dbc_path}: DBC file not found") from None
-    except OSError as exc:
-        raise RecordingError(f"{dbc_path}: cannot read DBC file: {exc.strerror or exc}") from None
+    digest = _dbc_digest(dbc_path)
     if digest in _LAYOUTS:
         return _LAYOUTS[digest]
     cached = cache_root() / "dbc" / f"{digest}.json"
