@@ -224,6 +224,8 @@ _BOTH_WAYS_DOWN = re.compile(r"\btop to (?:the )?bottom\b|\bfrom (?:the )?top\b"
 _BOTH_WAYS_UP = re.compile(r"\bbottom to (?:the )?top\b|\bfrom (?:the )?(?:bottom|floor|ground)\b")
 
 _PHRASES = [
+    # "carry the rest of the load", "support everything else": the others
+    (r"\b(?:the rest of (?:the )?(?:load|stack|pile|boxes|tower)|everything else|all the rest|the rest)\b(?! of)", "the others"),
     # "on the table", "directly on the floor": the bottom of the stack
     (r"\b(?:directly |right )?(?:on|onto) the (?:table|tabletop|bare floor)\b", "at the bottom"),
     (r"\bdirectly (?=on the (?:floor|ground)\b)", ""),
@@ -1164,10 +1166,10 @@ def _courtesy(t: str) -> str:
         t = m.group(1)
     # a trailing purpose with no preference word: "..., so the operator can reach them", "... so
     # they're easy to spot" (a purpose about the stack falling is dropped above)
-    m = re.match(r"^(.+?)\s*[,;]?\s*\bso(?: that)?\s+(.+)$", t)
+    m = re.match(r"^(.+?)\s*,?\s*\bso(?: that)?\s+([^;.]+?)\s*(;.*|\..*)?$", t)
     if m and _has_key_words(m.group(1)) and _droppable(m.group(2)) and re.search(
             r"\b(?:is|are|was|were|can|could|will|won't|doesn't|don't|isn't|aren't|stays?|gets?)\b|'re\b|'s\b", m.group(2)):
-        t = m.group(1)
+        t = m.group(1) + (m.group(3) or "")
     return t
 
 

@@ -116,6 +116,12 @@ EVERYDAY_11 = [
     ("top layer: wobbly boxes, then weight ascending", "stability & weight ascending"),
     ("going from top to bottom, go from lightest to heaviest. widest first", None),
     ("from the top down: lightest first. the tiniest items finish the stack", None),
+    # "the rest (of the load)" and "everything else" are the others; a purpose ends at its sentence
+    ("let the widest box carry the rest of the stack", "footprint"),
+    ("the steadiest boxes should support everything else", "stability"),
+    ("biggest boxes on top so the camera can see them; smallest at the bottom", "size ascending"),
+    ("heaviest at the bottom so the top stays light", None),
+    ("heaviest at the bottom; the rest by size", None),
 ]
 
 CASES = {
