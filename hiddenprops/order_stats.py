@@ -1,4 +1,4 @@
-"""Median and percentile of 1-D samples through ``np.partition``.
+"""Median (of samples or of each row) and percentile through ``np.partition``.
 
 They give what ``np.median`` and ``np.percentile`` (linear method) give, without numpy 2's
 first-call import of ``numpy.ma`` (about 10 ms of every ``measure`` worker's start, where a batch
@@ -10,20 +10,26 @@ from __future__ import annotations
 import numpy as np
 
 
-def median(a) -> float:
-    """Median of the values of ``a`` (any shape, flattened); NaN if one of them is NaN."""
-    x = np.asarray(a, dtype=float).ravel()
-    n = len(x)
+def row_medians(rows: np.ndarray) -> np.ndarray:
+    """Median of each row of the 2-D ``rows`` (``np.median(rows, axis=1)`` for finite values):
+    the middle order statistic, or the mean of the two middle ones, found by ``np.partition``
+    along the rows (fastest when each row is contiguous in memory)."""
+    n = rows.shape[1]
     if n == 0:
         raise ValueError("median of no values")
     half = n // 2
     if n % 2:
-        part = np.partition(x, half)
-        value = part[half]
-    else:
-        part = np.partition(x, (half - 1, half))
-        value = (part[half - 1] + part[half]) / 2.0
-    return float("nan") if np.isnan(part[-1]) else float(value)
+        return np.partition(rows, half, axis=1)[:, half]
+    part = np.partition(rows, (half - 1, half), axis=1)
+    return (part[:, half - 1] + part[:, half]) / 2.0
+
+
+def median(a) -> float:
+    """Median of the values of ``a`` (any shape, flattened); NaN if one of them is NaN."""
+    x = np.asarray(a, dtype=float).ravel()
+    if np.isnan(x).any():
+        return float("nan")
+    return float(row_medians(x[None, :])[0])
 
 
 def percentile(a, q: float) -> float:

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import ParameterError, RecordingError
-from .order_stats import median, percentile, uniform_indices
+from .order_stats import median, percentile, row_medians, uniform_indices
 from .records import StabilityEstimate
 
 
@@ -155,18 +155,6 @@ def _running_median(g: np.ndarray, k: int) -> np.ndarray:
     return np.partition(windows, k // 2, axis=1)[:, k // 2]
 
 
-def _column_median(a: np.ndarray) -> np.ndarray:
-    """Median of each column of the 2-D ``a`` (``np.median(a, axis=0)``), partitioned along
-    contiguous rows of the transpose: the frames of one bin lie next to each other."""
-    rows = np.ascontiguousarray(a.T)
-    n = rows.shape[1]
-    half = n // 2
-    if n % 2:
-        return np.partition(rows, half, axis=1)[:, half]
-    part = np.partition(rows, (half - 1, half), axis=1)
-    return (part[:, half - 1] + part[:, half]) / 2.0
-
-
 def detect_tilt(band_power: np.ndarray, hop_s: float, frame_s: float) -> tuple[float, float] | None:
     """Tilt window (s) from per-frame band power: the longest stretch where the median-smoothed
     level is ``TILT_CONTRAST`` times the quiet level.  None when there is no such contrast."""
@@ -284,8 +272,8 @@ def excess_energy(samples: np.ndarray, fs: float, tilt_s: tuple[float, float] | 
         # (the motor level follows the joint speed), as a mean (/ ln 2 for exponential bins)
         frame_total = p.sum(axis=1)
         total = _noise_level(frame_total, hop_s)
-        stationary = np.maximum(_column_median(p / total[:, None]) / np.log(2) * median(total),
-                                1e-30)
+        per_bin = np.ascontiguousarray((p / total[:, None]).T)  # (bins, frames): a bin a row
+        stationary = np.maximum(row_medians(per_bin) / np.log(2) * median(total), 1e-30)
         # the motor's own spectrum: the calibrated one scaled to this recording through its
         # lower bins, or the recording's spectrum with broad bumps opened away
         if cal_psd is not None:

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hiddenprops.order_stats import median, percentile
+from hiddenprops.order_stats import median, percentile, row_medians
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 7, 10, 101, 1000])
@@ -51,3 +51,9 @@ def test_uniform_indices_are_uniform_reproducible_and_in_range():
     # neighbouring draws are not correlated (lag-1 correlation of 10,000 draws: sd 0.01)
     x = uniform_indices(5, (10_000,), 1000).astype(float)
     assert abs(np.corrcoef(x[:-1], x[1:])[0, 1]) < 0.04
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 190])
+def test_row_medians_are_numpys(n):
+    rows = np.random.default_rng(n).exponential(size=(5, n))
+    np.testing.assert_array_equal(row_medians(rows), np.median(rows, axis=1))
