@@ -133,6 +133,8 @@ NEGATION = {"no", "not", "never", "don't", "dont", "avoid", "without", "nothing"
 CONNECTIVES = ("and then", "after that", "followed by", "and finally", "finally", "then", "next")
 
 EXAMPLES = '"heaviest at the bottom" or "most stable first, then by weight"'
+#: "could you put the heaviest at the bottom?": a request, not a question; its "?" is dropped
+_REQUEST_QUESTION = re.compile(r"^(\s*(?:please\s+)?(?:can|could|would|will)\s+you\b.*?)\s*\?\s*$")
 
 
 class ReadError(ValueError):
@@ -1262,8 +1264,10 @@ _TIE_BY = r"ties? (?:are |is )?(?:broken|decided|settled|resolved) (?:by|with|us
           r"|(?:(?:a|the|then|final|last|second|third|next|further) )?tie-?break(?:er)? (?:on|by|with|using|so)" \
           r"|(?:then |and )?(?:use )?(?:the )?" + _TN.format("b2") + r" (?:only )?(?:to )?breaks? (?:the |any )?ties,?(?: with)?" \
           r"|(?:then )?use (?:the )?" + _TN.format("b1") + r" as (?:a|the) (?:final |second |last )?tie-?break(?:er)?,?"
+#: any one of the tie-break forms (the marker below, and a condition after its rule)
+_TIE_FORM = "|".join(f"(?:{f})" for f in _TIE_FORMS)
 _TIE_MARKER = re.compile(
-    r"(?:^|(?<=[,;:.?]))\s*(?:and\s+)?(?:then\s+)?(?:(?:" + "|".join(f"(?:{f})" for f in _TIE_FORMS)
+    r"(?:^|(?<=[,;:.?]))\s*(?:and\s+)?(?:then\s+)?(?:(?:" + _TIE_FORM
     + r")\s*(?:,|:|;|\?(?:\s*then\b)?|\s+then\b|\s+(?=(?:put|place|stack|set|keep|the)\s))|(?:" + _TIE_BY + r")\b)\s*")
 #: words that make a tie-break's scope or order unclear: refuse when composing
 _TIE_DOUBT = re.compile(r"\b(?:generally|usually|always|mostly|normally|in general|overall|otherwise|except|unless|"
@@ -1327,7 +1331,7 @@ def _marker_key(m) -> tuple[tuple[str, ...] | None, str | None]:
     return (tuple(tied) or None), breaking
 
 
-_TIE_CONDITION = re.compile(r"(?:" + "|".join(f"(?:{f})" for f in _TIE_FORMS) + r")")
+_TIE_CONDITION = re.compile(r"(?:" + _TIE_FORM + r")")
 _TRAILING_TIE = re.compile(r"(?P<pre>(?:^|[,;.])\s*(?:and\s+)?(?:then\s+)?)(?P<rule>(?!(?:if|when|where|and|then|but|or|so)\b)[^,;.?:]+?)\s+"
                            r"(?P<cond>(?:if|when|where)\s[^,;.?:]+?)\s*(?=[,;.]|$)")
 
@@ -1353,7 +1357,7 @@ def _composed(text: str) -> list[Reading] | None:
     t = re.sub(r"^\s*(?:pls|plz|please)\b[,!]?\s*", "", t)
     t = re.sub(r"\s+", " ", t).strip().rstrip(".!")
     # "could you ..., and if two tie, ...?": a request, not a question about the last part
-    t = re.sub(r"^(\s*(?:please\s+)?(?:can|could|would|will)\s+you\b.*?)\s*\?\s*$", r"\1", t)
+    t = _REQUEST_QUESTION.sub(r"\1", t)
     # a purpose that the stack stays up goes before the parts are found: its own negation ("so
     # nothing falls") must not pass for a part's negation
     t = _STACK_PURPOSE.sub("", t).strip(" ,;")
@@ -1395,10 +1399,7 @@ def _composed(text: str) -> list[Reading] | None:
             refuse(f"{_TIE_DOUBT.search(unmarked).group(0)!r} leaves the scope of the tie-break unclear")
         # an orientation ("from the top down") in one part and an order word (first, last, to ...)
         # in another: does the orientation hold for both?  Within one part the grammar decides.
-        pieces = unmarked.split(" | ")
-        oriented = [bool(_ORIENT_CUE.search(x)) for x in pieces]
-        ordered = [bool(_ORDER_WORDS.search(_ORIENT_CUE.sub(" ", x))) for x in pieces]
-        if any(oriented[j] and ordered[i] for i in range(len(pieces)) for j in range(len(pieces)) if i != j):
+        if _orientation_crosses(unmarked.split(" | ")):
             refuse("an orientation and a tie-break: does the orientation hold for both? (use positions: "
                    "lower, higher, at the bottom)")
     parts, keys = [], []
@@ -1469,8 +1470,9 @@ _ORDINAL = re.compile(r"(?:^|(?<=[;,]))\s*(?:and\s+)?(secondarily|secondly|secon
 
 
 _RANK_NOUN = r"(?:priority|rule|criterion|key|concern|consideration|sort key)"
-_RANKS = (("primary", r"first|1st|main|top|primary|highest|number one"), ("secondary", r"second|2nd|secondary|next"),
-          ("tertiary", r"third|3rd|tertiary"))
+#: (label, the words that rank a key so, the number said after "priority")
+_RANKS = (("primary", r"first|1st|main|top|primary|highest|number one", "one"),
+          ("secondary", r"second|2nd|secondary|next", "two"), ("tertiary", r"third|3rd|tertiary", "three"))
 
 
 def _rank_labels(t: str) -> str:
@@ -1478,8 +1480,7 @@ def _rank_labels(t: str) -> str:
     stability, ...", "priority two: ...", "main rule: ...", "weight is the main criterion, ...",
     "footprint is secondary, ..." (each section is then checked to name one key and its
     direction, and the labels to come in order)."""
-    for label, words in _RANKS:
-        num = {"primary": "one", "secondary": "two", "tertiary": "three"}[label]
+    for label, words, num in _RANKS:
         t = re.sub(rf"(?:^|(?<=[;.,]))\s*(?:the\s+|my\s+|our\s+)?(?:{words})\s+{_RANK_NOUN}\s*(?:is\b|:)\s*",
                    f" {label}: ", t)
         t = re.sub(rf"(?:^|(?<=[;.,]))\s*{_RANK_NOUN}\s+{num}\s*(?:is\b|:)\s*", f" {label}: ", t)
@@ -1566,6 +1567,16 @@ def _priority(t: str) -> str:
                   first, t)
 
 
+def _orientation_crosses(pieces: list[str], ordered=None) -> bool:
+    """Whether an orientation ("from the top down") in one piece meets an order word (first, last,
+    to, ...) in another: does the orientation hold for both?  ``ordered(piece)`` says whether a
+    piece has an order word (default: :data:`_ORDER_WORDS` outside its orientation cues)."""
+    ordered = ordered or (lambda x: bool(_ORDER_WORDS.search(_ORIENT_CUE.sub(" ", x))))
+    oriented = [bool(_ORIENT_CUE.search(x)) for x in pieces]
+    has_order = [ordered(x) for x in pieces]
+    return any(oriented[j] and has_order[i] for i in range(len(pieces)) for j in range(len(pieces)) if i != j)
+
+
 def _orientation_guard(t: str, text: str) -> None:
     """Refuse an orientation ("from the top down", "top to bottom") in one sentence and an order
     word (first, last, start, finish, to, ...) in another: "from the top down: lightest first.
@@ -1574,10 +1585,8 @@ def _orientation_guard(t: str, text: str) -> None:
     pieces = [x for x in re.split(r"\s*[;.]\s*", t) if x.strip()]
     if len(pieces) < 2:
         return
-    oriented = [bool(_ORIENT_CUE.search(x)) for x in pieces]
-    ordered = [bool(_ORDER_WORDS.search(_ORIENT_CUE.sub(" ", x)) or re.search(r"\b(?:finish|finishes|start|starts)\b", x))
-               for x in pieces]
-    if any(oriented[j] and ordered[i] for i in range(len(pieces)) for j in range(len(pieces)) if i != j):
+    if _orientation_crosses(pieces, lambda x: bool(_ORDER_WORDS.search(_ORIENT_CUE.sub(" ", x))
+                                                   or re.search(r"\b(?:finish|finishes|start|starts)\b", x))):
         raise ReadError(f"cannot read preference {text!r}: an orientation in one sentence and first / last / "
                         f"a range in another: does the orientation hold for both? (try {EXAMPLES})")
 
@@ -1669,7 +1678,7 @@ def read_preference(text: str) -> list[Reading]:
         raise ReadError(f"cannot read preference {text!r}: a rule for some of the boxes only (try {EXAMPLES})")
     # "bottom area", "table area", "floor area": the base area (the footprint)
     t = re.sub(r"\b(?:bottom|table|floor|ground|footprint|contact)(?: surface)? area\b", "base area", t)
-    t = re.sub(r"^(\s*(?:please\s+)?(?:can|could|would|will)\s+you\b.*?)\s*\?\s*$", r"\1", t)
+    t = _REQUEST_QUESTION.sub(r"\1", t)
     # "biggest at the bottom, working up to the smallest": the other end on top
     def up_to(m):
         # only the other end of the key before it ("biggest ..., working up to the smallest")
@@ -1699,7 +1708,7 @@ def read_preference(text: str) -> list[Reading]:
     t = re.sub(r"[()\"]", " ", t)
     t = re.sub(r"\.\s+(?=[a-z])", "; ", t)  # "heaviest at the bottom. lightest on top"
     # "bottom layer: the heaviest; top: the lightest": a label, before ":" becomes a clause break
-    t = re.sub(r"^(\s*(?:please\s+)?(?:can|could|would|will)\s+you\b.*?)\s*\?\s*$", r"\1", t)
+    t = _REQUEST_QUESTION.sub(r"\1", t)
     if re.search(r"\d", t):
         raise ReadError(f"cannot read preference {text!r}: numbers are not read (try {EXAMPLES})")
 
