@@ -381,14 +381,13 @@ def _dbc_layout(dbc_path: Path):
         layout = DbcLayout.from_json(cached.read_text())
     except (OSError, ValueError, KeyError, TypeError, AttributeError):
         layout = None  # none yet, or damaged: parse again
+    db = layout
     if layout is None:
         db = _load_dbc(dbc_path)
         layout = DbcLayout.from_cantools(db)
         write_atomic(cached, layout.to_json())
-        _LAYOUTS[digest] = layout
-        return db
     _LAYOUTS[digest] = layout
-    return layout
+    return db
 
 
 def _dbc_columns(db, dbc_path: Path) -> dict[str, int]:

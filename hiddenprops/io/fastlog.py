@@ -220,11 +220,12 @@ _ASC_SKIP_BODY = (rb"(?i:[ \t]*(?:date[ \t].*|base[ \t]+hex.*|(?:no[ \t]+)?inter
 _ASC_FRAME = re.compile(rb"^" + _ASC_FRAME_BODY + rb"$", re.MULTILINE)
 #: every line of a file in the fast subset: a frame (groups filled), a header/comment line or a
 #: blank line (groups empty); one match per line, so a line that is neither shows as a missing match
-_ASC_LINE = re.compile(rb"^(?:" + _ASC_FRAME_BODY + rb"|" + _ASC_SKIP_BODY + rb"|[ \t\r\f\v]*)$",
-                       re.MULTILINE)
+#: a header, comment or blank line (no frame)
+_ASC_OTHER_BODY = _ASC_SKIP_BODY + rb"|[ \t\r\f\v]*"
+_ASC_LINE = re.compile(rb"^(?:" + _ASC_FRAME_BODY + rb"|" + _ASC_OTHER_BODY + rb")$", re.MULTILINE)
 
 
-_ASC_OTHER = re.compile(_ASC_SKIP_BODY + rb"|[ \t\r\f\v]*")
+_ASC_OTHER = re.compile(_ASC_OTHER_BODY)
 _ASC_TS = re.compile(rb"(?:\d+\.\d+\n)*\d+\.\d+")
 _ASC_CHANNEL = re.compile(rb"(?:\d+\n)*\d+")
 _ASC_ID = re.compile(rb"(?:[0-9A-Fa-f]{1,8}x?\n)*[0-9A-Fa-f]{1,8}x?")
