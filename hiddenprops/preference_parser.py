@@ -1333,7 +1333,131 @@ def _marker_key(m) -> tuple[tuple[str, ...] | None, str | None]:
 
 _TIE_CONDITION = re.compile(r"(?:" + _TIE_FORM + r")")
 _TRAILING_TIE = re.compile(r"(?P<pre>(?:^|[,;.])\s*(?:and\s+)?(?:then\s+)?)(?P<rule>(?!(?:if|when|where|and|then|but|or|so)\b)[^,;.?:]+?)\s+"
-                           r"(?P<cond>(?:if|when|where)\s[^,;.?:]+?)\s*(?=[,;.]|$)")
+                           r"(?P<cond>(?:if|when|where|whenever)\s[^,;.?:]+?)\s*(?=[,;.]|$)")
+
+
+#: a tie-break condition said in words outside the closed forms above ("any boxes the same size,",
+#: "two with the same base area:", "when the kilos are identical,", "where two are equally stable,",
+#: "matching weights:", "tie on volume,") is rewritten into one of them.  Every word of it must be
+#: one of these, so that no position, direction, negation or comparison can hide in it.
+_TIE_LEADS = {"if", "when", "where", "whenever", "for", "among", "amongst", "between", "with", "in", "any", "only",
+              "but", "should", "on", "two", "same", "equal", "equally", "matching", "identical", "tie", "ties",
+              "tied", "still", "boxes", "and", "a", "both", "should"}
+_TIE_FILLER = {"the", "two", "both", "of", "them", "they", "they're", "theyre", "are", "is", "be", "have", "has",
+               "got", "you've", "you", "get", "there", "there's", "theres", "it", "it's", "that", "that's", "this",
+               "those", "these", "ones", "one", "boxes", "box", "items", "things", "cartons", "crates", "parcels",
+               "packages", "any", "some", "a", "an", "couple", "pair", "exactly", "exact", "just", "precisely",
+               "roughly", "about", "nearly", "approximately", "practically", "basically", "also", "too", "still",
+               "as", "well", "again", "even", "each", "other", "another", "happen", "happens", "to", "turn",
+               "turns", "out", "in", "on", "terms", "case", "event", "remaining", "further", "with", "whose",
+               "which", "who", "and", "or", "both", "their", "its", "come", "comes", "contents", "content", "stuff",
+               "for", "among", "amongst", "between", "if", "when", "where", "whenever", "only", "but", "should",
+               "any", "ever", "what", "same", "equal", "equally", "identical", "similar", "matching", "match",
+               "matches", "matched", "tie", "ties", "tied", "tying", "level", "alike", "still"}
+_TIE_WORDS = {"same", "equal", "equally", "identical", "similar", "matching", "match", "matches", "matched", "tie",
+              "ties", "tied", "tying", "level", "alike"}
+_TIE_KEY_NOUNS = {"weight": "weight", "weights": "weight", "weigh": "weight", "weighs": "weight", "mass": "weight",
+                  "kg": "weight", "kilos": "weight", "kilograms": "weight", "heft": "weight", "pounds": "weight",
+                  "lbs": "weight", "size": "size", "sizes": "size", "volume": "size", "volumes": "size",
+                  "bulk": "size", "footprint": "footprint", "footprints": "footprint", "base": "footprint",
+                  "bases": "footprint", "stability": "stability", "steadiness": "stability",
+                  "sturdiness": "stability"}
+_TIE_AREA = re.compile(r"\b(?:base|floor|table|bottom) (?:area|areas|space)\b")
+_TIE_NOUN_OF = {"weight": "weight", "size": "volume", "footprint": "footprint", "stability": "stability"}
+_TIE_RULE_START = {"put", "place", "stack", "set", "keep", "go", "let", "make", "choose", "pick", "stick", "use"}
+def _tie_clause_keys(words: list[str]) -> tuple[str, ...] | None | bool:
+    """The keys a free-worded tie-break condition says are tied, () for none named ("if two are
+    the same"), or False when ``words`` is not one (a word outside the closed vocabulary, no tie
+    word, or keys it does not join with "and")."""
+    if not words or words[0] not in _TIE_LEADS:
+        return False
+    text = " ".join(words)
+    adjectives = []
+    for i, w in enumerate(words):
+        if w in _TIE_FILLER or w in _TIE_KEY_NOUNS or (w in ("area", "areas", "space", "floor") and _TIE_AREA.search(text)):
+            continue
+        # an adjective only as the measure of a tie: "equally stable", "just as heavy as"
+        if i > 0 and words[i - 1] in ("equally", "as") and w in ADJECTIVES and not w.endswith(("er", "est")):
+            adjectives.append(ADJECTIVES[w][0])
+            continue
+        return False
+    if not (set(words) & _TIE_WORDS or re.search(r"\bas [a-z]+ as\b", text)):
+        return False
+    keys: list[str] = []
+    base = bool(set(words) & {"base", "bases", "footprint", "footprints"} or _TIE_AREA.search(text))
+    for w in words:
+        k = _TIE_KEY_NOUNS.get(w)
+        if k == "size" and w in ("size", "sizes") and base:
+            continue  # "two bases are the same size": the bases' size is the footprint
+        if k and k not in keys:
+            keys.append(k)
+    if _TIE_AREA.search(text) and "footprint" not in keys:
+        keys.append("footprint")
+    for k in adjectives:
+        if k == "size" and base:
+            continue
+        if k not in keys:
+            keys.append(k)
+    if len(keys) > 2 or (len(keys) == 2 and "and" not in words):
+        return False
+    return tuple(keys)
+
+
+_TIE_STOP = {"the", "a", "an", "of", "with", "in", "on", "to", "and", "or", "if", "when", "where", "for", "among",
+             "between", "any", "but", "only", "should", "whose", "which", "who", "their", "its"}
+
+
+def _tie_marker_text(keys: tuple[str, ...]) -> str:
+    if not keys:
+        return "if that ties"
+    if len(keys) == 1:
+        return f"if the {_TIE_NOUN_OF[keys[0]]} ties"
+    return f"if the {_TIE_NOUN_OF[keys[0]]} and the {_TIE_NOUN_OF[keys[1]]} tie"
+
+
+def _generic_ties(t: str) -> str:
+    """Tie-break conditions in free words (see :data:`_TIE_LEADS`) at the start of a clause,
+    rewritten into a closed form the markers read ("any boxes the same size," -> "if the volume
+    ties,"); any other text is left as it is.  A condition ends at a comma, colon, semicolon or
+    question mark, before "then", or (with no comma) before a word that starts a rule."""
+    out, pos = [], 0
+    for seg in re.finditer(r"[^,;:.?]+", t):
+        start, stop = seg.span()
+        words = [(w.group(0), start + w.start(), start + w.end()) for w in re.finditer(r"[a-z][a-z']*", seg.group(0))]
+        if not words or (words[0][0] not in _TIE_LEADS) or _TIE_MARKER.match(t, start) and \
+                _TIE_MARKER.match(t, start).group(0).strip(" ,;:."):
+            continue
+        if re.match(r"\s*(?:(?:and|but|then)\s+)?(?:" + _TIE_BY + r")\b", t[start:]):
+            continue
+        after = t[stop:stop + 1]
+        for n in range(len(words), 0, -1):
+            ws = [w for w, _, _ in words[:n]]
+            if n < len(words):
+                nxt = words[n][0]
+                if nxt == "then":
+                    end = words[n][2]
+                    tail = ", then"
+                elif nxt in _TIE_RULE_START or nxt == "the":
+                    if ws[-1] in _TIE_STOP:
+                        continue
+                    end, tail = words[n][1], ", "
+                else:
+                    continue
+            else:
+                if after not in (",", ":", ";", "?"):
+                    continue
+                end, tail = stop + 1, ","
+            lead = ws[0] in ("and", "but", "then")
+            keys = _tie_clause_keys(ws[1:] if lead and len(ws) > 1 else ws)
+            if keys is False:
+                continue
+            pre = "and " if lead else ""
+            first = words[0][1]
+            out.append(t[pos:first] + pre + _tie_marker_text(keys) + tail + ("" if tail.endswith(" ") else " "))
+            pos = end
+            break
+    out.append(t[pos:])
+    return re.sub(r"\s+", " ", "".join(out)).strip()
 
 
 def _trailing_tie(t: str) -> str:
@@ -1341,9 +1465,15 @@ def _trailing_tie(t: str) -> str:
     sizes tie") with the condition put first, as the markers expect; only a condition that is
     one whole tie-break form moves (any other "if" or "when" stays, and is read or refused)."""
     def move(m: re.Match) -> str:
-        if m.start() == 0 or not _TIE_CONDITION.fullmatch(m.group("cond")) or not _has_key_words(m.group("rule")):
+        if m.start() == 0 or not _has_key_words(m.group("rule")):
             return m.group(0)
-        return f"{m.group('pre')}{m.group('cond')}, {m.group('rule')}"
+        cond = m.group("cond")
+        if not _TIE_CONDITION.fullmatch(cond):
+            keys = _tie_clause_keys(cond.split())
+            if keys is False:
+                return m.group(0)
+            cond = _tie_marker_text(keys)
+        return f"{m.group('pre')}{cond}, {m.group('rule')}"
     return _TRAILING_TIE.sub(move, t)
 
 
@@ -1370,7 +1500,7 @@ def _composed(text: str) -> list[Reading] | None:
             raise ReadError(f"cannot read preference {text!r}: which property does {phrase.strip()!r} "
                             f"set aside? (try {EXAMPLES})")
         t = t[m.end():]
-    t = _trailing_tie(t)
+    t = _trailing_tie(_generic_ties(t))
     marks = [mk for mk in _TIE_MARKER.finditer(t) if mk.group(0).strip(" ,;:.")]
     if not marks and dismissed is None:
         return None

@@ -124,6 +124,38 @@ EVERYDAY_11 = [
     ("heaviest at the bottom; the rest by size", None),
 ]
 
+#: tie-break conditions in free words (session 12): any clause of a closed vocabulary (leads such as
+#: if / when / where / among / any / matching, subjects, a tie word, key nouns, "equally" + adjective)
+#: names the tied key, which must be the key before it
+GENERIC_TIES_12 = [
+    ("heaviest at the bottom. any boxes the same weight, the bigger one lower", "weight & size"),
+    ("biggest at the bottom; two with the same volume: heavier one lower", "size & weight"),
+    ("widest base at the bottom. when the base areas are identical, put the heavier box lower", "footprint & weight"),
+    ("lightest at the bottom; matching weights: the steadier one lower", "weight ascending & stability"),
+    ("smallest at the bottom, tie on volume, wider base goes lower", "size ascending & footprint"),
+    ("most stable at the bottom. where two are equally stable, heavier one lower", "stability & weight"),
+    ("narrow bases low, wide bases high. when two bases are the same size, the heavier box goes lower",
+     "footprint ascending & weight"),
+    ("heavy boxes down, light boxes up. when two boxes weigh exactly the same, the one with the smaller base "
+     "area goes lower", "weight & footprint ascending"),
+    ("heaviest at the bottom, but when two weigh the same, the bigger one lower", "weight & size"),
+    ("heaviest at the bottom. if you've got a couple that are the exact same weight, the bigger one goes lower",
+     "weight & size"),
+    ("largest footprint at the bottom, and the heavier one lower whenever two footprints are equal",
+     "footprint & weight"),
+    ("biggest at the bottom; if volume ties, heavier lower; same volume and same weight: steadier lower",
+     "size & weight & stability"),
+    ("heaviest at the bottom; for ties in weight, the steadier lower; still a tie? the bigger one lower",
+     "weight & stability & size"),
+    ("heaviest at the bottom, ties by volume, bigger lower", "weight & size"),
+    # the condition names another key than the one before it, two keys not joined, or is no tie
+    ("heaviest at the bottom. any boxes the same size, the steadier one lower", None),
+    ("biggest at the bottom; where two are equally heavy, the wider one lower", None),
+    ("heaviest at the bottom; when the weight and size are identical, the steadier lower", None),
+    ("heaviest at the bottom. if two are not the same, the bigger one lower", None),
+    ("heaviest at the bottom; when two boxes weigh the same or more, the bigger one lower", None),
+]
+
 CASES = {
     "synonyms": [
         ("hefty boxes at the bottom", W), ("feather-light boxes on top", W),
@@ -494,6 +526,7 @@ CASES = {
     ],
     "tie-break markers said as people say them (session 11)": TIE_MARKERS_11,
     "intensifiers, anything, purposes, down first, pyramids (session 11)": EVERYDAY_11,
+    "tie-break conditions in free words (session 12)": GENERIC_TIES_12,
     "bad text": [
         ("", None), ("   ", None), ("x" * 501, None), ("\x00\x01\x02 binary", None),
         ("最重的箱子放在下面", None), ("les plus lourds en bas", None), ("schwerste Kisten unten", None),
@@ -525,7 +558,7 @@ def test_right_or_refused_never_wrong(phenomenon, text, want):
 
 def test_session_11_tie_markers_and_everyday_forms_are_read():
     """Every readable phrasing of the session-11 groups is read (not only never misread)."""
-    unread = [(t, read(t), w) for t, w in TIE_MARKERS_11 + EVERYDAY_11 if w is not None and read(t) != w]
+    unread = [(t, read(t), w) for t, w in TIE_MARKERS_11 + EVERYDAY_11 + GENERIC_TIES_12 if w is not None and read(t) != w]
     assert not unread, unread
 
 
