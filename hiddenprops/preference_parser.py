@@ -1786,11 +1786,57 @@ def _negation_restated(text: str) -> list[Reading] | None:
     return first if len(first) == 1 and first == second else None
 
 
+_ARROW = re.compile(r"\s*(?:\u2192|->|=>|\u27f6|\u21d2)\s*")
+_ARROW_POSITIONS = {"bottom", "top", "floor", "ground", "base", "summit", "peak", "up", "down"}
+_ARROW_PLACES = {"bottom", "top", "floor", "ground"}
+_ARROW_SIDES = {"lower", "higher", "low", "high", "underneath", "below", "above", "beneath", "under", "over"}
+
+
+def _arrows(text: str) -> str:
+    """Arrows as people type them: between two ends of one key or two positions, "to" ("heavy →
+    light", "bottom → top"); before a place, "at the" ("wide base → bottom"); before a side, a
+    space ("narrow base → lower"); after anything else (a condition, a label), a colon ("same size
+    → heavier lower", "ties → ...")."""
+    def sub(m: re.Match) -> str:
+        left = re.findall(r"[a-z][a-z'-]*", m.string[:m.start()].lower())
+        right = re.findall(r"[a-z][a-z'-]*", m.string[m.end():].lower())
+        a, b = (left[-1] if left else ""), (right[0] if right else "")
+        if a in _ARROW_POSITIONS and b in _ARROW_POSITIONS:
+            return " to "
+        if a in ADJECTIVES and b in ADJECTIVES and ADJECTIVES[a][0] == ADJECTIVES[b][0] and \
+                ADJECTIVES[a][1] != ADJECTIVES[b][1]:
+            return " to "
+        if b in _ARROW_PLACES and a not in _ARROW_POSITIONS:
+            return " at the "
+        if b in _ARROW_SIDES:
+            return " "
+        return ": "
+    return _ARROW.sub(sub, text)
+
+
+#: "big to small, bottom to top": an orientation after the range it orients
+_TRAILING_ORIENT = re.compile(r"^(?P<range>[^,;:.]*\b(?:to|from)\b[^,;:.]*?),\s*(?P<orient>(?:going |reading |counted )?"
+                              r"(?:from )?(?:the )?(?:bottom|top|floor|ground)[ -]?(?:to|up|down|upwards?|downwards?)"
+                              r"(?: (?:the )?(?:top|bottom))?)\s*(?=[,;.]|$)")
+
+
 def read_preference(text: str) -> list[Reading]:
     """The keys and directions ``text`` asks for, in order; :class:`ReadError` otherwise.
     Tie-break clauses ("...; if two weigh the same, the sturdier one lower") and a dismissed key
     ("ignore the weight; ...") are read part by part (:func:`_composed`)."""
+    said = text
+    text = _arrows(text)
     check_text(text)
+    text = _TRAILING_ORIENT.sub(r"\g<orient>, \g<range>", text.strip())
+    if text == said:
+        return _read_preference(text)
+    try:
+        return _read_preference(text)
+    except ReadError as exc:  # the user's own words in the message, not the rewritten ones
+        raise ReadError(str(exc).replace(repr(text), repr(said), 1)) from None
+
+
+def _read_preference(text: str) -> list[Reading]:
     pyramid = _PYRAMID.search(text.lower())
     if pyramid:
         return _pyramid(text, pyramid)

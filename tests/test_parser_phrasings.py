@@ -156,6 +156,22 @@ GENERIC_TIES_12 = [
     ("heaviest at the bottom; when two boxes weigh the same or more, the bigger one lower", None),
 ]
 
+#: arrows as people type them (session 12): "to" between two ends or two positions, "at the"
+#: before a place, a colon after a condition or label (between key names: their order)
+ARROWS_12 = [
+    ("heavy \u2192 light, bottom \u2192 top", "weight"),
+    ("heavy -> light, top -> bottom", "weight ascending"),
+    ("wide base \u2192 bottom, narrow base \u2192 top", "footprint"),
+    ("steadiest -> bottom", "stability"),
+    ("heaviest at the bottom; same weight \u2192 bigger one lower", "weight & size"),
+    ("biggest at the bottom, ties -> heavier lower", "size & weight"),
+    ("small to big, bottom to top", "size ascending"),
+    ("light to heavy, from the top down", "weight"),
+    ("sort by weight \u2192 size", "weight & size"),  # key names in order, as "sort by weight: size"
+    ("weight -> stability -> size", "weight & stability & size"),
+    ("heavy \u2192 stable", None),
+]
+
 CASES = {
     "synonyms": [
         ("hefty boxes at the bottom", W), ("feather-light boxes on top", W),
@@ -527,6 +543,7 @@ CASES = {
     "tie-break markers said as people say them (session 11)": TIE_MARKERS_11,
     "intensifiers, anything, purposes, down first, pyramids (session 11)": EVERYDAY_11,
     "tie-break conditions in free words (session 12)": GENERIC_TIES_12,
+    "arrows, and an orientation after its range (session 12)": ARROWS_12,
     "bad text": [
         ("", None), ("   ", None), ("x" * 501, None), ("\x00\x01\x02 binary", None),
         ("最重的箱子放在下面", None), ("les plus lourds en bas", None), ("schwerste Kisten unten", None),
@@ -558,7 +575,7 @@ def test_right_or_refused_never_wrong(phenomenon, text, want):
 
 def test_session_11_tie_markers_and_everyday_forms_are_read():
     """Every readable phrasing of the session-11 groups is read (not only never misread)."""
-    unread = [(t, read(t), w) for t, w in TIE_MARKERS_11 + EVERYDAY_11 + GENERIC_TIES_12 if w is not None and read(t) != w]
+    unread = [(t, read(t), w) for t, w in TIE_MARKERS_11 + EVERYDAY_11 + GENERIC_TIES_12 + ARROWS_12 if w is not None and read(t) != w]
     assert not unread, unread
 
 
@@ -632,3 +649,12 @@ def test_generated_tie_breaks_are_read_right_or_refused():
                 unread.append(text)
     assert not wrong, wrong[:5]
     assert readable == 72 and not unread, unread[:5]
+
+
+def test_a_refusal_quotes_the_text_as_the_user_wrote_it():
+    """Arrows and a trailing orientation are rewritten before reading; a refusal still quotes the
+    user's words, arrow and all."""
+    text = "footprint smallest \u2192 largest, bottom \u2192 top"
+    with pytest.raises(PreferenceError) as exc:
+        parse_preference(text)
+    assert repr(text) in str(exc.value)
