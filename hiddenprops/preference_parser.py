@@ -40,14 +40,17 @@ ADJECTIVES: dict[str, tuple[str, int]] = {}
 for _key, _hi, _lo in (
     ("weight",
      "heavy heavier heaviest hefty heftier heftiest weighty weightier weightiest massive heavily "
-     "ponderous heavyweight leaden",
-     "light lighter lightest lightweight light-weight feather-light featherlight featherweight"),
+     "ponderous heavyweight heavyweights leaden",
+     "light lighter lightest lightweight lightweights light-weight feather-light featherlight featherweight "
+     "featherweights"),
     ("stability",
      "stable stabler stablest steady steadier steadiest sturdy sturdier sturdiest solid rigid firm "
-     "firmer firmest secure stout stouter stoutest robust rock-solid rattle-free",
+     "firmer firmest secure stout stouter stoutest robust rock-solid rattle-free snug snugger snuggest "
+     "quiet quieter quietest calm calmer calmest stiller stillest rock-steady",
      "unstable wobbly wobblier wobbliest rattling rattly rattlier rattliest rattle rattles loose "
      "looser loosest shaky shakier shakiest flimsy flimsier flimsiest unsteady rickety wobbling "
-     "jiggly sloshing sloshy clattery clattering clatter clatters clanking noisy noisier noisiest"),
+     "jiggly sloshing sloshy sloshier sloshiest shifty shiftier shiftiest shifting clattery clattering clatter "
+     "clatters clanking noisy noisier noisiest"),
     ("size",
      "big bigger biggest large larger largest bulky bulkier bulkiest chunky chunkier chunkiest "
      "huge roomy roomier roomiest voluminous hulking giant enormous oversized sizable sizeable",
@@ -1814,6 +1817,21 @@ def _arrows(text: str) -> str:
     return _ARROW.sub(sub, text)
 
 
+_HOW_NOUN = {"weight": "weight", "size": "volume", "footprint": "base area", "stability": "stability"}
+#: "by how stable the contents are", "by how heavy they are": the key of the adjective
+_BY_HOW = re.compile(r"\bby how (?P<adj>[a-z-]+)(?: (?:the |their |its |a box's |each box's )?(?:contents?|boxes|box|they|it|"
+                     r"each (?:one|box)|things?|stuff inside))? (?:are|is|stay|stays|feel|feels|sit|sit)\b", re.I)
+#: "a box's contents", "each box's contents": the contents
+_BOX_CONTENTS = re.compile(r"\b(?:a|each|every|the) (?:box|carton|crate|package|parcel)'s (?=contents?\b)", re.I)
+
+
+def _key_phrases(text: str) -> str:
+    def how(m: re.Match) -> str:
+        adj = ADJECTIVES.get(m.group("adj").lower())
+        return f"by {_HOW_NOUN[adj[0]]}" if adj and adj[1] > 0 else m.group(0)
+    return _BOX_CONTENTS.sub("the ", _BY_HOW.sub(how, text))
+
+
 #: "big to small, bottom to top": an orientation after the range it orients
 _TRAILING_ORIENT = re.compile(r"^(?P<range>[^,;:.]*\b(?:to|from)\b[^,;:.]*?),\s*(?P<orient>(?:going |reading |counted )?"
                               r"(?:from )?(?:the )?(?:bottom|top|floor|ground)[ -]?(?:to|up|down|upwards?|downwards?)"
@@ -1825,7 +1843,7 @@ def read_preference(text: str) -> list[Reading]:
     Tie-break clauses ("...; if two weigh the same, the sturdier one lower") and a dismissed key
     ("ignore the weight; ...") are read part by part (:func:`_composed`)."""
     said = text
-    text = _arrows(text)
+    text = _key_phrases(_arrows(text))
     check_text(text)
     text = _TRAILING_ORIENT.sub(r"\g<orient>, \g<range>", text.strip())
     if text == said:

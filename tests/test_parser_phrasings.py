@@ -172,6 +172,19 @@ ARROWS_12 = [
     ("heavy \u2192 stable", None),
 ]
 
+#: words and key phrases (session 12): contents that slosh or shift, quiet or snug boxes, nouns
+#: for light and heavy boxes, "by how stable the contents are", "a box's contents"
+WORDS_12 = [
+    ("the sloshiest boxes at the bottom", SA), ("shifty boxes on top", S), ("quiet boxes at the bottom", S),
+    ("the calmest box at the base", S), ("snug boxes underneath", S), ("stillest contents lowest", S),
+    ("lightweights at the base, heavyweights at the peak", WA), ("featherweights on top", W),
+    ("order by how stable the contents are, most stable at the bottom", S),
+    ("sort by how heavy they are, heaviest at the bottom", W),
+    ("the more a box's contents slide around, the lower it goes", SA),
+    ("sort by how light they are, heaviest at the bottom", None),
+    ("by how stable the contents are", S),  # a bare key, as "by stability": most at the bottom
+]
+
 CASES = {
     "synonyms": [
         ("hefty boxes at the bottom", W), ("feather-light boxes on top", W),
@@ -544,6 +557,7 @@ CASES = {
     "intensifiers, anything, purposes, down first, pyramids (session 11)": EVERYDAY_11,
     "tie-break conditions in free words (session 12)": GENERIC_TIES_12,
     "arrows, and an orientation after its range (session 12)": ARROWS_12,
+    "contents words, nouns for light and heavy, key phrases (session 12)": WORDS_12,
     "bad text": [
         ("", None), ("   ", None), ("x" * 501, None), ("\x00\x01\x02 binary", None),
         ("最重的箱子放在下面", None), ("les plus lourds en bas", None), ("schwerste Kisten unten", None),
@@ -575,7 +589,7 @@ def test_right_or_refused_never_wrong(phenomenon, text, want):
 
 def test_session_11_tie_markers_and_everyday_forms_are_read():
     """Every readable phrasing of the session-11 groups is read (not only never misread)."""
-    unread = [(t, read(t), w) for t, w in TIE_MARKERS_11 + EVERYDAY_11 + GENERIC_TIES_12 + ARROWS_12 if w is not None and read(t) != w]
+    unread = [(t, read(t), w) for t, w in TIE_MARKERS_11 + EVERYDAY_11 + GENERIC_TIES_12 + ARROWS_12 + WORDS_12 if w is not None and read(t) != w]
     assert not unread, unread
 
 
