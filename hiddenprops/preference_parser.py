@@ -1724,25 +1724,56 @@ def _orientation_guard(t: str, text: str) -> None:
                         f"a range in another: does the orientation hold for both? (try {EXAMPLES})")
 
 
-def _footprint_guard(t: str, text: str) -> None:
-    """Refuse a generic size word ("smaller", "biggest") in a part that talks of the footprint
-    ("wider base lower, smaller on top"): small in volume, or in base area?  Words that are part
-    of a base phrase ("the smaller footprint") are the footprint's and do not count."""
-    for part in re.split(r"\b(?:and then|then|after that|followed by|and finally|finally|next)\b", t):
+_FOOTPRINT_OF = {"big": "wide", "large": "wide", "huge": "wide", "giant": "wide", "bigger": "wider", "larger": "wider",
+                 "biggest": "widest", "largest": "widest", "small": "narrow", "little": "narrow", "tiny": "narrow",
+                 "mini": "narrow", "smaller": "narrower", "tinier": "narrower", "smallest": "narrowest",
+                 "tiniest": "narrowest"}
+
+
+def _is_volume_word(w: str) -> bool:
+    return (ADJECTIVES.get(w, ("", 0))[0] == "size" and w not in _GENERIC_SIZE) or NOUNS.get(w) == "size" or \
+        w in ("volumes", "bulk", "litres", "liters")
+
+
+def _footprint_guard(t: str, text: str) -> str:
+    """A generic size word ("smaller", "biggest") in a part that talks of the footprint ("wider
+    base lower, smaller on top"): small in volume, or in base area?  Words that are part of a base
+    phrase ("the smaller footprint") are the footprint's and do not count.  A generic word with no
+    noun of its own ("sort by base area, largest at the bottom") in a sentence that names the
+    footprint and no volume word is the footprint's (rewritten to widest / narrowest); any other
+    is refused."""
+    pieces = re.split(r"(\b(?:and then|then|after that|followed by|and finally|finally|next)\b)", t)
+    for i in range(0, len(pieces), 2):
+        part = pieces[i]
         spans = [m.span() for m in _BASE_ADJ.finditer(part) if _base_adjective(m) != m.group(0)]
         spans += [m.span() for m in re.finditer(r"\b(?:footprints?|base area|floor space|floor area|bottom face|"
-                                                r"bottom surface)\b", part)]
+                                                r"bottom surface)\b|\b[a-z]+-(?:footprint|based?)\b", part)]
         if not spans:
             continue
+        noun_spans = list(spans)
         # a generic word tied to the volume ("smaller in volume", "the biggest volume") is the size's
-        spans += [m.span() for m in re.finditer(r"\b[a-z]+ (?:in |by )?(?:size|sizes|volume|volumes|bulk)\b", part)]
+        spans += [m.span() for m in re.finditer(r"\b[a-z]+[ -](?:in |by )?(?:size|sizes|volume|volumes|bulk)\b", part)]
         # "the larger the base area, the lower": a comparison of the footprint (read by _comparative)
         spans += [m.span() for m in re.finditer(r"\bthe [a-z]+ the (?:base area|footprints?|floor space|floor area|"
                                                 r"bottom face|bottom surface)\b", part)]
+        out, pos = [], 0
         for w in re.finditer(r"[a-z]+", part):
-            if w.group(0) in _GENERIC_SIZE and not any(a <= w.start() < b for a, b in spans):
+            if w.group(0) not in _GENERIC_SIZE or any(a <= w.start() < b for a, b in spans):
+                continue
+            # its sentence: names the footprint, no volume word; the word has no noun of its own
+            lo = max(part.rfind(c, 0, w.start()) for c in ".;:") + 1
+            hi = min([j for j in (part.find(c, w.end()) for c in ".;:") if j >= 0] or [len(part)])
+            sentence = part[lo:hi]
+            nxt = re.match(r"\s*([a-z][a-z'-]*)", part[w.end():])
+            if not (any(lo <= a < hi for a, _ in noun_spans)
+                    and not any(_is_volume_word(x) for x in re.findall(r"[a-z][a-z'-]*", sentence))
+                    and not (nxt and (nxt.group(1) in BOX_NOUNS or nxt.group(1) in ("in", "by", "of")))):
                 raise ReadError(f"cannot read preference {text!r}: {w.group(0)!r} next to the footprint may mean "
                                 f"either (say widest / narrowest, or biggest by volume)")
+            out.append(part[pos:w.start()] + _FOOTPRINT_OF[w.group(0)])
+            pos = w.end()
+        pieces[i] = "".join(out) + part[pos:]
+    return "".join(pieces)
 
 
 #: "like a pyramid", "pyramid-style", "an upside-down pyramid": wider (or bigger) boxes lower, or
@@ -1897,7 +1928,7 @@ def _read_preference(text: str) -> list[Reading]:
         t = _sections(t)
     except _Refuse as exc:
         raise ReadError(f"cannot read preference {text!r}: {exc} (try {EXAMPLES})") from None
-    _footprint_guard(t, text)
+    t = _footprint_guard(t, text)
     _orientation_guard(t, text)
     t = re.sub(r"[()\"]", " ", t)
     t = re.sub(r"\.\s+(?=[a-z])", "; ", t)  # "heaviest at the bottom. lightest on top"

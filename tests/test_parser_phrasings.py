@@ -182,7 +182,14 @@ WORDS_12 = [
     ("sort by how heavy they are, heaviest at the bottom", W),
     ("the more a box's contents slide around, the lower it goes", SA),
     ("sort by how light they are, heaviest at the bottom", None),
-    ("by how stable the contents are", S),  # a bare key, as "by stability": most at the bottom
+    ("by how stable the contents are", S),
+    # a size word with no noun of its own in a sentence that names the footprint and no volume
+    ("sort by base area, largest at the bottom", F), ("footprint biggest at bottom", F),
+    ("small-footprint boxes on top", F), ("large footprint low, small high", F),
+    ("by footprint, largest at the bottom, then by volume, smallest lower", "footprint & size ascending"),
+    ("biggest footprint at the bottom and the biggest boxes on top", None),
+    ("widest base at the bottom, smaller on top by volume", None),
+    ("largest footprint at the bottom, small ones on top", None),  # a bare key, as "by stability": most at the bottom
 ]
 
 CASES = {
@@ -668,7 +675,7 @@ def test_generated_tie_breaks_are_read_right_or_refused():
 def test_a_refusal_quotes_the_text_as_the_user_wrote_it():
     """Arrows and a trailing orientation are rewritten before reading; a refusal still quotes the
     user's words, arrow and all."""
-    text = "footprint smallest \u2192 largest, bottom \u2192 top"
+    text = "heavy \u2192 stable, bottom \u2192 top"
     with pytest.raises(PreferenceError) as exc:
         parse_preference(text)
     assert repr(text) in str(exc.value)
