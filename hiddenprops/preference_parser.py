@@ -205,8 +205,8 @@ def _owner_before(m) -> bool:
 
 #: an adjective on a base phrase ("wider base", "the smallest footprint"); not "a broad base" (the
 #: stack's), "base-first", "base of" or a box turned "widest base down"
-_BASE_ADJ = re.compile(r"(?<!\ba )\b(?:(more|less|most|least) )?([a-z]+) (?:base areas?|footprints?|bases?|bottom face|bottom surface|"
-                       r"floor area)\b(?!-)(?! of\b)(?! (?:down|up)\b)")
+_BASE_ADJ = re.compile(r"(?<!\ba )\b(?:(more|less|most|least) )?([a-z]+) (?:(?:base areas?|footprints?|floor area)\b(?!-)(?! of\b)|"
+                       r"(?:bases?|bottom face|bottom surface)\b(?!-)(?! of\b)(?! (?:down|up)\b))")
 
 
 def _base_adjective(m) -> str:
@@ -346,13 +346,18 @@ _PHRASES = [
      lambda m: " then ".join(g for g in m.groups() if g) if all(g in NOUNS for g in m.groups() if g) else m.group(0)),
     # where the stack starts and ends: "start (the stack) with", "finish the stack with", "crown
     # the stack with" (the "with" stays for the noun phrases below), "X finish the stack"
-    (r"\b(?:start|starts|begin|begins) (?:(?:the|your) (?:stack|pile) )?with\b", "first with"),
+    (r"\b(?:start|starts|begin|begins) (?:(?:the|your) (?:stack|pile|tower|column) )?(?:(?:at|on|from) (?:the )?(?:very )?"
+     r"(?:bottom|floor|base|ground) )?with\b", "first with"),
+    # "the tiniest crowning the tower", "the most stable as the cap", "the least stable as the foundation"
+    (r"\b(?:crowning|capping|topping(?: off)?) (?:the|your) (?:stack|pile|tower|column)\b|\bas the (?:cap|crown|topper)\b",
+     "on top"),
+    (r"\bas the (?:foundation|bottom)\b", "at the bottom"),
     # crowning or capping the stack is its top whichever way the boxes are counted
     (r"\b(?:crown|crowns|cap|caps|top off|tops off) (?:(?:the|your) (?:stack|pile|tower) )?with ([^,;.:]+)",
      r"\1 on top"),
-    (r"\b(?:end|ends|finish|finishes) (?:(?:the|your) (?:stack|pile) )?"
+    (r"\b(?:end|ends|finish|finishes) (?:(?:the|your) (?:stack|pile|tower|column) )?(?:(?:at|on) (?:the )?(?:very )?top )?"
      r"with\b", "last with"),
-    (r"\b(?:start|starts|begin|begins) (?:the|your) (?:stack|pile)\b", "first"),
+    (r"\b(?:start|starts|begin|begins) (?:the|your) (?:stack|pile|tower|column)\b", "first"),
     (r"\b(?:crown|crowns|cap|caps) (?:the|your) (?:stack|pile|tower)\b", "at the top"),
     (r"\b(?:end|ends|finish|finishes) (?:the|your) (?:stack|pile)\b", "last"),
     (r"\bmake the (foundation|base|bottom) (?:out )?of\b", r"at the \1 put"),
@@ -1913,7 +1918,7 @@ def _read_preference(text: str) -> list[Reading]:
         if end is None or not before or before[-1][0] != end[0] or before[-1][1] == end[1]:
             return m.group(0)
         return f", {m.group(1)} on top"
-    t = re.sub(r"(?:,\s*|\s+)(?:and\s+)?(?:then\s+)?(?:work|works|working|go|going|move|moving|build|building)\s+up\s+to\s+"
+    t = re.sub(r"(?:,\s*|\s+)(?:and\s+)?(?:then\s+)?(?:work|works|working|go|going|move|moving|build|building)(?:\s+(?:your|their|its|the)\s+way)?\s+up\s+to\s+"
                r"(the\s+[a-z-]+(?:\s+(?:one|ones|box|boxes))?)\s*(?=[,;.]|$)", up_to, t)
     # "put the large boxes down first", "the weightiest go down first": placed first is the bottom,
     # which "down" says already (unless an orientation elsewhere says where counting starts)

@@ -189,7 +189,15 @@ WORDS_12 = [
     ("by footprint, largest at the bottom, then by volume, smallest lower", "footprint & size ascending"),
     ("biggest footprint at the bottom and the biggest boxes on top", None),
     ("widest base at the bottom, smaller on top by volume", None),
-    ("largest footprint at the bottom, small ones on top", None),  # a bare key, as "by stability": most at the bottom
+    ("largest footprint at the bottom, small ones on top", None),
+    # where the stack starts and ends, said of the tower; a cap, a crown, a foundation
+    ("start the tower with the heaviest box and work your way up to the lightest one", W),
+    ("begin at the bottom with the steadiest box", S), ("end on top with the biggest box", ZA),
+    ("the least stable box as the foundation and the most stable as the cap", SA),
+    ("sort by volume, the bulkiest at the base and the tiniest crowning the tower", Z),
+    ("from the top down, start with the heaviest", WA),
+    ("largest base area down, smallest up", F),
+    ("start at the top with the heaviest box, then lighter", None),  # a bare key, as "by stability": most at the bottom
 ]
 
 CASES = {
