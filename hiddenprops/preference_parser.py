@@ -49,7 +49,7 @@ for _key, _hi, _lo in (
      "quiet quieter quietest calm calmer calmest stiller stillest rock-steady",
      "unstable wobbly wobblier wobbliest rattling rattly rattlier rattliest rattle rattles loose "
      "looser loosest shaky shakier shakiest flimsy flimsier flimsiest unsteady rickety wobbling "
-     "jiggly sloshing sloshy sloshier sloshiest shifty shiftier shiftiest shifting clattery clattering clatter "
+     "jiggly sloshing sloshy sloshier sloshiest shifty shiftier shiftiest clattery clattering clatter "
      "clatters clanking noisy noisier noisiest"),
     ("size",
      "big bigger biggest large larger largest bulky bulkier bulkiest chunky chunkier chunkiest "
@@ -1262,7 +1262,7 @@ _TIE_FORMS = [
     r"(?:(?:for|among|between|with) )?(?:(?:the )?(?:boxes|ones|two boxes) (?:of|with) )?(?:equal|the same|identical|same) "
     + _TN.format("m3") + r" and " + _TN.format("m4") + r"(?: boxes| ones)?",
     # "tie?", "ties:", "still tied:"
-    r"(?:a )?ties?(?=\s*[:?])|(?:still |if still )tied(?=\s*[:?,])|(?:for|if|on) (?:a )?(?:further|second|remaining) tie",
+    r"(?:a )?ties?(?=\s*[:?])|(?:still |if still )tied(?=\s*[:?,])|(?:if )?still a tie(?=\s*[:?,])|(?:for|if|on) (?:a )?(?:further|second|remaining) tie",
 ]
 #: markers followed directly by the tie-break key ("ties broken by size")
 _TIE_BY = r"ties? (?:are |is )?(?:broken|decided|settled|resolved) (?:by|with|using)" \
@@ -1350,20 +1350,21 @@ _TRAILING_TIE = re.compile(r"(?P<pre>(?:^|[,;.])\s*(?:and\s+)?(?:then\s+)?)(?P<r
 #: one of these, so that no position, direction, negation or comparison can hide in it.
 _TIE_LEADS = {"if", "when", "where", "whenever", "for", "among", "amongst", "between", "with", "in", "any", "only",
               "but", "should", "on", "two", "same", "equal", "equally", "matching", "identical", "tie", "ties",
-              "tied", "still", "boxes", "and", "a", "both", "should"}
+              "tied", "still", "boxes", "and", "a", "both"}
+#: words a condition may have after its lead ("but", "only", "should", "level", "contents" are
+#: not among them: "the same but for weight", "if only the sizes tie", "two should be the same",
+#: "on the same level", "the same contents" say something else)
 _TIE_FILLER = {"the", "two", "both", "of", "them", "they", "they're", "theyre", "are", "is", "be", "have", "has",
                "got", "you've", "you", "get", "there", "there's", "theres", "it", "it's", "that", "that's", "this",
-               "those", "these", "ones", "one", "boxes", "box", "items", "things", "cartons", "crates", "parcels",
+               "those", "these", "ones", "one", "boxes", "items", "things", "cartons", "crates", "parcels",
                "packages", "any", "some", "a", "an", "couple", "pair", "exactly", "exact", "just", "precisely",
-               "roughly", "about", "nearly", "approximately", "practically", "basically", "also", "too", "still",
-               "as", "well", "again", "even", "each", "other", "another", "happen", "happens", "to", "turn",
-               "turns", "out", "in", "on", "terms", "case", "event", "remaining", "further", "with", "whose",
-               "which", "who", "and", "or", "both", "their", "its", "come", "comes", "contents", "content", "stuff",
-               "for", "among", "amongst", "between", "if", "when", "where", "whenever", "only", "but", "should",
-               "any", "ever", "what", "same", "equal", "equally", "identical", "similar", "matching", "match",
-               "matches", "matched", "tie", "ties", "tied", "tying", "level", "alike", "still"}
+               "also", "too", "still", "as", "well", "again", "even", "each", "other", "another", "happen",
+               "happens", "to", "turn", "turns", "out", "in", "on", "case", "event", "with", "whose", "which", "and",
+               "their", "its", "for", "among", "amongst", "between", "if", "when", "where", "whenever", "same",
+               "equal", "equally", "identical", "similar", "matching", "match", "matches", "matched", "tie", "ties",
+               "tied", "tying", "alike"}
 _TIE_WORDS = {"same", "equal", "equally", "identical", "similar", "matching", "match", "matches", "matched", "tie",
-              "ties", "tied", "tying", "level", "alike"}
+              "ties", "tied", "tying", "alike"}
 _TIE_KEY_NOUNS = {"weight": "weight", "weights": "weight", "weigh": "weight", "weighs": "weight", "mass": "weight",
                   "kg": "weight", "kilos": "weight", "kilograms": "weight", "heft": "weight", "pounds": "weight",
                   "lbs": "weight", "size": "size", "sizes": "size", "volume": "size", "volumes": "size",
@@ -1371,48 +1372,67 @@ _TIE_KEY_NOUNS = {"weight": "weight", "weights": "weight", "weigh": "weight", "w
                   "bases": "footprint", "stability": "stability", "steadiness": "stability",
                   "sturdiness": "stability"}
 _TIE_AREA = re.compile(r"\b(?:base|floor|table|bottom) (?:area|areas|space)\b")
+#: "two bases are the same size", "bases of equal size": the size of a base is the footprint
+_TIE_BASE_SIZE = re.compile(r"\b(?:bases?|footprints?) (?:are |is )?(?:(?:of )?(?:the same|equal|identical|similar) |"
+                            r"(?:equal|identical|the same) in )(?:size|sizes)\b")
 _TIE_NOUN_OF = {"weight": "weight", "size": "volume", "footprint": "footprint", "stability": "stability"}
 _TIE_RULE_START = {"put", "place", "stack", "set", "keep", "go", "let", "make", "choose", "pick", "stick", "use"}
-def _tie_clause_keys(words: list[str]) -> tuple[str, ...] | None | bool:
-    """The keys a free-worded tie-break condition says are tied, () for none named ("if two are
-    the same"), or False when ``words`` is not one (a word outside the closed vocabulary, no tie
-    word, or keys it does not join with "and")."""
+#: where "on" and "in" may stand: "tie on weight", "equal in size", "in case of"; anywhere else
+#: ("the weight on them") they are not a tie's
+_TIE_ON_IN = re.compile(r"\b(?:tie|ties|tied|tying|match|matches|matched|matching|equal|identical|same|alike|similar)"
+                        r"(?: (?:exactly|just|precisely))? (?:on|in)\b|\bin (?:the )?(?:case|event)\b")
+#: where "as" may stand: "as heavy as each other", "just as stable", "as well" at the end
+_TIE_AS = re.compile(r"\bas [a-z-]+ as (?:each other|one another)\b|\b(?:just|exactly) as [a-z-]+$|\bas well$")
+
+
+def _tie_clause_keys(words: list[str]) -> tuple[str, ...] | bool:
+    """The keys a free-worded tie-break condition says are tied, or False when ``words`` is not
+    one: a word outside the closed vocabulary, no tie word, no key named (the closed forms read
+    "if two are equal"), "as", "on" or "in" outside a tie's phrase, or keys it does not join with
+    "and"."""
     if not words or words[0] not in _TIE_LEADS:
         return False
+    if words[0] == "should" and (len(words) < 2 or words[1] not in ("two", "both", "they", "the", "any", "some")):
+        return False
+    if words[0] == "boxes" and (len(words) < 2 or words[1] not in ("with", "of")):
+        return False
     text = " ".join(words)
+    if re.sub(r"\b(?:case|event)\b", "", _TIE_ON_IN.sub(" ", text)).split().count("on") or \
+            " in " in f" {_TIE_ON_IN.sub(' ', text)} ":
+        return False
+    if " as " in f" {_TIE_AS.sub(' ', text)} ":
+        return False
     adjectives = []
     for i, w in enumerate(words):
-        if w in _TIE_FILLER or w in _TIE_KEY_NOUNS or (w in ("area", "areas", "space", "floor") and _TIE_AREA.search(text)):
+        if i == 0 or w in _TIE_FILLER or w in _TIE_KEY_NOUNS or (w in ("area", "areas", "space", "floor") and _TIE_AREA.search(text)):
             continue
-        # an adjective only as the measure of a tie: "equally stable", "just as heavy as"
-        if i > 0 and words[i - 1] in ("equally", "as") and w in ADJECTIVES and not w.endswith(("er", "est")):
+        # an adjective only as the measure of a tie: "equally stable", "just as heavy as each other"
+        if words[i - 1] in ("equally", "as") and w in ADJECTIVES and not w.endswith(("er", "est")):
             adjectives.append(ADJECTIVES[w][0])
             continue
         return False
-    if not (set(words) & _TIE_WORDS or re.search(r"\bas [a-z]+ as\b", text)):
+    if not (set(words) & _TIE_WORDS or _TIE_AS.search(text)):
         return False
     keys: list[str] = []
-    base = bool(set(words) & {"base", "bases", "footprint", "footprints"} or _TIE_AREA.search(text))
+    base_size = bool(_TIE_BASE_SIZE.search(text))
     for w in words:
         k = _TIE_KEY_NOUNS.get(w)
-        if k == "size" and w in ("size", "sizes") and base:
-            continue  # "two bases are the same size": the bases' size is the footprint
+        if k == "size" and w in ("size", "sizes") and base_size:
+            continue
         if k and k not in keys:
             keys.append(k)
     if _TIE_AREA.search(text) and "footprint" not in keys:
         keys.append("footprint")
     for k in adjectives:
-        if k == "size" and base:
-            continue
         if k not in keys:
             keys.append(k)
-    if len(keys) > 2 or (len(keys) == 2 and "and" not in words):
+    if not keys or len(keys) > 2 or (len(keys) == 2 and "and" not in words):
         return False
     return tuple(keys)
 
 
 _TIE_STOP = {"the", "a", "an", "of", "with", "in", "on", "to", "and", "or", "if", "when", "where", "for", "among",
-             "between", "any", "but", "only", "should", "whose", "which", "who", "their", "its"}
+             "between", "any", "but", "only", "should", "whose", "which", "who", "their", "its", "as", "than"}
 
 
 def _tie_marker_text(keys: tuple[str, ...]) -> str:
@@ -1432,7 +1452,8 @@ def _generic_ties(t: str) -> str:
     for seg in re.finditer(r"[^,;:.?]+", t):
         start, stop = seg.span()
         words = [(w.group(0), start + w.start(), start + w.end()) for w in re.finditer(r"[a-z][a-z']*", seg.group(0))]
-        if not words or (words[0][0] not in _TIE_LEADS) or _TIE_MARKER.match(t, start) and \
+        if not words or (words[0][0] not in _TIE_LEADS) or re.search(r"[^a-z' ]", seg.group(0)) or \
+                _TIE_MARKER.match(t, start) and \
                 _TIE_MARKER.match(t, start).group(0).strip(" ,;:."):
             continue
         if re.match(r"\s*(?:(?:and|but|then)\s+)?(?:" + _TIE_BY + r")\b", t[start:]):
@@ -1446,7 +1467,10 @@ def _generic_ties(t: str) -> str:
                     end = words[n][2]
                     tail = ", then"
                 elif nxt in _TIE_RULE_START or nxt == "the":
-                    if ws[-1] in _TIE_STOP:
+                    # no comma: the condition must end on its tie or its key ("if two weigh the
+                    # same the heavier ..."), never on a word that goes on ("... the same as the ...")
+                    if ws[-1] in _TIE_STOP or not (ws[-1] in _TIE_WORDS or ws[-1] in _TIE_KEY_NOUNS
+                                                   or ws[-1] in ("other", "another", "too", "again")):
                         continue
                     end, tail = words[n][1], ", "
                 else:
@@ -1850,7 +1874,12 @@ def _arrows(text: str) -> str:
         if b in _ARROW_SIDES:
             return " "
         return ": "
-    return _ARROW.sub(sub, text)
+    def clause(m: re.Match) -> str:
+        part = m.group(0)
+        if len(_ARROW.findall(part)) > 1 and any(sub(a) != " to " for a in _ARROW.finditer(part)):
+            return part  # "heaviest → widest → bottom": a chain says no one thing unless it is a range
+        return _ARROW.sub(sub, part)
+    return re.sub(r"[^,;.]+", clause, text)
 
 
 _HOW_NOUN = {"weight": "weight", "size": "volume", "footprint": "base area", "stability": "stability"}
@@ -1864,14 +1893,18 @@ _BOX_CONTENTS = re.compile(r"\b(?:a|each|every|the) (?:box|carton|crate|package|
 def _key_phrases(text: str) -> str:
     def how(m: re.Match) -> str:
         adj = ADJECTIVES.get(m.group("adj").lower())
-        return f"by {_HOW_NOUN[adj[0]]}" if adj and adj[1] > 0 else m.group(0)
+        if not adj or adj[1] < 0:
+            return m.group(0)
+        if adj[0] != "stability" and re.search(r"\b(?:contents?|stuff|inside)\b", m.group(0), re.I):
+            return m.group(0)  # "how big the contents are": the contents' size is not the box's
+        return f"by {_HOW_NOUN[adj[0]]}"
     return _BOX_CONTENTS.sub("the ", _BY_HOW.sub(how, text))
 
 
 #: "big to small, bottom to top": an orientation after the range it orients
 _TRAILING_ORIENT = re.compile(r"^(?P<range>[^,;:.]*\b(?:to|from)\b[^,;:.]*?),\s*(?P<orient>(?:going |reading |counted )?"
                               r"(?:from )?(?:the )?(?:bottom|top|floor|ground)[ -]?(?:to|up|down|upwards?|downwards?)"
-                              r"(?: (?:the )?(?:top|bottom))?)\s*(?=[,;.]|$)")
+                              r"(?: (?:the )?(?:top|bottom))?)\s*(?=[.;]|$|,\s*by (?:the )?[a-z]+(?: [a-z]+)?\s*(?:[.;]|$))")
 
 
 def read_preference(text: str) -> list[Reading]:

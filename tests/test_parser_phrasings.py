@@ -154,10 +154,21 @@ GENERIC_TIES_12 = [
     ("heaviest at the bottom; when the weight and size are identical, the steadier lower", None),
     ("heaviest at the bottom. if two are not the same, the bigger one lower", None),
     ("heaviest at the bottom; when two boxes weigh the same or more, the bigger one lower", None),
+    # found by the session-12 review (each class is in adversarial_phrasings.json too): "but for"
+    # is "except", a condition naming no key, the load on a box, numbers, "as" comparisons, a
+    # condition naming the volume and the base
+    ("heaviest at the bottom; if two are the same but for weight, wider lower", None),
+    ("heaviest at the bottom; if two have the same contents, put the wider one lower", None),
+    ("heaviest at the bottom; if the weight on them is the same, wider lower", None),
+    ("heaviest at the bottom; if boxes 3 and 4 weigh the same, wider lower", None),
+    ("heaviest at the bottom; if two weigh the same as the widest box the sturdier one lower", None),
+    ("widest at the bottom; if two are the same size and have the same base, the heavier one lower", None),
+    ("shifting heavy boxes to the bottom", None),  # the verb, not contents that shift
 ]
 
 #: arrows as people type them (session 12): "to" between two ends or two positions, "at the"
-#: before a place, a colon after a condition or label (between key names: their order)
+#: before a place, a colon after a condition or label (between key names: their order); a chain
+#: of arrows only as a range ("heavy -> medium -> light" is refused, "heaviest -> widest -> bottom" too)
 ARROWS_12 = [
     ("heavy \u2192 light, bottom \u2192 top", "weight"),
     ("heavy -> light, top -> bottom", "weight ascending"),
@@ -168,7 +179,7 @@ ARROWS_12 = [
     ("small to big, bottom to top", "size ascending"),
     ("light to heavy, from the top down", "weight"),
     ("sort by weight \u2192 size", "weight & size"),  # key names in order, as "sort by weight: size"
-    ("weight -> stability -> size", "weight & stability & size"),
+    ("weight -> stability -> size", None),  # a chain of arrows is read only as a range
     ("heavy \u2192 stable", None),
 ]
 
