@@ -738,6 +738,8 @@ def _comparative(text: str) -> tuple[str, list[Reading]]:
                   "fills", "fill", "contents", "content", "inside", "its", "it"}
         if re.search(r"\btakes? up\b", mid):
             mid_ok |= {"takes", "take", "up"}
+        elif key == "footprint" and "floorspace" in words and not set(words) & {"gets", "get", "carries", "bears"}:
+            mid_ok |= {"takes", "take"}  # "the less floor space a box takes": the space it covers
         elif set(words) & {"take", "takes", "gets", "get", "carries", "bears"}:
             # "the more weight a box takes": the load it bears, not its own weight
             raise ReadError(f"cannot tell what {m.group(0)!r} compares")
@@ -1296,7 +1298,7 @@ _DISMISS = re.compile(
 
 
 #: an orientation that first/last and ranges in another part might count from
-_ORIENT_CUE = re.compile(r"\btop[\s-]+(?:to|down)\b|\bfrom\s+(?:the\s+)?(?:top|bottom|floor|ground|base)\b"
+_ORIENT_CUE = re.compile(r"\btop[\s-]+(?:to|down)\b|(?<!\baway )\bfrom\s+(?:the\s+)?(?:top|bottom|floor|ground|base)\b"
                          r"|\bbottom[\s-]+(?:to|up)\b|\b(?:floor|ground)[\s-]+up\b|\bupwards?\b|\bdownwards?\b"
                          r"|\b(?:go|goes|going|went|read|reading|listed|counted|counting|starting|start|begin|beginning)\s+"
                          r"(?:up|down|at|from|with)\b|\btowards?\b|\bas you go\b")

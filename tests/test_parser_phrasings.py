@@ -698,3 +698,15 @@ def test_a_refusal_quotes_the_text_as_the_user_wrote_it():
     with pytest.raises(PreferenceError) as exc:
         parse_preference(text)
     assert repr(text) in str(exc.value)
+
+
+def test_the_generators_held_out_phrasings_are_all_read():
+    """The evaluation's held-out phrasings (held-out templates and words, and 30 mixed ones) are
+    read right by the parser, every one: a rule that starts refusing them (as the orientation
+    check once did for "keep the heavy boxes away from the bottom; ... widest first") fails here."""
+    from hiddenprops.sim.readings import heldout_cases
+
+    cases = heldout_cases(30)
+    assert len(cases) >= 200
+    missed = [(t, read(t), w) for _, t, w in cases if read(t) != w]
+    assert not missed, missed[:5]
