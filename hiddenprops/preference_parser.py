@@ -1219,6 +1219,7 @@ _TIE_FORMS = [
     # "if they're equally stable", "when both are equally heavy"
     r"(?:if|when) (?:they(?:'re| are)|both are|the two are) (?:equally|just as) " + _TW.format("a4"),
     r"(?:if|when) (?:still |they are |they're )?(?:tied|equal)|(?:if|when) (?:it's|its|it is|there's|there is|that's|that is) (?:still )?a tie"
+    r"|(?:if|when) (?:they(?:'re| are) |it's |it is |that's |that is )still (?:tied|equal|a tie|the same)"
     r"|in (?:the )?case of (?:a )?tie|(?:for|on|with) a tie in " + _TN.format("n10"),
     # "for same-sized boxes"
     r"(?:for|among|between) (?:the )?(?P<s1>same[- ]sized?) (?:boxes|ones)",
@@ -1239,7 +1240,7 @@ _TIE_FORMS = [
     r"(?:if|when|where) (?:the )?" + _TN.format("p5") + r" (?:also |too |as well |still )?(?:ties|tie|matches|match|"
     r"(?:is|are) (?:also |still )?(?:equal|the same|tied|a tie))(?: too| as well)?",
     # "if that ties too", "when that matches too", "if that's tied as well", "if it's a tie too"
-    r"(?:if|when) (?:that|it|this|those)(?:'s| is| are)? (?:also |still )?(?:ties|tie|tied|a tie|matches|match|equal|"
+    r"(?:if|when) (?:even )?(?:that|it|this|those)(?:'s| is| are)? (?:also |still )?(?:ties|tie|tied|a tie|matches|match|equal|"
     r"the same)(?: too| as well| again)?",
     # "if they also match in footprint", "if the two also tie on volume"
     r"(?:if|when) (?:they|the two|both) (?:also |still )(?:match|tie|are equal|are the same) (?:in|on) "
@@ -1264,10 +1265,11 @@ _TIE_FORMS = [
     r"(?:(?:for|among|between|with) )?(?:(?:the )?(?:boxes|ones|two boxes) (?:of|with) )?(?:equal|the same|identical|same) "
     + _TN.format("m3") + r" and " + _TN.format("m4") + r"(?: boxes| ones)?",
     # "tie?", "ties:", "still tied:"
-    r"(?:a )?ties?(?=\s*[:?])|(?:still |if still )tied(?=\s*[:?,])|(?:if )?still a tie(?=\s*[:?,])|(?:for|if|on) (?:a )?(?:further|second|remaining) tie",
+    r"(?:a )?ties?(?=\s*[:?])|(?:still |if still )tied(?=\s*[:?,])|(?:if )?still a tie(?=\s*[:?,])|"
+    r"(?:for |on |with )?ties? (?:in|on) both(?=\s*[:?,])|(?:for|if|on) (?:a )?(?:further|second|remaining) tie",
 ]
 #: markers followed directly by the tie-break key ("ties broken by size")
-_TIE_BY = r"ties? (?:are |is )?(?:broken|decided|settled|resolved) (?:by|with|using)" \
+_TIE_BY = r"ties? (?:(?:in|on|of) (?:the )?" + _TN.format("t1") + r" )?(?:are |is |get |gets |got )?(?:broken|decided|settled|resolved) (?:by|with|using)" \
           r"|break(?:ing)? (?:any |the |remaining |further )?ties (?:first )?(?:by|with|using|on)" \
           r"|ties (?:by|on|go by)" \
           r"|as (?:a|the) tie-?break(?:er)?,?|the tie-?break(?:er)? is" \
@@ -1328,6 +1330,8 @@ def _marker_key(m) -> tuple[tuple[str, ...] | None, str | None]:
             continue
         if g.startswith("s"):
             tied.append("size")  # "same-sized"
+        elif g.startswith("a") and v in ("sized", "size"):
+            tied.append("size")  # "among equally sized boxes"
         elif g.startswith("a"):
             if v not in ADJECTIVES:
                 raise _Refuse(f"{m.group(0).strip(' ,;:?')!r}: {v!r} is not a property")
@@ -1352,7 +1356,7 @@ _TRAILING_TIE = re.compile(r"(?P<pre>(?:^|[,;.])\s*(?:and\s+)?(?:then\s+)?)(?P<r
 #: one of these, so that no position, direction, negation or comparison can hide in it.
 _TIE_LEADS = {"if", "when", "where", "whenever", "for", "among", "amongst", "between", "with", "in", "any", "only",
               "but", "should", "on", "two", "same", "equal", "equally", "matching", "identical", "tie", "ties",
-              "tied", "still", "boxes", "and", "a", "both"}
+              "tied", "still", "boxes", "and", "a", "both", "at"}
 #: words a condition may have after its lead ("but", "only", "should", "level", "contents" are
 #: not among them: "the same but for weight", "if only the sizes tie", "two should be the same",
 #: "on the same level", "the same contents" say something else)
@@ -1596,6 +1600,8 @@ def _composed(text: str) -> list[Reading] | None:
             raise ReadError(f"cannot read preference {text!r}: in {part!r}: {reason}") from None
         if i > 0:
             tied, breaking = keys[i - 1]
+            if re.search(r"\b(?:in|on) both\b", marks[i - 1].group(0)) and len(out) < 2:
+                refuse(f"{marks[i - 1].group(0).strip(' ,;:?')!r} after one key: ties in both of what?")
             if tied is not None and len(tied) == 1 and tied[0] != out[-1].key:
                 refuse(f"the tie-break is about ties of {tied[0]}, but the key before it is {out[-1].key}")
             if tied is not None and len(tied) > 1 and set(tied) != {o.key for o in out}:

@@ -164,6 +164,19 @@ GENERIC_TIES_12 = [
     ("heaviest at the bottom; if two weigh the same as the widest box the sturdier one lower", None),
     ("widest at the bottom; if two are the same size and have the same base, the heavier one lower", None),
     ("shifting heavy boxes to the bottom", None),  # the verb, not contents that shift
+    # more closed forms: "if they're still tied", "if even that ties", "ties in weight are broken
+    # by", "for ties in both", "at equal weight (and size)", "among equally sized boxes"
+    ("heaviest at the bottom. if two weigh the same, the steadier lower. if they're still tied, the bigger lower",
+     "weight & stability & size"),
+    ("biggest at the bottom; when two are equally big, the narrower base lower; if even that ties, the lighter lower",
+     "size & footprint ascending & weight ascending"),
+    ("lightest at the bottom. ties in weight are broken by volume, biggest lower", "weight ascending & size"),
+    ("by bulk, largest at the base; for ties in bulk, looser lower; for ties in both, heavier lower",
+     "size & stability ascending & weight"),
+    ("the heavier, the lower; at equal weight, the bigger, the lower", "weight & size"),
+    ("smallest at the bottom; among equally sized boxes, the heavier one lower", "size ascending & weight"),
+    ("heaviest at the bottom; for ties in both, bigger lower", None),
+    ("widest base at the bottom; ties in size are broken by weight, heaviest lowest", None),
 ]
 
 #: arrows as people type them (session 12): "to" between two ends or two positions, "at the"
