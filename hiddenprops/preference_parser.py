@@ -89,7 +89,7 @@ takes take has have want wanted then
 crate crates package packages parcel parcels carton cartons container containers item items thing
 things stuff object objects case cases tote totes bin bins goods very everything layer
 layers level levels tier tiers row rows lay lays laid ride rides rests bury buries putting
-placing setting whichever whatever i'd we'd i'm cover covers
+placing setting whichever whatever i'd we'd i'm
 tower towers column columns heap heaps toward towards near nearest close closer closest
 for reserve reserved reserving preferably ideally
 try trying aim aiming kindly now robot standing sitting resting
@@ -205,8 +205,8 @@ def _owner_before(m) -> bool:
 
 #: an adjective on a base phrase ("wider base", "the smallest footprint"); not "a broad base" (the
 #: stack's), "base-first", "base of" or a box turned "widest base down"
-_BASE_ADJ = re.compile(r"(?<!\ba )\b(?:(more|less|most|least) )?([a-z]+) (?:(?:base areas?|footprints?|floor area)\b(?!-)(?! of\b)|"
-                       r"(?:bases?|bottom face|bottom surface)\b(?!-)(?! of\b)(?! (?:down|up)\b))")
+_BASE_ADJ = re.compile(r"(?<!\ba )\b(?:(more|less|most|least) )?([a-z]+) (?:base areas?|footprints?|bases?|bottom face|bottom surface|"
+                       r"floor area)\b(?!-)(?! of\b)(?! (?:down|up)\b)")
 
 
 def _base_adjective(m) -> str:
@@ -224,6 +224,19 @@ def _base_adjective(m) -> str:
     return hi if sign > 0 else lo
 
 
+def _placed_with(m: re.Match, where: str) -> str:
+    """"begin at the bottom with the heaviest" -> "the heaviest at the bottom", when what it
+    begins with is a box ("the heaviest", "the biggest box", "the one whose ..."), not some other
+    thing ("end on top with a light cover")."""
+    phrase = m.group(1).strip()
+    words = re.findall(r"[a-z][a-z'-]*", phrase)
+    if words and (words[-1] in ADJECTIVES or words[-1] in BOX_NOUNS or re.search(r"\b(?:whose|that|which|with)\b", phrase)):
+        return f"{phrase} {where}"
+    return m.group(0)
+
+
+#: an orientation that counts from the top
+_TOP_DOWN = re.compile(r"\btop[\s-]+(?:to|down)\b|\bfrom (?:the )?top\b|\bdownwards?\b|\bgoing down\b")
 #: an orientation earlier in a text that ends with the other one
 _BOTH_WAYS_DOWN = re.compile(r"\btop to (?:the )?bottom\b|\bfrom (?:the )?top\b")
 _BOTH_WAYS_UP = re.compile(r"\bbottom to (?:the )?top\b|\bfrom (?:the )?(?:bottom|floor|ground)\b")
@@ -346,8 +359,17 @@ _PHRASES = [
      lambda m: " then ".join(g for g in m.groups() if g) if all(g in NOUNS for g in m.groups() if g) else m.group(0)),
     # where the stack starts and ends: "start (the stack) with", "finish the stack with", "crown
     # the stack with" (the "with" stays for the noun phrases below), "X finish the stack"
-    (r"\b(?:start|starts|begin|begins) (?:(?:the|your) (?:stack|pile|tower|column) )?(?:(?:at|on|from) (?:the )?(?:very )?"
-     r"(?:bottom|floor|base|ground) )?with\b", "first with"),
+    # "begin at the bottom with X", "end on top with X": the place is said, whichever way the
+    # boxes are counted
+    (r"\b(?:start|starts|begin|begins) (?:(?:the|your) (?:stack|pile|tower|column) )?(?:at|on|from) (?:the )?(?:very )?"
+     r"(?:bottom|floor|base|ground) with ([^,;.:]+)", lambda m: _placed_with(m, "at the bottom")),
+    (r"\b(?:end|ends|finish|finishes) (?:(?:the|your) (?:stack|pile|tower|column) )?(?:at|on) (?:the )?(?:very )?top "
+     r"with ([^,;.:]+)", lambda m: _placed_with(m, "on top")),
+    # "start the tower with X": building starts at the bottom, which a top-down orientation denies
+    (r"\b(?:start|starts|begin|begins) (?:the|your) (?:stack|pile|tower|column) with\b",
+     lambda m: _refuse("'start the stack' is its bottom, and the text counts from the top")(m)
+     if _TOP_DOWN.search(m.string) else "first with"),
+    (r"\b(?:start|starts|begin|begins) with\b", "first with"),
     # "the tiniest crowning the tower", "the most stable as the cap", "the least stable as the foundation"
     (r"\b(?:crowning|capping|topping(?: off)?) (?:the|your) (?:stack|pile|tower|column)\b|\bas the (?:cap|crown|topper)\b",
      "on top"),
@@ -355,8 +377,10 @@ _PHRASES = [
     # crowning or capping the stack is its top whichever way the boxes are counted
     (r"\b(?:crown|crowns|cap|caps|top off|tops off) (?:(?:the|your) (?:stack|pile|tower) )?with ([^,;.:]+)",
      r"\1 on top"),
-    (r"\b(?:end|ends|finish|finishes) (?:(?:the|your) (?:stack|pile|tower|column) )?(?:(?:at|on) (?:the )?(?:very )?top )?"
-     r"with\b", "last with"),
+    (r"\b(?:end|ends|finish|finishes) (?:the|your) (?:stack|pile|tower|column) with\b",
+     lambda m: _refuse("'finish the stack' is its top, and the text counts from the top")(m)
+     if _TOP_DOWN.search(m.string) else "last with"),
+    (r"\b(?:end|ends|finish|finishes) with\b", "last with"),
     (r"\b(?:start|starts|begin|begins) (?:the|your) (?:stack|pile|tower|column)\b", "first"),
     (r"\b(?:crown|crowns|cap|caps) (?:the|your) (?:stack|pile|tower)\b", "at the top"),
     (r"\b(?:end|ends|finish|finishes) (?:the|your) (?:stack|pile)\b", "last"),
@@ -828,6 +852,17 @@ def _restated(t: str, text: str) -> str:
         raise ReadError(f"cannot read preference {text!r}: it says the same boxes must not go at the "
                         f"{m.group('p1')} and then go there (try {EXAMPLES})")
     return f"{m.group('np')} at the {m.group('p2')}"
+
+
+def _placed_with(m: re.Match, where: str) -> str:
+    """"begin at the bottom with the heaviest" -> "the heaviest at the bottom", when what it
+    begins with is a box ("the heaviest", "the biggest box", "the one whose ..."), not some other
+    thing ("end on top with a light cover")."""
+    phrase = m.group(1).strip()
+    words = re.findall(r"[a-z][a-z'-]*", phrase)
+    if words and (words[-1] in ADJECTIVES or words[-1] in BOX_NOUNS or re.search(r"\b(?:whose|that|which|with)\b", phrase)):
+        return f"{phrase} {where}"
+    return m.group(0)
 
 
 #: an orientation that counts from the top: "first" is then the top, and "first, at the bottom"
@@ -1767,6 +1802,14 @@ _FOOTPRINT_OF = {"big": "wide", "large": "wide", "huge": "wide", "giant": "wide"
                  "tiniest": "narrowest"}
 
 
+#: words that set the footprint aside, make it a later key or count boxes: a size word in their
+#: sentence is not taken for the footprint's ("biggest at the bottom, whatever the footprint",
+#: "largest at the bottom, footprint next", "the next largest above it")
+_ELLIPSIS_BLOCK = {"whatever", "whichever", "any", "regardless", "matter", "next", "also", "secondarily", "finally",
+                   "after", "tiebreaker", "tiebreak", "tie-breaker", "tie-break", "key", "criterion", "second",
+                   "secondary", "third", "then", "each", "every", "all", "too", "as", "with", "ties", "tie"}
+
+
 def _is_volume_word(w: str) -> bool:
     return (ADJECTIVES.get(w, ("", 0))[0] == "size" and w not in _GENERIC_SIZE) or NOUNS.get(w) == "size" or \
         w in ("volumes", "bulk", "litres", "liters")
@@ -1780,12 +1823,21 @@ def _footprint_guard(t: str, text: str) -> str:
     footprint and no volume word is the footprint's (rewritten to widest / narrowest); any other
     is refused."""
     pieces = re.split(r"(\b(?:and then|then|after that|followed by|and finally|finally|next)\b)", t)
+    before = False  # the piece before names the footprint
     for i in range(0, len(pieces), 2):
         part = pieces[i]
         spans = [m.span() for m in _BASE_ADJ.finditer(part) if _base_adjective(m) != m.group(0)]
         spans += [m.span() for m in re.finditer(r"\b(?:footprints?|base area|floor space|floor area|bottom face|"
                                                 r"bottom surface)\b|\b[a-z]+-(?:footprint|based?)\b", part)]
+        named, before = before, bool(spans)
         if not spans:
+            # "widest footprint first, then the smallest on top": a new key (volume) or the
+            # footprint's other end said again?
+            ws = re.findall(r"[a-z][a-z'-]*", part)
+            if named and not any(_is_volume_word(x) for x in ws) and any(
+                    x in _GENERIC_SIZE and (j + 1 == len(ws) or ws[j + 1] not in BOX_NOUNS) for j, x in enumerate(ws)):
+                raise ReadError(f"cannot read preference {text!r}: after the footprint, is {part.strip()!r} the "
+                                f"volume or the footprint again? (say biggest by volume, or narrowest)")
             continue
         noun_spans = list(spans)
         # a generic word tied to the volume ("smaller in volume", "the biggest volume") is the size's
@@ -1802,9 +1854,15 @@ def _footprint_guard(t: str, text: str) -> str:
             hi = min([j for j in (part.find(c, w.end()) for c in ".;:") if j >= 0] or [len(part)])
             sentence = part[lo:hi]
             nxt = re.match(r"\s*([a-z][a-z'-]*)", part[w.end():])
-            if not (any(lo <= a < hi for a, _ in noun_spans)
-                    and not any(_is_volume_word(x) for x in re.findall(r"[a-z][a-z'-]*", sentence))
-                    and not (nxt and (nxt.group(1) in BOX_NOUNS or nxt.group(1) in ("in", "by", "of")))):
+            words = re.findall(r"[a-z][a-z'-]*", sentence)
+            if not (any(lo <= a < w.start() for a, _ in noun_spans)
+                    and not any(_is_volume_word(x) for x in words)
+                    # no other key, nothing that sets the footprint aside or makes it a later key
+                    and not any(x in ADJECTIVES and x not in _GENERIC_SIZE and ADJECTIVES[x][0] != "footprint"
+                                or NOUNS.get(x) in ("weight", "stability") or x in _ELLIPSIS_BLOCK for x in words)
+                    and not re.search(r"[&+]", sentence)
+                    and nxt is not None and (nxt.group(1) in BOTTOM or nxt.group(1) in TOP
+                                             or nxt.group(1) in ("at", "on"))):
                 raise ReadError(f"cannot read preference {text!r}: {w.group(0)!r} next to the footprint may mean "
                                 f"either (say widest / narrowest, or biggest by volume)")
             out.append(part[pos:w.start()] + _FOOTPRINT_OF[w.group(0)])
@@ -1967,6 +2025,14 @@ def _read_preference(text: str) -> list[Reading]:
         t = re.sub(r"\b(go|goes|went|put|place|placed|set|lay|laid|stack|stacked)((?: [a-z'-]+){0,6}?) down first\b",
                    r"\1\2 down", t)
     t = _courtesy(t)
+    # "quiet, please: ...", "please, calm: ...", "steady, steady: ...": a word said to the room
+    inter = re.match(r"^\s*(?:please,?\s+)?([a-z-]+)(?:,\s*please|\s+please|,\s*\1)\s*[,:;!]|^\s*please,\s*([a-z-]+)\s*[:;!]", t)
+    if inter and (inter.group(1) or inter.group(2)) in ADJECTIVES:
+        raise ReadError(f"cannot read preference {text!r}: {(inter.group(1) or inter.group(2))!r} is said to someone, "
+                        f"not of a box (try {EXAMPLES})")
+    # "the next largest above it": a sequence said box by box, not a connective
+    if re.search(r"\b(?:the )?next (?:[a-z]+est|most|least)\b", t):
+        raise ReadError(f"cannot read preference {text!r}: 'the next ...' box by box is not read (try {EXAMPLES})")
     # "next" is a connective ("heaviest first, next the sturdiest"); "next to" never is
     t = re.sub(r"\bnext to\b", "beside", t)
     t = _restated(t, text)

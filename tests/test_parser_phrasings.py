@@ -214,14 +214,23 @@ WORDS_12 = [
     ("biggest footprint at the bottom and the biggest boxes on top", None),
     ("widest base at the bottom, smaller on top by volume", None),
     ("largest footprint at the bottom, small ones on top", None),
+    # found by the second session-12 review: the footprint named as a later key or set aside, a
+    # size word before the footprint, "the next largest", a new key after the footprint
+    ("largest at the bottom, footprint next", None), ("biggest at the bottom, whatever the footprint", None),
+    ("biggest lowest & footprint", None), ("the big heavy boxes at the bottom, smallest footprint on top", None),
+    ("largest base area at the bottom, the next largest above it", None),
+    ("widest footprint first, then the smallest on top", None),
     # where the stack starts and ends, said of the tower; a cap, a crown, a foundation
     ("start the tower with the heaviest box and work your way up to the lightest one", W),
     ("begin at the bottom with the steadiest box", S), ("end on top with the biggest box", ZA),
     ("the least stable box as the foundation and the most stable as the cap", SA),
     ("sort by volume, the bulkiest at the base and the tiniest crowning the tower", Z),
     ("from the top down, start with the heaviest", WA),
-    ("largest base area down, smallest up", F),
-    ("start at the top with the heaviest box, then lighter", None),  # a bare key, as "by stability": most at the bottom
+    ("largest base area down, smallest up", None),  # "base ... down" may say how each box is turned
+    ("start at the top with the heaviest box, then lighter", None),
+    ("from the top down, begin at the bottom with the heaviest", None),
+    ("from the top down, start the tower with the lightest", None),
+    ("quiet, please: heaviest at the bottom", None), ("end on top with a light cover", None),  # a bare key, as "by stability": most at the bottom
 ]
 
 CASES = {
