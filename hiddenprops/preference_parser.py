@@ -224,6 +224,33 @@ def _base_adjective(m) -> str:
     return hi if sign > 0 else lo
 
 
+#: words said to someone: with an adjective before the rule they make it an interjection
+_VOCATIVES = {"please", "robot", "you", "hey", "ok", "okay", "now", "there", "buddy", "guys", "folks", "everyone",
+              "sir", "mate", "pls", "plz"}
+
+
+def _interjection(t: str, text: str) -> None:
+    """Refuse an adjective said to someone before the rule ("quiet, please: ...", "steady, robot,
+    ...", "hey, calm: ...", "steady, steady: ...", "quiet: ..."), and the idioms "calm down" and
+    "quiet down": they are not about a box."""
+    if re.search(r"\b(?:calm|quiet|settle|steady|simmer)\s+down\b", t):
+        raise ReadError(f"cannot read preference {text!r}: 'calm down' / 'quiet down' is said to someone, "
+                        f"not of a box (try {EXAMPLES})")
+    adjective = vocative = False
+    for m in re.finditer(r"([^,;:!]*)([,;:!]|$)", t):
+        words = re.findall(r"[a-z][a-z'-]*", m.group(1))
+        if not words or not all(w in ADJECTIVES or w in _VOCATIVES for w in words):
+            break
+        adjective |= any(w in ADJECTIVES for w in words)
+        vocative |= any(w in _VOCATIVES for w in words) or len(set(words)) < len(words)
+        if adjective and (vocative or m.group(2) in (":", ";", "!")):
+            raise ReadError(f"cannot read preference {text!r}: {m.group(1).strip()!r} is said to someone, "
+                            f"not of a box (try {EXAMPLES})")
+        if len(words) == 1 and words[0] in ADJECTIVES and m.end() < len(t) and re.match(
+                r"\s*" + re.escape(words[0]) + r"\b", t[m.end():]):
+            raise ReadError(f"cannot read preference {text!r}: {words[0]!r} twice is said to someone (try {EXAMPLES})")
+
+
 def _placed_with(m: re.Match, where: str) -> str:
     """"begin at the bottom with the heaviest" -> "the heaviest at the bottom", when what it
     begins with is a box ("the heaviest", "the biggest box", "the one whose ..."), not some other
@@ -760,6 +787,9 @@ def _comparative(text: str) -> tuple[str, list[Reading]]:
         # contents", "the more the contents slide around": verbs of having and the contents
         mid_ok = {"is", "box", "a", "the", "gets", "occupies", "occupy", "covers", "cover", "uses", "use",
                   "fills", "fill", "contents", "content", "inside", "its", "it"}
+        if key == "weight" and set(words) & {"take", "takes", "taking", "carries", "bears", "gets"}:
+            # "the more weight a box takes (up)": the load it bears, not its own weight
+            raise ReadError(f"cannot tell what {m.group(0)!r} compares")
         if re.search(r"\btakes? up\b", mid):
             mid_ok |= {"takes", "take", "up"}
         elif key == "footprint" and "floorspace" in words and not set(words) & {"gets", "get", "carries", "bears"}:
@@ -852,6 +882,33 @@ def _restated(t: str, text: str) -> str:
         raise ReadError(f"cannot read preference {text!r}: it says the same boxes must not go at the "
                         f"{m.group('p1')} and then go there (try {EXAMPLES})")
     return f"{m.group('np')} at the {m.group('p2')}"
+
+
+#: words said to someone: with an adjective before the rule they make it an interjection
+_VOCATIVES = {"please", "robot", "you", "hey", "ok", "okay", "now", "there", "buddy", "guys", "folks", "everyone",
+              "sir", "mate", "pls", "plz"}
+
+
+def _interjection(t: str, text: str) -> None:
+    """Refuse an adjective said to someone before the rule ("quiet, please: ...", "steady, robot,
+    ...", "hey, calm: ...", "steady, steady: ...", "quiet: ..."), and the idioms "calm down" and
+    "quiet down": they are not about a box."""
+    if re.search(r"\b(?:calm|quiet|settle|steady|simmer)\s+down\b", t):
+        raise ReadError(f"cannot read preference {text!r}: 'calm down' / 'quiet down' is said to someone, "
+                        f"not of a box (try {EXAMPLES})")
+    adjective = vocative = False
+    for m in re.finditer(r"([^,;:!]*)([,;:!]|$)", t):
+        words = re.findall(r"[a-z][a-z'-]*", m.group(1))
+        if not words or not all(w in ADJECTIVES or w in _VOCATIVES for w in words):
+            break
+        adjective |= any(w in ADJECTIVES for w in words)
+        vocative |= any(w in _VOCATIVES for w in words) or len(set(words)) < len(words)
+        if adjective and (vocative or m.group(2) in (":", ";", "!")):
+            raise ReadError(f"cannot read preference {text!r}: {m.group(1).strip()!r} is said to someone, "
+                            f"not of a box (try {EXAMPLES})")
+        if len(words) == 1 and words[0] in ADJECTIVES and m.end() < len(t) and re.match(
+                r"\s*" + re.escape(words[0]) + r"\b", t[m.end():]):
+            raise ReadError(f"cannot read preference {text!r}: {words[0]!r} twice is said to someone (try {EXAMPLES})")
 
 
 def _placed_with(m: re.Match, where: str) -> str:
@@ -1807,7 +1864,8 @@ _FOOTPRINT_OF = {"big": "wide", "large": "wide", "huge": "wide", "giant": "wide"
 #: "largest at the bottom, footprint next", "the next largest above it")
 _ELLIPSIS_BLOCK = {"whatever", "whichever", "any", "regardless", "matter", "next", "also", "secondarily", "finally",
                    "after", "tiebreaker", "tiebreak", "tie-breaker", "tie-break", "key", "criterion", "second",
-                   "secondary", "third", "then", "each", "every", "all", "too", "as", "with", "ties", "tie"}
+                   "secondary", "third", "then", "each", "every", "all", "too", "as", "with", "ties", "tie", "end",
+                   "lastly", "afterwards", "subsequently", "later", "eventually"}
 
 
 def _is_volume_word(w: str) -> bool:
@@ -1829,13 +1887,18 @@ def _footprint_guard(t: str, text: str) -> str:
         spans = [m.span() for m in _BASE_ADJ.finditer(part) if _base_adjective(m) != m.group(0)]
         spans += [m.span() for m in re.finditer(r"\b(?:footprints?|base area|floor space|floor area|bottom face|"
                                                 r"bottom surface)\b|\b[a-z]+-(?:footprint|based?)\b", part)]
-        named, before = before, bool(spans)
+        named = before
+        if re.search(r"[a-z]", part):  # an empty piece between two connectives changes nothing
+            before = bool(spans)
         if not spans:
             # "widest footprint first, then the smallest on top": a new key (volume) or the
             # footprint's other end said again?
             ws = re.findall(r"[a-z][a-z'-]*", part)
+            # (a size word with a box noun of its own, "a tiny box", "a tiny box on a large one",
+            # is the box's size; "the smaller ones" with no box named may point back at the bases)
+            nouns = BOX_NOUNS if set(ws) & (BOX_NOUNS - {"one", "ones"}) else BOX_NOUNS - {"one", "ones"}
             if named and not any(_is_volume_word(x) for x in ws) and any(
-                    x in _GENERIC_SIZE and (j + 1 == len(ws) or ws[j + 1] not in BOX_NOUNS) for j, x in enumerate(ws)):
+                    x in _GENERIC_SIZE and (j + 1 == len(ws) or ws[j + 1] not in nouns) for j, x in enumerate(ws)):
                 raise ReadError(f"cannot read preference {text!r}: after the footprint, is {part.strip()!r} the "
                                 f"volume or the footprint again? (say biggest by volume, or narrowest)")
             continue
@@ -2025,11 +2088,7 @@ def _read_preference(text: str) -> list[Reading]:
         t = re.sub(r"\b(go|goes|went|put|place|placed|set|lay|laid|stack|stacked)((?: [a-z'-]+){0,6}?) down first\b",
                    r"\1\2 down", t)
     t = _courtesy(t)
-    # "quiet, please: ...", "please, calm: ...", "steady, steady: ...": a word said to the room
-    inter = re.match(r"^\s*(?:please,?\s+)?([a-z-]+)(?:,\s*please|\s+please|,\s*\1)\s*[,:;!]|^\s*please,\s*([a-z-]+)\s*[:;!]", t)
-    if inter and (inter.group(1) or inter.group(2)) in ADJECTIVES:
-        raise ReadError(f"cannot read preference {text!r}: {(inter.group(1) or inter.group(2))!r} is said to someone, "
-                        f"not of a box (try {EXAMPLES})")
+    _interjection(t, text)
     # "the next largest above it": a sequence said box by box, not a connective
     if re.search(r"\b(?:the )?next (?:[a-z]+est|most|least)\b", t):
         raise ReadError(f"cannot read preference {text!r}: 'the next ...' box by box is not read (try {EXAMPLES})")

@@ -230,7 +230,15 @@ WORDS_12 = [
     ("start at the top with the heaviest box, then lighter", None),
     ("from the top down, begin at the bottom with the heaviest", None),
     ("from the top down, start the tower with the lightest", None),
-    ("quiet, please: heaviest at the bottom", None), ("end on top with a light cover", None),  # a bare key, as "by stability": most at the bottom
+    ("quiet, please: heaviest at the bottom", None), ("end on top with a light cover", None),
+    # found by the third session-12 review: vocatives, "calm down", two connectives in a row, the
+    # load a box takes up
+    ("quiet, robot: heaviest at the bottom", None), ("steady: heaviest at the bottom", None),
+    ("calm down, heaviest at the bottom", None), ("sturdy, heaviest at the bottom", "stability & weight"),
+    ("widest footprint at the bottom, then, after that, the smallest on top", None),
+    ("widest footprint at the bottom, then the smaller ones on top", None),
+    ("widest footprint first, then the smallest boxes on top", "footprint & size"),
+    ("the more weight a box takes up, the lower it goes", None),  # a bare key, as "by stability": most at the bottom
 ]
 
 CASES = {
