@@ -1898,7 +1898,10 @@ def _footprint_guard(t: str, text: str) -> str:
             # is the box's size; "the smaller ones" with no box named may point back at the bases)
             nouns = BOX_NOUNS if set(ws) & (BOX_NOUNS - {"one", "ones"}) else BOX_NOUNS - {"one", "ones"}
             if named and not any(_is_volume_word(x) for x in ws) and any(
-                    x in _GENERIC_SIZE and (j + 1 == len(ws) or ws[j + 1] not in nouns) for j, x in enumerate(ws)):
+                    x in _GENERIC_SIZE and (j + 1 == len(ws) or ws[j + 1] not in nouns)
+                    # "the bigger a box is, the lower": a comparison of the box
+                    and not (ws[j + 1:j + 2] in (["a"], ["the"]) and ws[j + 2:j + 3] and ws[j + 2] in nouns)
+                    for j, x in enumerate(ws)):
                 raise ReadError(f"cannot read preference {text!r}: after the footprint, is {part.strip()!r} the "
                                 f"volume or the footprint again? (say biggest by volume, or narrowest)")
             continue
