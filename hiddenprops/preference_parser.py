@@ -45,8 +45,7 @@ for _key, _hi, _lo in (
      "featherweights"),
     ("stability",
      "stable stabler stablest steady steadier steadiest sturdy sturdier sturdiest solid rigid firm "
-     "firmer firmest secure stout stouter stoutest robust rock-solid rattle-free snug snugger snuggest "
-     "quiet quieter quietest calm calmer calmest stiller stillest rock-steady",
+     "firmer firmest secure stout stouter stoutest robust rock-solid rattle-free stiller stillest rock-steady",
      "unstable wobbly wobblier wobbliest rattling rattly rattlier rattliest rattle rattles loose "
      "looser loosest shaky shakier shakiest flimsy flimsier flimsiest unsteady rickety wobbling "
      "jiggly sloshing sloshy sloshier sloshiest shifty shiftier shiftiest clattery clattering clatter "
@@ -225,7 +224,8 @@ def _base_adjective(m) -> str:
 
 
 #: words said to someone: with an adjective before the rule they make it an interjection
-_VOCATIVES = {"please", "robot", "you", "hey", "ok", "okay", "now", "there", "buddy", "guys", "folks", "everyone",
+_SAID_FILLER = {"and", "very", "more", "all", "so", "really", "nice", "real", "stay", "keep", "be"}
+_VOCATIVES = {"please", "robot", "you", "hey", "ok", "okay", "alright", "right", "now", "there", "buddy", "guys", "folks", "everyone",
               "sir", "mate", "pls", "plz"}
 
 
@@ -236,19 +236,36 @@ def _interjection(t: str, text: str) -> None:
     if re.search(r"\b(?:calm|quiet|settle|steady|simmer)\s+down\b", t):
         raise ReadError(f"cannot read preference {text!r}: 'calm down' / 'quiet down' is said to someone, "
                         f"not of a box (try {EXAMPLES})")
-    adjective = vocative = False
-    for m in re.finditer(r"([^,;:!]*)([,;:!]|$)", t):
-        words = re.findall(r"[a-z][a-z'-]*", m.group(1))
-        if not words or not all(w in ADJECTIVES or w in _VOCATIVES for w in words):
-            break
-        adjective |= any(w in ADJECTIVES for w in words)
-        vocative |= any(w in _VOCATIVES for w in words) or len(set(words)) < len(words)
-        if adjective and (vocative or m.group(2) in (":", ";", "!")):
-            raise ReadError(f"cannot read preference {text!r}: {m.group(1).strip()!r} is said to someone, "
+    said = re.search(r"\b([a-z-]+)\s+(?:please|now|robot|you|pls|plz)\b", t)
+    if said and said.group(1) in ADJECTIVES:
+        raise ReadError(f"cannot read preference {text!r}: {said.group(0)!r} is said to someone, not of a box "
+                        f"(try {EXAMPLES})")
+    # the text in groups between , ; : ! and dashes; a group of adjectives (and "and", "very", ...)
+    # next to words said to someone, or at the start before : ; !, or said twice, is an interjection
+    groups = [(m.group(1), m.group(2)) for m in re.finditer(r"([^,;:!]*?)(\s+-+\s+|\s*--\s*|[,;:!]|$)", t) if m.group(0)]
+    kinds = []
+    for body, _ in groups:
+        words = re.findall(r"[a-z][a-z'-]*", body)
+        if words and all(w in _VOCATIVES for w in words):
+            kinds.append("vocative")
+        elif words and all(w in ADJECTIVES or w in _VOCATIVES or w in _SAID_FILLER for w in words) and \
+                any(w in ADJECTIVES for w in words):
+            kinds.append("vocative" if any(w in _VOCATIVES for w in words) or len(set(words)) < len(words)
+                         else "adjectives")
+            if kinds[-1] == "vocative":
+                raise ReadError(f"cannot read preference {text!r}: {body.strip()!r} is said to someone, "
+                                f"not of a box (try {EXAMPLES})")
+        else:
+            kinds.append("rule")
+    for i, kind in enumerate(kinds):
+        if kind != "adjectives":
+            continue
+        near = kinds[i - 1:i] + kinds[i + 1:i + 2]
+        lead = i == 0 and groups[0][1].strip() in (":", ";", "!")
+        again = i + 1 < len(groups) and groups[i + 1][0].strip() == groups[i][0].strip()
+        if "vocative" in near or lead or again:
+            raise ReadError(f"cannot read preference {text!r}: {groups[i][0].strip()!r} is said to someone, "
                             f"not of a box (try {EXAMPLES})")
-        if len(words) == 1 and words[0] in ADJECTIVES and m.end() < len(t) and re.match(
-                r"\s*" + re.escape(words[0]) + r"\b", t[m.end():]):
-            raise ReadError(f"cannot read preference {text!r}: {words[0]!r} twice is said to someone (try {EXAMPLES})")
 
 
 def _placed_with(m: re.Match, where: str) -> str:
@@ -262,8 +279,6 @@ def _placed_with(m: re.Match, where: str) -> str:
     return m.group(0)
 
 
-#: an orientation that counts from the top
-_TOP_DOWN = re.compile(r"\btop[\s-]+(?:to|down)\b|\bfrom (?:the )?top\b|\bdownwards?\b|\bgoing down\b")
 #: an orientation earlier in a text that ends with the other one
 _BOTH_WAYS_DOWN = re.compile(r"\btop to (?:the )?bottom\b|\bfrom (?:the )?top\b")
 _BOTH_WAYS_UP = re.compile(r"\bbottom to (?:the )?top\b|\bfrom (?:the )?(?:bottom|floor|ground)\b")
@@ -882,44 +897,6 @@ def _restated(t: str, text: str) -> str:
         raise ReadError(f"cannot read preference {text!r}: it says the same boxes must not go at the "
                         f"{m.group('p1')} and then go there (try {EXAMPLES})")
     return f"{m.group('np')} at the {m.group('p2')}"
-
-
-#: words said to someone: with an adjective before the rule they make it an interjection
-_VOCATIVES = {"please", "robot", "you", "hey", "ok", "okay", "now", "there", "buddy", "guys", "folks", "everyone",
-              "sir", "mate", "pls", "plz"}
-
-
-def _interjection(t: str, text: str) -> None:
-    """Refuse an adjective said to someone before the rule ("quiet, please: ...", "steady, robot,
-    ...", "hey, calm: ...", "steady, steady: ...", "quiet: ..."), and the idioms "calm down" and
-    "quiet down": they are not about a box."""
-    if re.search(r"\b(?:calm|quiet|settle|steady|simmer)\s+down\b", t):
-        raise ReadError(f"cannot read preference {text!r}: 'calm down' / 'quiet down' is said to someone, "
-                        f"not of a box (try {EXAMPLES})")
-    adjective = vocative = False
-    for m in re.finditer(r"([^,;:!]*)([,;:!]|$)", t):
-        words = re.findall(r"[a-z][a-z'-]*", m.group(1))
-        if not words or not all(w in ADJECTIVES or w in _VOCATIVES for w in words):
-            break
-        adjective |= any(w in ADJECTIVES for w in words)
-        vocative |= any(w in _VOCATIVES for w in words) or len(set(words)) < len(words)
-        if adjective and (vocative or m.group(2) in (":", ";", "!")):
-            raise ReadError(f"cannot read preference {text!r}: {m.group(1).strip()!r} is said to someone, "
-                            f"not of a box (try {EXAMPLES})")
-        if len(words) == 1 and words[0] in ADJECTIVES and m.end() < len(t) and re.match(
-                r"\s*" + re.escape(words[0]) + r"\b", t[m.end():]):
-            raise ReadError(f"cannot read preference {text!r}: {words[0]!r} twice is said to someone (try {EXAMPLES})")
-
-
-def _placed_with(m: re.Match, where: str) -> str:
-    """"begin at the bottom with the heaviest" -> "the heaviest at the bottom", when what it
-    begins with is a box ("the heaviest", "the biggest box", "the one whose ..."), not some other
-    thing ("end on top with a light cover")."""
-    phrase = m.group(1).strip()
-    words = re.findall(r"[a-z][a-z'-]*", phrase)
-    if words and (words[-1] in ADJECTIVES or words[-1] in BOX_NOUNS or re.search(r"\b(?:whose|that|which|with)\b", phrase)):
-        return f"{phrase} {where}"
-    return m.group(0)
 
 
 #: an orientation that counts from the top: "first" is then the top, and "first, at the bottom"
@@ -1868,6 +1845,21 @@ _ELLIPSIS_BLOCK = {"whatever", "whichever", "any", "regardless", "matter", "next
                    "lastly", "afterwards", "subsequently", "later", "eventually"}
 
 
+def _footprint_owns(part: str, spans: list[tuple[int, int]], at: int) -> bool:
+    """Whether a generic size word at ``at`` can only be the footprint's, named at ``spans``: the
+    word right after the footprint's noun, or after "by <footprint>,", or after the footprint's
+    own position (not after "and" or a bare comma: a list of two keys)."""
+    _, end = max(spans)
+    between = part[end:at]
+    if not between.strip():
+        return True  # "footprint biggest at bottom"
+    if re.search(r"\bby (?:the |their |its )?(?:footprints?|base areas?|floor space|floor area)\s*[,:]\s*(?:the )?$",
+                 part[:at]):
+        return True  # "sort by base area, largest at the bottom"
+    ws = re.findall(r"[a-z][a-z'-]*", between)
+    return any(x in BOTTOM or x in TOP for x in ws) and "and" not in ws
+
+
 def _is_volume_word(w: str) -> bool:
     return (ADJECTIVES.get(w, ("", 0))[0] == "size" and w not in _GENERIC_SIZE) or NOUNS.get(w) == "size" or \
         w in ("volumes", "bulk", "litres", "liters")
@@ -1880,7 +1872,8 @@ def _footprint_guard(t: str, text: str) -> str:
     noun of its own ("sort by base area, largest at the bottom") in a sentence that names the
     footprint and no volume word is the footprint's (rewritten to widest / narrowest); any other
     is refused."""
-    pieces = re.split(r"(\b(?:and then|then|after that|followed by|and finally|finally|next)\b)", t)
+    pieces = re.split(r"(\b(?:and then|then|after that|followed by|and finally|finally|next|on top of that|in addition|"
+                      r"additionally|besides|plus|as well as)\b)", t)
     before = False  # the piece before names the footprint
     for i in range(0, len(pieces), 2):
         part = pieces[i]
@@ -1928,7 +1921,12 @@ def _footprint_guard(t: str, text: str) -> str:
                                 or NOUNS.get(x) in ("weight", "stability") or x in _ELLIPSIS_BLOCK for x in words)
                     and not re.search(r"[&+]", sentence)
                     and nxt is not None and (nxt.group(1) in BOTTOM or nxt.group(1) in TOP
-                                             or nxt.group(1) in ("at", "on"))):
+                                             or nxt.group(1) in ("at", "on"))
+                    # the footprint has its own position before the word ("widest base at the
+                    # bottom, smallest on top"), or is the sort key ("by base area, largest ..."),
+                    # or the word follows it ("footprint biggest at bottom"); not a list of two
+                    # ("widest footprint and biggest at the bottom": footprint and size)
+                    and _footprint_owns(part, [(a, b) for a, b in noun_spans if lo <= a < w.start()], w.start())):
                 raise ReadError(f"cannot read preference {text!r}: {w.group(0)!r} next to the footprint may mean "
                                 f"either (say widest / narrowest, or biggest by volume)")
             out.append(part[pos:w.start()] + _FOOTPRINT_OF[w.group(0)])
@@ -2090,8 +2088,20 @@ def _read_preference(text: str) -> list[Reading]:
     if not _ORIENT_CUE.search(re.sub(r"\b(?:go|goes|went|going) down first\b", " ", t)):
         t = re.sub(r"\b(go|goes|went|put|place|placed|set|lay|laid|stack|stacked)((?: [a-z'-]+){0,6}?) down first\b",
                    r"\1\2 down", t)
-    t = _courtesy(t)
     _interjection(t, text)
+    # "the boxes that take the most weight": the load a box bears, not its weight
+    if re.search(r"\b(?:take|takes|taking|took|get|gets|getting|got|carry|carries|carrying|bear|bears|bearing|hold|holds|"
+                 r"holding|support|supports|supporting|handle|handles|withstand|withstands)\s+(?:the\s+)?"
+                 r"(?:most|least|more|less|much|a lot of|lots of)\s+(?:weight|mass|kilos|kg|load|pressure)\b", t):
+        raise ReadError(f"cannot read preference {text!r}: the weight a box takes or bears is a load, not its own "
+                        f"weight (try {EXAMPLES})")
+    # "stack steady, ...", "put them down steady": how to stack, not which box goes where
+    how = re.search(r"\b(?:stack|stacked|stacking|place|placed|build|built|put (?:them|it|everything)(?: down)?|"
+                    r"set (?:them|it)(?: down)?|lay (?:them|it)(?: down)?)\s+([a-z-]+)\s*(?:[,;:.!]|-|$)", t)
+    if how and how.group(1) in ADJECTIVES:
+        raise ReadError(f"cannot read preference {text!r}: {how.group(0).strip(' ,;:.!-')!r} says how to stack, "
+                        f"not which box goes where (try {EXAMPLES})")
+    t = _courtesy(t)
     # "the next largest above it": a sequence said box by box, not a connective
     if re.search(r"\b(?:the )?next (?:[a-z]+est|most|least)\b", t):
         raise ReadError(f"cannot read preference {text!r}: 'the next ...' box by box is not read (try {EXAMPLES})")

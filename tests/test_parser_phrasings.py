@@ -199,8 +199,9 @@ ARROWS_12 = [
 #: words and key phrases (session 12): contents that slosh or shift, quiet or snug boxes, nouns
 #: for light and heavy boxes, "by how stable the contents are", "a box's contents"
 WORDS_12 = [
-    ("the sloshiest boxes at the bottom", SA), ("shifty boxes on top", S), ("quiet boxes at the bottom", S),
-    ("the calmest box at the base", S), ("snug boxes underneath", S), ("stillest contents lowest", S),
+    ("the sloshiest boxes at the bottom", SA), ("shifty boxes on top", S), ("stillest contents lowest", S),
+    # quiet, calm and snug were taken out again: "quiet, please", "calm down", "stack snug"
+    ("quiet boxes at the bottom", None), ("the calmest box at the base", None),
     ("lightweights at the base, heavyweights at the peak", WA), ("featherweights on top", W),
     ("order by how stable the contents are, most stable at the bottom", S),
     ("sort by how heavy they are, heaviest at the bottom", W),
@@ -238,7 +239,13 @@ WORDS_12 = [
     ("widest footprint at the bottom, then, after that, the smallest on top", None),
     ("widest footprint at the bottom, then the smaller ones on top", None),
     ("widest footprint first, then the smallest boxes on top", "footprint & size"),
-    ("the more weight a box takes up, the lower it goes", None),  # a bare key, as "by stability": most at the bottom
+    ("the more weight a box takes up, the lower it goes", None),
+    # found by the fourth session-12 review: words said to someone anywhere, the load a box
+    # takes, how to stack, a size word listed with the footprint
+    ("very steady, please: biggest at the bottom", None), ("heaviest at the bottom - steady, robot", None),
+    ("steady now - lightest on top", None), ("the boxes that take the most weight at the bottom", None),
+    ("stack steady, heaviest at the bottom", None), ("widest footprint and biggest at the bottom", None),
+    ("wider base, bigger lower", None), ("by footprint, widest lower, on top of that biggest at the bottom", None),  # a bare key, as "by stability": most at the bottom
 ]
 
 CASES = {
