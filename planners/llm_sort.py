@@ -16,12 +16,12 @@ instruction and three worked examples in the prompt instead).
 
 By default (``parser_first=True``) the rule parser's reading is taken when it has one (it never
 misreads: it refuses what it cannot place), and the model reads only the texts the parser refuses:
-measured on phrasings neither had seen (docs/planning.md), the shipped 135M reader alone reads
-49-75 % of them right, the parser every one it reads.  ``parser_first=False`` lets the model read
-every text.  ``min_p`` (default 0.97) trades refusals for misreads.  The 135M reader is often
-confidently wrong about the direction: on 60 phrasings it had not seen, its readings at p >= 0.8
-were wrong 11 times (30 right), at p >= 0.95 4 times (14 right), at p >= 0.97 once (11 right);
-with the parser first, 0.97 misread none of two further sets of 40 (docs/planning.md).  A refusal
+measured on phrasings neither had seen (docs/planning.md), the shipped 135M reader (session 12,
+trained on generator text and texts written by people) alone reads 58-93 % of them right, the
+parser every one it reads.  ``parser_first=False`` lets the model read every text.  ``min_p``
+(default 0.97) trades refusals for misreads: on 400 phrasings it had not seen (fresh sets 7-9 and
+the 40 outside the lexicon), the default llm-sort misread none at 0.97, 2 at 0.95 and 6 at 0.90
+(the session-4 reader: 2, 7 and 16).  A refusal
 costs the user a rephrasing, a misread a fallen stack.  Readings are memoised per text, so an
 online episode asks the model once.
 """
