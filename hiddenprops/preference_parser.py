@@ -1177,7 +1177,7 @@ def check_text(text) -> str:
         raise ReadError("empty preference")
     if len(text) > 500:
         raise ReadError(f"preference is {len(text)} characters long (at most 500)")
-    if re.search(r"[^\x20-\x7e\u2019\u2018\u2013\u2014\t]", text):
+    if re.search(r"[^\x20-\x7e\u2019\u2018\u2013\u2014\u2192\u27f6\u21d2\t]", text):  # arrows are read
         raise ReadError(f"cannot read preference {text[:40]!r}: it has characters other than plain "
                         f"English text (try {EXAMPLES})")
     return text

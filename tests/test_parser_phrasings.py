@@ -747,3 +747,13 @@ def test_the_generators_held_out_phrasings_are_all_read():
     assert len(cases) >= 200
     missed = [(t, read(t), w) for _, t, w in cases if read(t) != w]
     assert not missed, missed[:5]
+
+
+def test_arrows_pass_the_command_line_check():
+    """`plan -p` checks the text before any planner reads it; an arrow is text people type."""
+    from hiddenprops.preferences import check_text
+
+    assert check_text("heavy \u2192 light, bottom \u2192 top")
+    assert parse_preference("heavy \u2192 light, bottom \u2192 top").name == "weight"
+    with pytest.raises(PreferenceError):
+        check_text("schwerste unten \u2192 leicht oben \u00fc")
