@@ -245,7 +245,11 @@ WORDS_12 = [
     ("very steady, please: biggest at the bottom", None), ("heaviest at the bottom - steady, robot", None),
     ("steady now - lightest on top", None), ("the boxes that take the most weight at the bottom", None),
     ("stack steady, heaviest at the bottom", None), ("widest footprint and biggest at the bottom", None),
-    ("wider base, bigger lower", None), ("by footprint, widest lower, on top of that biggest at the bottom", None),  # a bare key, as "by stability": most at the bottom
+    ("wider base, bigger lower", None), ("by footprint, widest lower, on top of that biggest at the bottom", None),
+    # found by the fifth review: a tie phrase after the footprint, the same end said again
+    ("widest base at the bottom, among equals the biggest lower", None),
+    ("widest base at the bottom, of those the biggest lower", None),
+    ("widest base at the bottom, biggest at the bottom", None),  # a bare key, as "by stability": most at the bottom
 ]
 
 CASES = {
