@@ -1843,7 +1843,12 @@ _ELLIPSIS_BLOCK = {"whatever", "whichever", "any", "regardless", "matter", "next
                    "after", "tiebreaker", "tiebreak", "tie-breaker", "tie-break", "key", "criterion", "second",
                    "secondary", "third", "then", "each", "every", "all", "too", "as", "with", "ties", "tie", "end",
                    "lastly", "afterwards", "subsequently", "later", "eventually", "among", "amongst", "between",
-                   "equal", "equals", "equally", "same", "those", "these", "them", "if", "when", "where"}
+                   "equal", "equals", "equally", "same", "those", "these", "them", "if", "when", "where",
+                   # another key said with a verb or the contents: "boxes that weigh more lower", "the
+                   # ones whose contents stay still lower"
+                   "weigh", "weighs", "weighing", "weighed", "contents", "content", "inside", "rattle", "rattles",
+                   "shift", "shifts", "move", "moves", "moving", "slide", "slides", "slosh", "sloshes", "wobble",
+                   "wobbles", "shake", "shakes", "packed", "stay", "stays", "kilos", "kg", "pounds", "lbs"}
 
 
 def _footprint_owns(part: str, spans: list[tuple[int, int]], at: int) -> bool:

@@ -249,7 +249,10 @@ WORDS_12 = [
     # found by the fifth review: a tie phrase after the footprint, the same end said again
     ("widest base at the bottom, among equals the biggest lower", None),
     ("widest base at the bottom, of those the biggest lower", None),
-    ("widest base at the bottom, biggest at the bottom", None),  # a bare key, as "by stability": most at the bottom
+    ("widest base at the bottom, biggest at the bottom", None),
+    # the sixth review: another key said with a verb between the footprint and the size word
+    ("widest base at the bottom, boxes that weigh more lower, smallest on top", None),
+    ("widest base at the bottom, the ones whose contents stay still lower, smallest on top", None),  # a bare key, as "by stability": most at the bottom
 ]
 
 CASES = {
