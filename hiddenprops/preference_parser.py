@@ -1853,29 +1853,16 @@ _ELLIPSIS_BLOCK = {"whatever", "whichever", "any", "regardless", "matter", "next
 
 def _footprint_owns(part: str, spans: list[tuple[int, int]], at: int) -> bool:
     """Whether a generic size word at ``at`` can only be the footprint's, named at ``spans``: the
-    word right after the footprint's noun, or after "by <footprint>,", or after the footprint's
-    own position (not after "and" or a bare comma: a list of two keys)."""
+    word right after the footprint's noun ("footprint biggest at bottom") or after "by
+    <footprint>," ("sort by base area, largest at the bottom").  After the footprint's own position
+    ("widest base at the bottom, smallest on top") it is not taken: six reviews found that form
+    misread in many ways (a second key listed, a tie phrase, another key between), and none of the
+    texts written by people (fresh sets 1-9, dev 4) needs it."""
     end = max(b for _, b in spans)
-    between = part[end:at]
-    if not between.strip():
-        return True  # "footprint biggest at bottom"
-    if re.search(r"\bby (?:the |their |its )?(?:footprints?|base areas?|floor space|floor area)\s*[,:]\s*(?:the )?$",
-                 part[:at]):
-        return True  # "sort by base area, largest at the bottom"
-    ws = re.findall(r"[a-z][a-z'-]*", between)
-    if "and" in ws or not any(x in BOTTOM or x in TOP for x in ws):
-        return False
-    # only the footprint's other end at the other place ("widest base at the bottom, smallest on
-    # top"): the same end again ("..., biggest at the bottom") may be a second key
-    start = min(a for a, b in spans if b == end)  # the longest phrase ending there ("biggest footprint")
-    own = [ADJECTIVES[x] for x in re.findall(r"[a-z][a-z'-]*", part[start:end]) if x in ADJECTIVES]
-    word = re.match(r"[a-z]+", part[at:]).group(0)
-    after = re.findall(r"[a-z][a-z'-]*", part[at + len(word):])[:3]
-    place1 = next((1 if x in BOTTOM else -1 for x in ws if x in BOTTOM or x in TOP), 0)
-    place2 = next((1 if x in BOTTOM else -1 for x in after if x in BOTTOM or x in TOP), 0)
-    if len(own) != 1 or not place1 or not place2:
-        return False
-    return own[0][1] != ADJECTIVES[word][1] and place1 != place2
+    if not part[end:at].strip():
+        return True
+    return bool(re.search(r"\bby (?:the |their |its )?(?:footprints?|base areas?|floor space|floor area)\s*[,:]\s*(?:the )?$",
+                          part[:at]))
 
 
 def _is_volume_word(w: str) -> bool:

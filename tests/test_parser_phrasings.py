@@ -210,7 +210,7 @@ WORDS_12 = [
     ("by how stable the contents are", S),
     # a size word with no noun of its own in a sentence that names the footprint and no volume
     ("sort by base area, largest at the bottom", F), ("footprint biggest at bottom", F),
-    ("small-footprint boxes on top", F), ("large footprint low, small high", F),
+    ("small-footprint boxes on top", F), ("large footprint low, small high", None),
     ("by footprint, largest at the bottom, then by volume, smallest lower", "footprint & size ascending"),
     ("biggest footprint at the bottom and the biggest boxes on top", None),
     ("widest base at the bottom, smaller on top by volume", None),
