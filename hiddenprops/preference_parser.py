@@ -802,15 +802,13 @@ def _comparative(text: str) -> tuple[str, list[Reading]]:
         # contents", "the more the contents slide around": verbs of having and the contents
         mid_ok = {"is", "box", "a", "the", "gets", "occupies", "occupy", "covers", "cover", "uses", "use",
                   "fills", "fill", "contents", "content", "inside", "its", "it"}
-        if key == "weight" and set(words) & {"take", "takes", "taking", "carries", "bears", "gets"}:
-            # "the more weight a box takes (up)": the load it bears, not its own weight
-            raise ReadError(f"cannot tell what {m.group(0)!r} compares")
-        if re.search(r"\btakes? up\b", mid):
+        load = {"take", "takes", "taking", "gets", "get", "carries", "bears"}
+        if key != "weight" and re.search(r"\btakes? up\b", mid):
             mid_ok |= {"takes", "take", "up"}
-        elif key == "footprint" and "floorspace" in words and not set(words) & {"gets", "get", "carries", "bears"}:
+        elif key == "footprint" and "floorspace" in words and not set(words) & load - {"take", "takes", "taking"}:
             mid_ok |= {"takes", "take"}  # "the less floor space a box takes": the space it covers
-        elif set(words) & {"take", "takes", "gets", "get", "carries", "bears"}:
-            # "the more weight a box takes": the load it bears, not its own weight
+        elif set(words) & load:
+            # "the more weight a box takes (up)": the load it bears, not its own weight
             raise ReadError(f"cannot tell what {m.group(0)!r} compares")
         if re.search(r"\b(?:slides?|shifts?|moves?|rattles?|slosh(?:es)?|rolls?|bounces?) (?:around|about)\b", mid):
             mid_ok |= {"around", "about"}
@@ -1426,20 +1424,20 @@ _TRAILING_TIE = re.compile(r"(?P<pre>(?:^|[,;.])\s*(?:and\s+)?(?:then\s+)?)(?P<r
 _TIE_LEADS = {"if", "when", "where", "whenever", "for", "among", "amongst", "between", "with", "in", "any", "only",
               "but", "should", "on", "two", "same", "equal", "equally", "matching", "identical", "tie", "ties",
               "tied", "still", "boxes", "and", "a", "both", "at"}
+#: the words that make a condition a tie
+_TIE_WORDS = {"same", "equal", "equally", "identical", "similar", "matching", "match", "matches", "matched", "tie",
+              "ties", "tied", "tying", "alike"}
 #: words a condition may have after its lead ("but", "only", "should", "level", "contents" are
 #: not among them: "the same but for weight", "if only the sizes tie", "two should be the same",
 #: "on the same level", "the same contents" say something else)
 _TIE_FILLER = {"the", "two", "both", "of", "them", "they", "they're", "theyre", "are", "is", "be", "have", "has",
-               "got", "you've", "you", "get", "there", "there's", "theres", "it", "it's", "that", "that's", "this",
-               "those", "these", "ones", "one", "boxes", "items", "things", "cartons", "crates", "parcels",
-               "packages", "any", "some", "a", "an", "couple", "pair", "exactly", "exact", "just", "precisely",
-               "also", "too", "still", "as", "well", "again", "even", "each", "other", "another", "happen",
-               "happens", "to", "turn", "turns", "out", "in", "on", "case", "event", "with", "whose", "which", "and",
-               "their", "its", "for", "among", "amongst", "between", "if", "when", "where", "whenever", "same",
-               "equal", "equally", "identical", "similar", "matching", "match", "matches", "matched", "tie", "ties",
-               "tied", "tying", "alike"}
-_TIE_WORDS = {"same", "equal", "equally", "identical", "similar", "matching", "match", "matches", "matched", "tie",
-              "ties", "tied", "tying", "alike"}
+               "got", "you've", "you", "get", "there", "there's", "theres", "it", "it's", "that", "that's",
+               "this", "those", "these", "ones", "one", "boxes", "items", "things", "cartons", "crates",
+               "parcels", "packages", "any", "some", "a", "an", "couple", "pair", "exactly", "exact", "just",
+               "precisely", "also", "too", "still", "as", "well", "again", "even", "each", "other", "another",
+               "happen", "happens", "to", "turn", "turns", "out", "in", "on", "case", "event", "with", "whose",
+               "which", "and", "their", "its", "for", "among", "amongst", "between", "if", "when", "where",
+               "whenever"} | _TIE_WORDS
 _TIE_KEY_NOUNS = {"weight": "weight", "weights": "weight", "weigh": "weight", "weighs": "weight", "mass": "weight",
                   "kg": "weight", "kilos": "weight", "kilograms": "weight", "heft": "weight", "pounds": "weight",
                   "lbs": "weight", "size": "size", "sizes": "size", "volume": "size", "volumes": "size",
@@ -1450,7 +1448,8 @@ _TIE_AREA = re.compile(r"\b(?:base|floor|table|bottom) (?:area|areas|space)\b")
 #: "two bases are the same size", "bases of equal size": the size of a base is the footprint
 _TIE_BASE_SIZE = re.compile(r"\b(?:bases?|footprints?) (?:are |is )?(?:(?:of )?(?:the same|equal|identical|similar) |"
                             r"(?:equal|identical|the same) in )(?:size|sizes)\b")
-_TIE_NOUN_OF = {"weight": "weight", "size": "volume", "footprint": "footprint", "stability": "stability"}
+#: the noun a rewrite names each key by ("if the volume ties", "by stability")
+_KEY_NOUN = {"weight": "weight", "size": "volume", "footprint": "footprint", "stability": "stability"}
 _TIE_RULE_START = {"put", "place", "stack", "set", "keep", "go", "let", "make", "choose", "pick", "stick", "use"}
 #: where "on" and "in" may stand: "tie on weight", "equal in size", "in case of"; anywhere else
 #: ("the weight on them") they are not a tie's
@@ -1506,6 +1505,8 @@ def _tie_clause_keys(words: list[str]) -> tuple[str, ...] | bool:
     return tuple(keys)
 
 
+#: a clause that starts with a marker naming the breaking key ("ties by weight"): not a condition
+_TIE_BY_START = re.compile(r"\s*(?:(?:and|but|then)\s+)?(?:" + _TIE_BY + r")\b")
 _TIE_STOP = {"the", "a", "an", "of", "with", "in", "on", "to", "and", "or", "if", "when", "where", "for", "among",
              "between", "any", "but", "only", "should", "whose", "which", "who", "their", "its", "as", "than"}
 
@@ -1514,8 +1515,8 @@ def _tie_marker_text(keys: tuple[str, ...]) -> str:
     if not keys:
         return "if that ties"
     if len(keys) == 1:
-        return f"if the {_TIE_NOUN_OF[keys[0]]} ties"
-    return f"if the {_TIE_NOUN_OF[keys[0]]} and the {_TIE_NOUN_OF[keys[1]]} tie"
+        return f"if the {_KEY_NOUN[keys[0]]} ties"
+    return f"if the {_KEY_NOUN[keys[0]]} and the {_KEY_NOUN[keys[1]]} tie"
 
 
 def _generic_ties(t: str) -> str:
@@ -1527,11 +1528,9 @@ def _generic_ties(t: str) -> str:
     for seg in re.finditer(r"[^,;:.?]+", t):
         start, stop = seg.span()
         words = [(w.group(0), start + w.start(), start + w.end()) for w in re.finditer(r"[a-z][a-z']*", seg.group(0))]
+        marker = _TIE_MARKER.match(t, start)
         if not words or (words[0][0] not in _TIE_LEADS) or re.search(r"[^a-z' ]", seg.group(0)) or \
-                _TIE_MARKER.match(t, start) and \
-                _TIE_MARKER.match(t, start).group(0).strip(" ,;:."):
-            continue
-        if re.match(r"\s*(?:(?:and|but|then)\s+)?(?:" + _TIE_BY + r")\b", t[start:]):
+                (marker and marker.group(0).strip(" ,;:.")) or _TIE_BY_START.match(t, start):
             continue
         after = t[stop:stop + 1]
         for n in range(len(words), 0, -1):
@@ -1851,6 +1850,10 @@ _ELLIPSIS_BLOCK = {"whatever", "whichever", "any", "regardless", "matter", "next
                    "wobbles", "shake", "shakes", "packed", "stay", "stays", "kilos", "kg", "pounds", "lbs"}
 
 
+#: the nouns of the footprint in the guard below
+_FOOTPRINT_NOUNS = r"footprints?|base area|floor space|floor area|bottom face|bottom surface"
+
+
 def _footprint_owns(part: str, spans: list[tuple[int, int]], at: int) -> bool:
     """Whether a generic size word at ``at`` can only be the footprint's, named at ``spans``: the
     word right after the footprint's noun ("footprint biggest at bottom") or after "by
@@ -1883,8 +1886,7 @@ def _footprint_guard(t: str, text: str) -> str:
     for i in range(0, len(pieces), 2):
         part = pieces[i]
         spans = [m.span() for m in _BASE_ADJ.finditer(part) if _base_adjective(m) != m.group(0)]
-        spans += [m.span() for m in re.finditer(r"\b(?:footprints?|base area|floor space|floor area|bottom face|"
-                                                r"bottom surface)\b|\b[a-z]+-(?:footprint|based?)\b", part)]
+        spans += [m.span() for m in re.finditer(rf"\b(?:{_FOOTPRINT_NOUNS})\b|\b[a-z]+-(?:footprint|based?)\b", part)]
         named = before
         if re.search(r"[a-z]", part):  # an empty piece between two connectives changes nothing
             before = bool(spans)
@@ -1907,8 +1909,7 @@ def _footprint_guard(t: str, text: str) -> str:
         # a generic word tied to the volume ("smaller in volume", "the biggest volume") is the size's
         spans += [m.span() for m in re.finditer(r"\b[a-z]+[ -](?:in |by )?(?:size|sizes|volume|volumes|bulk)\b", part)]
         # "the larger the base area, the lower": a comparison of the footprint (read by _comparative)
-        spans += [m.span() for m in re.finditer(r"\bthe [a-z]+ the (?:base area|footprints?|floor space|floor area|"
-                                                r"bottom face|bottom surface)\b", part)]
+        spans += [m.span() for m in re.finditer(rf"\bthe [a-z]+ the (?:{_FOOTPRINT_NOUNS})\b", part)]
         out, pos = [], 0
         for w in re.finditer(r"[a-z]+", part):
             if w.group(0) not in _GENERIC_SIZE or any(a <= w.start() < b for a, b in spans):
@@ -1927,10 +1928,8 @@ def _footprint_guard(t: str, text: str) -> str:
                     and not re.search(r"[&+]", sentence)
                     and nxt is not None and (nxt.group(1) in BOTTOM or nxt.group(1) in TOP
                                              or nxt.group(1) in ("at", "on"))
-                    # the footprint has its own position before the word ("widest base at the
-                    # bottom, smallest on top"), or is the sort key ("by base area, largest ..."),
-                    # or the word follows it ("footprint biggest at bottom"); not a list of two
-                    # ("widest footprint and biggest at the bottom": footprint and size)
+                    # the word follows the footprint ("footprint biggest at bottom") or the
+                    # footprint is the sort key ("by base area, largest ..."): _footprint_owns
                     and _footprint_owns(part, [(a, b) for a, b in noun_spans if lo <= a < w.start()], w.start())):
                 raise ReadError(f"cannot read preference {text!r}: {w.group(0)!r} next to the footprint may mean "
                                 f"either (say widest / narrowest, or biggest by volume)")
@@ -2017,10 +2016,9 @@ def _arrows(text: str) -> str:
     return re.sub(r"[^,;.]+", clause, text)
 
 
-_HOW_NOUN = {"weight": "weight", "size": "volume", "footprint": "base area", "stability": "stability"}
 #: "by how stable the contents are", "by how heavy they are": the key of the adjective
 _BY_HOW = re.compile(r"\bby how (?P<adj>[a-z-]+)(?: (?:the |their |its |a box's |each box's )?(?:contents?|boxes|box|they|it|"
-                     r"each (?:one|box)|things?|stuff inside))? (?:are|is|stay|stays|feel|feels|sit|sit)\b", re.I)
+                     r"each (?:one|box)|things?|stuff inside))? (?:are|is|stay|stays|feel|feels|sit)\b", re.I)
 #: "a box's contents", "each box's contents": the contents
 _BOX_CONTENTS = re.compile(r"\b(?:a|each|every|the) (?:box|carton|crate|package|parcel)'s (?=contents?\b)", re.I)
 
@@ -2032,7 +2030,7 @@ def _key_phrases(text: str) -> str:
             return m.group(0)
         if adj[0] != "stability" and re.search(r"\b(?:contents?|stuff|inside)\b", m.group(0), re.I):
             return m.group(0)  # "how big the contents are": the contents' size is not the box's
-        return f"by {_HOW_NOUN[adj[0]]}"
+        return f"by {_KEY_NOUN[adj[0]]}"
     return _BOX_CONTENTS.sub("the ", _BY_HOW.sub(how, text))
 
 
