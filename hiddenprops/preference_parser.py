@@ -2056,7 +2056,123 @@ def read_preference(text: str) -> list[Reading]:
         raise ReadError(str(exc).replace(repr(text), repr(said), 1)) from None
 
 
+#: adjectives whose comparative is "-er": "more heavy boxes", "most sturdy boxes" count boxes
+#: ("more of the heavy boxes"), where "more stable boxes" compares
+_SYNTHETIC = ("heavy|hefty|weighty|light|big|large|bulky|chunky|roomy|small|tiny|little|huge|wide|broad|narrow|"
+              "skinny|slender|sturdy|steady|wobbly|shaky|loose|noisy|rattly|sloshy|shifty|firm|stout")
+_BOX_NOUN = r"(?:box|boxes|one|ones|crate|crates|carton|cartons|item|items|package|packages|parcel|parcels|container|containers)"
+_ADJ_RE = "|".join(sorted((re.escape(w) for w in ADJECTIVES), key=len, reverse=True))
+_SIZE_ADJ_RE = "|".join(sorted((re.escape(w) for w, (k, _) in ADJECTIVES.items() if k in ("size", "footprint")),
+                               key=len, reverse=True))
+
+#: (pattern, reason): words that limit a rule to some boxes, to one box, to another stack or to
+#: something other than the order, or that report instead of asking.  Each refuses, whatever the
+#: rest of the text says (found by the session-13 reviews: all were read as a whole order)
+_SCOPE_REFUSALS = [(re.compile(p), why) for p, why in (
+    (rf"\b(?:more|most|fewer|fewest)\s+(?:{_SYNTHETIC})\s+{_BOX_NOUN}\b", "'{0}' may count boxes (more of them) rather than compare them"),
+    (rf"\bfew(?:er|est)\s+(?:of\s+(?:the\s+)?)?(?:[a-z-]+\s+)?{_BOX_NOUN}\b", "'{0}' counts boxes"),
+    (r"\bheavily\b", "'heavily' may mean 'a lot', not weight"),
+    (rf"\bheavy\s+(?:slosh(?:ing)?|clatter(?:ing)?|rattl(?:e|es|ing)|shak(?:e|ing)|wobbl(?:e|ing)|movement|noise|shifting|vibrations?|use|duty)\b"
+     rf"(?!\s+(?:[a-z-]+\s+)?{_BOX_NOUN}\b)",
+     "'{0}' is not about weight"),
+    (r"\blight(?:s|ing|ed)\s+up\b|\blight\s+up\s+(?:the|a|my|your|this|that|it|them)\b|\b(?:more|less|most|least|need|needs|some|enough)\s+light\b(?!\s*(?:-|,)?\s*(?:[a-z'-]+\s+)?"
+     + _BOX_NOUN + r"\b)|\blight\b[^,;.]*\b(?:stays?|turns?|switch\w*) (?:on|off)\b",
+     "'{0}' may be about lighting, not weight"),
+    (rf"(?:(?<!\beach )(?<!\bevery )(?<!\bthe )\bone|\bthese|\bthose|\bother|\banother|\bevery other|\bany other|\bno other)\s+(?:of\s+(?:the\s+)?)?(?:very\s+)?(?:{_ADJ_RE})\b(?!-)"
+     rf"|(?<!\bso )(?<!\bsuch )(?<!\bafter )(?<!\bbefore )(?<!\bthan )(?<!\bnow )\b(?:this|that)\s+(?:very\s+)?(?:{_ADJ_RE})\s+{_BOX_NOUN}\b",
+     "'{0}' picks out some of the boxes, not an order of all of them"),
+    (rf"(?:^|[,;:.]\s*|\b(?:put|place|set|stack|start with|end with|finish with|begin with)\s+)an?\s+(?:{_ADJ_RE})\s+{_BOX_NOUN}"
+     r"(?![^,;.]*\b(?:on|onto|above|below|under|beneath|underneath|over|atop|of)\s+(?:a|an|any|one)\b)\s+"
+     r"(?:at|on|goes|go|first|last|underneath|beneath|below|above|up|down|should|carries|carry|supports?|holds?)\b",
+     "'{0}' is about one box, not an order of all of them"),
+    (r"\b(?:start|end|finish|begin)\s+with\s+an?\b", "'{0}' names one box, not an order"),
+    (rf"\b(?:the|a)\s+(?:first|last)\s+(?:(?:{_ADJ_RE})\b|{_BOX_NOUN}\b(?!\s+(?:you|we|i|to|placed|stacked|put|set|laid|going)\b))", "'{0}' names one box, not a position in the order"),
+    (rf"\b(?:{_ADJ_RE})\s+ends?\b(?!\s+(?:up|with))", "'{0}' is about which way a box is turned"),
+    (r"\b(?:floor|ground|base|bottom|table|pallet)\s+(?:which|that)\s+(?:is|are)\b", "'{0}' describes the floor, not a box"),
+    (rf"\b(?:{_SIZE_ADJ_RE})\s+(?:objects?|parts|pieces|contents?|products|articles|toys|tools|books)\b"
+     rf"|\b(?:with|of|containing|holding|contains?|full of|filled with)\s+(?:the\s+|a\s+|an\s+|some\s+)?(?:{_SIZE_ADJ_RE})\s+(?:items?|things?|stuff|goods)\b",
+     "'{0}' is about what is inside a box, not the box's own size"),
+    (rf"\b(?!rest\b)(?:[a-z]+est|most\s+[a-z-]+|least\s+[a-z-]+)\s+of\s+(?:the|those|these|all\s+the)\b|\bof\s+(?:those|these)\b(?!\s+(?:that|which|who|with|whose)\b)",
+     "'{0}' limits the rule to some of the boxes"),
+    (rf"\b(?:[a-z]+est|most\s+[a-z-]+|least\s+[a-z-]+)\s+(?:{_ADJ_RE})\s+{_BOX_NOUN}\b",
+     "'{0}' limits one key to the boxes of another"),
+    (rf"(?:^|[,;.]\s*)(?:{_ADJ_RE})\s+{_BOX_NOUN}\s*:", "'{0}' limits the rule to some of the boxes"),
+    (r"\b(?:other|next|another|their|its|that|those|these|which)\s+(?:towers?|stacks?|piles?|robots?|cases?|loads?|pallets?|shelf|shelves)\b"
+     r"|\b(?:for|in|on|with)\s+(?:those|that|these)\b(?:\s+" + _BOX_NOUN + r")?\s*[,:]|\bin\s+(?:any|this|that|which|these|those|some|most|many)\s+cases?\b",
+     "'{0}' may be about another stack or a case not said"),
+    (r"\bnow and then\b|\bby then\b|\b(?:and )?then\s*$|\bat first\b|\bup next\b|\bas (?:above|below)\b|(?<!make it )(?<!keep it )(?<!the stack )(?<!the tower )(?<!the pile )\b(?:top|bottom)[ -]?heavy\b"
+     r"|\b(?:in\s+)?(?:any|no particular|whatever|random)\s+order\b|\brandom(?:ly)?\b|\brows? of\b",
+     "'{0}' is not read"),
+    (r"(?:^|[;,.!?]\s*)(?:they|he|she|who|whoever|which|people|everyone|somebody|someone|the other robot)\s+(?!should\b|must\b|go\b|belong\b|need\b|have to\b|can\b|all\b|are all\b|'re all\b|'ll\b|will\b|weigh\b|come\b)",
+     "'{0}' reports or asks what someone does, not what to do"),
+    (r"(?:^|[;,.!?]\s*)you\s+(?:always|keep|usually|generally|often|sometimes|ever|never|put|want|stack|place|placed|did|do|are|were|just)\b"
+     r"|\b(?:would|could|can|will|do|did|should)\s+you\s+(?:ever|generally|usually|normally|typically|always|often)\b"
+     r"|(?:^|[;,.!?]\s*)(?:i'm|i am|i was|i've|i have|i)\s+(?:putting|stacking|placing|always|usually|put|stacked|placed|keep|kept|never)\b",
+     "'{0}' reports or asks what someone does, not what to do"),
+    (r"\b(?:is|are|was|were|'re|'s)\s+(?:down|up)\b(?!\s+(?:low|high|top|here|there|the)\b)", "'{0}' says where boxes are, not where to put them"),
+    (r"^\s*(?:up|down)\s+with\b|\bclose\s+up\b|\buse\s+(?:up\s+)?(?:the\s+)?(?:[a-z-]+\s+)?(?:boxes|ones)\s+up\b"
+     r"|\btake\s+(?:the\s+)?(?:[a-z-]+\s+)?(?:boxes|ones|box|one)\s+(?:up|down|off|out)\b|\bmove\s+(?:the\s+)?(?:[a-z-]+\s+)?(?:boxes|ones)\s+over\b",
+     "'{0}' is not read as a place in the stack"),
+)]
+
+
+#: a place said relative to a pronoun ("the heavy ones under them", "the biggest above that")
+_PRONOUN_PLACE = re.compile(
+    r"\b(?:above|below|over|under|beneath|underneath|on top of|atop|onto|on)\s+(?:(?:them|those|these)\b(?!\s+(?:that|which|who|with|whose)\b)|it|which|"
+    r"(?:that|this)(?:\s+one)?\b(?!\s+(?:box|boxes|crate|crates|stack|pile|tower|pallet|shelf|table|floor|note|order|way|"
+    r"rule|side|level|layer|row|case|point|end)\b))")
+_CLAUSE_BREAK = re.compile(r"[,;.:]|\band\b|\bbut\b|\bwhile\b|\bwhereas\b")
+
+
+def _keys_named(s: str) -> set[str]:
+    """The keys whose adjectives or nouns ``s`` uses."""
+    words = re.findall(r"[a-z][a-z'-]*", _BASE_ADJ.sub(_base_adjective, s).replace("base area", "basearea"))
+    return {ADJECTIVES[w][0] for w in words if w in ADJECTIVES} | {NOUNS[w] for w in words if w in NOUNS}
+
+
+def _pronoun_place(low: str) -> re.Match | None:
+    """The first place said relative to a pronoun that does not refer to the clause before it
+    about the same single key: "light ones on top, heavy ones under them" reads (one key on both
+    sides), "the heaviest at the bottom, and the biggest above that" (which box is 'that'?) and
+    "the heavy box goes below it" do not.  "Than the one below it" compares neighbours (read
+    elsewhere) and passes."""
+    for m in _PRONOUN_PLACE.finditer(low):
+        if re.search(r"(?:\b(?:the|a|each|every)\s+(?:one|box|crate|carton|parcel|package|item)|\bwhat(?:ever|soever)?(?:\s+box)?\s+is)"
+                     r"(?:\s+(?:right|directly|just|immediately))?\s*$", low[:m.start()]):
+            continue
+        if m.group(0) == "on top of that" and re.search(r"(?:^|[,;.]|\band)\s*$", low[:m.start()]):
+            continue  # "heaviest at the bottom, on top of that the sturdiest lower": "moreover"
+        cuts = [c.end() for c in _CLAUSE_BREAK.finditer(low, 0, m.start())]
+        start = cuts[-1] if cuts else 0
+        after = _CLAUSE_BREAK.search(low, m.end())
+        here = _keys_named(low[start:after.start() if after else len(low)])
+        # the nearest clause before it that names a key
+        prev, bounds = set(), [0] + cuts
+        for a, b in reversed(list(zip(bounds, bounds[1:]))):
+            prev = _keys_named(low[a:b])
+            if prev:
+                break
+        if len(here) == 1 and here == prev:
+            continue
+        return m
+    return None
+
+
+def _scope_guard(text: str) -> None:
+    low = " ".join(text.lower().replace("\u2019", "'").replace("\u2018", "'").split())
+    for pat, why in _SCOPE_REFUSALS:
+        m = pat.search(low)
+        if m:
+            raise ReadError(f"cannot read preference {text!r}: {why.format(m.group(0).strip(' ,;:.!?'))} "
+                            f"(try {EXAMPLES})")
+    m = _pronoun_place(low)
+    if m:
+        raise ReadError(f"cannot read preference {text!r}: {m.group(0)!r} places boxes relative to other boxes, "
+                        f"not in the stack (try {EXAMPLES})")
+
+
 def _read_preference(text: str) -> list[Reading]:
+    _scope_guard(text)
     pyramid = _PYRAMID.search(text.lower())
     if pyramid:
         return _pyramid(text, pyramid)
