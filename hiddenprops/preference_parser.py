@@ -2158,6 +2158,67 @@ def _pronoun_place(low: str) -> re.Match | None:
     return None
 
 
+_KEY_NOUN_RE = (r"(?:the\s+|its\s+|their\s+|a\s+box's\s+)?(?:weights?|mass|heft|kilos|kg|stability|steadiness|sturdiness|"
+                r"sizes?|volumes?|bulk|capacity|footprints?|base\s+areas?|floor\s+space|bases?)")
+#: words that rank a key above the others ("size takes priority", "weight comes first", "above
+#: all", "first of all"), and self-corrections ("actually", "scratch that")
+_PRIORITY_MARK = re.compile(
+    r"\b(?:takes?|taking|took|gets?|given|has|have|having)\s+(?:the\s+)?(?:top\s+|first\s+|highest\s+|absolute\s+)?(?:priority|precedence)\b"
+    r"|\b(?:is|are|'s)\s+(?:the\s+|my\s+|our\s+)?(?:top\s+|first\s+|main\s+|highest\s+|biggest\s+|real\s+)?(?:priority|main\s+thing|most\s+important)\b"
+    r"|\b(?:matters?|counts?|decides?)\s+(?:the\s+)?(?:most|more|first|above\s+all|before\s+anything)\b"
+    r"|\b(?:comes?|goes?|ranks?|is|are)\s+(?:before|ahead\s+of|above)\s+(?:anything|everything|all)\b"
+    r"|\b(?:most|more)\s+important(?:ly)?\b|\bfirst\s+of\s+all\b|\babove\s+all\b|\bfirst\s+and\s+foremost\b|\bforemost\b"
+    r"|\b(?:primarily|mainly|chiefly|principally|predominantly)\b|\b(?:sort|order|rank|stack|arrange)\s+(?:them\s+|the\s+boxes\s+)?first\s+by\b"
+    rf"|{_KEY_NOUN_RE}\s+(?:(?:comes?|goes?|is|was|decides?|wins?)\s+)?first\b"
+    r"|\bactually\b|\bscratch\s+that\b|\bi\s+mean\b|\bon\s+second\s+thoughts?\b|\bcorrection\b|\bno\s+wait\b")
+_TIE_HINT = re.compile(r"\b(?:same|equal|equally|tie|ties|tied|tying|identical|match|matching|similar|alike)\b")
+
+
+_PUNCT = re.compile(r"[,;.:!?()+&/]|\s-+\s|\b(?:and|then|but|though|although|while|whereas|plus)\b")
+
+
+def _named_in_order(s: str) -> list[str]:
+    """The keys ``s`` names, in the order it first names them."""
+    words = re.findall(r"[a-z][a-z'-]*", _BASE_ADJ.sub(_base_adjective, s).replace("base area", "basearea"))
+    keys = [ADJECTIVES[w][0] if w in ADJECTIVES else NOUNS[w] for w in words if w in ADJECTIVES or w in NOUNS]
+    return list(dict.fromkeys(keys))
+
+
+def _priority_guard(low: str) -> re.Match | None:
+    """The first priority word that puts a key first after another key was named first:
+    "heaviest at the bottom, though size takes priority" (mention order or the priority word?),
+    "biggest lowest and heaviest lowest; weight comes first".  A priority word in the first clause
+    that names a key, one for the key named first anyway, one inside a tie-break ("if two weigh
+    the same, size takes priority, ...") and "then X first" (the next key) pass."""
+    # "not by size. by stability first, ...": a key set aside is not named first
+    said = re.sub(r"(?:^|(?<=[.;!?]))\s*(?:not|don't|do not|never|forget|ignore)\s+(?:sort\s+|stack\s+|order\s+|go\s+)?(?:by\s+)?[^.;!?]*",
+                  " ", low)
+    named = _named_in_order(said)
+    if len(named) < 2:
+        return None
+    for m in _PRIORITY_MARK.finditer(said):
+        word = m.group(0)
+        fix = word.startswith(("actually", "scratch", "i mean", "on second", "correction", "no wait"))
+        cuts = [c.end() for c in _PUNCT.finditer(said, 0, m.start())]
+        start = cuts[-1] if cuts else 0
+        after = _PUNCT.search(said, m.end())
+        clause = said[start:after.start() if after else len(said)]
+        before = _keys_named(said[:start])
+        if not before and not fix:
+            continue
+        sentence = re.split(r"[;.!?]", said[:m.start()])[-1]
+        if _TIE_HINT.search(sentence) and not fix:
+            continue
+        own = _named_in_order(clause)
+        if not fix and len(own) == 1 and own[0] == named[0]:
+            continue
+        if not fix and re.search(r"\b(?:then|next|after\s+that|second(?:ly)?|third(?:ly)?)\s*[,:]?\s*$", said[:start]) and \
+                re.fullmatch(rf"{_KEY_NOUN_RE}\s+first", word):
+            continue
+        return m
+    return None
+
+
 def _scope_guard(text: str) -> None:
     low = " ".join(text.lower().replace("\u2019", "'").replace("\u2018", "'").split())
     for pat, why in _SCOPE_REFUSALS:
@@ -2165,6 +2226,10 @@ def _scope_guard(text: str) -> None:
         if m:
             raise ReadError(f"cannot read preference {text!r}: {why.format(m.group(0).strip(' ,;:.!?'))} "
                             f"(try {EXAMPLES})")
+    m = _priority_guard(low)
+    if m:
+        raise ReadError(f"cannot read preference {text!r}: {m.group(0)!r} ranks a key after others were named; "
+                        f"which comes first? (say the keys in order, e.g. {EXAMPLES})")
     m = _pronoun_place(low)
     if m:
         raise ReadError(f"cannot read preference {text!r}: {m.group(0)!r} places boxes relative to other boxes, "
@@ -2289,6 +2354,7 @@ def _read_preference(text: str) -> list[Reading]:
     group_negated: dict[int, bool] = {}
     group_placed: set[int] = set()  # groups with a clause that states a position (not a key name)
     out_group: list[int] = []  # the group of each reading in out
+    out_stop: set[int] = set()  # the readings in out whose clause starts a new sentence (after ";")
     pending_group = -1
 
     def inherit() -> None:
@@ -2347,6 +2413,8 @@ def _read_preference(text: str) -> list[Reading]:
         if kind.startswith("§"):
             if pending:
                 raise ReadError(f"cannot read preference {text!r}: no position for {pending[0][0]}")
+            if idx in after_stop:
+                out_stop.add(len(out))
             out.append(placeholders[int(kind[1:])])
             out_group.append(g)
             continue
@@ -2389,6 +2457,8 @@ def _read_preference(text: str) -> list[Reading]:
         group_negated[g] = group_negated.get(g, False) or negated
         if kind == "noun":
             weak.add(len(out))
+        if idx in after_stop:
+            out_stop.add(len(out))
         out_group.extend([g] * (len(pending) + len(adjs)))
         group_pos.setdefault(g, set()).add(pos)
         if kind not in ("noun", "named"):
@@ -2416,8 +2486,26 @@ def _read_preference(text: str) -> list[Reading]:
     merged: list[Reading] = []
     source: list[int] = []  # the index in out of each merged reading
     strong: set[str] = set()
+    second_pass: list[int] = []  # after a key is named again, the rank of each key named
     for i, r in enumerate(out):
         j = next((n for n, m in enumerate(merged) if m.key == r.key), None)
+        grouped = len(out_group) == len(out)
+        if j is not None and grouped and out_group[i] != out_group[source[j]] and (
+                i in weak or (out_group[i] in tie_groups and source[j] not in weak and j != len(merged) - 1)):
+            # "heaviest at the bottom, mass as a tiebreaker", "by weight, then size; by size first":
+            # a key named again after a "then" breaks no tie and puts nothing first
+            raise ReadError(f"cannot read preference {text!r}: {r.key} is named again after it was given "
+                            f"(name each key once, in order: {EXAMPLES})")
+        if j is not None or second_pass:
+            rank = j if j is not None else len(merged)
+            if second_pass and rank < second_pass[-1]:
+                # "weight then size, size then weight": the order said twice, two ways
+                raise ReadError(f"cannot read preference {text!r}: the keys are named again in another order "
+                                f"(try {EXAMPLES})")
+            if j is not None and not second_pass and i > 0 and (out[i - 1].key != r.key or i in out_stop):
+                second_pass.append(rank)
+            elif second_pass:
+                second_pass.append(rank)
         if j is None:
             merged.append(r)
             source.append(i)
