@@ -2068,15 +2068,19 @@ _SIZE_ADJ_RE = "|".join(sorted((re.escape(w) for w, (k, _) in ADJECTIVES.items()
 #: (pattern, reason): words that limit a rule to some boxes, to one box, to another stack or to
 #: something other than the order, or that report instead of asking.  Each refuses, whatever the
 #: rest of the text says (found by the session-13 reviews: all were read as a whole order)
+_CMP_ADJ_RE = "|".join(sorted((re.escape(w) for w in ADJECTIVES if w.endswith("er")), key=len, reverse=True))
+_SUBJECT = (r"(?:we|you|i|it|he|she|the robot|this robot|that robot|the other robot|the other one|the last robot|the previous robot|the new robot|the operator|the arm|someone|somebody|"
+            r"my colleague|the crew|the team|the last shift|the stack|the tower|the pile|the boxes)")
 _SCOPE_REFUSALS = [(re.compile(p), why) for p, why in (
-    (rf"\b(?:more|most|fewer|fewest)\s+(?:{_SYNTHETIC})\s+{_BOX_NOUN}\b", "'{0}' may count boxes (more of them) rather than compare them"),
+    (rf"(?<!\bthe )\b(?:more|most|fewer|fewest)\s+(?:{_SYNTHETIC})\s+{_BOX_NOUN}\b", "'{0}' may count boxes (more of them) rather than compare them"),
     (rf"\bfew(?:er|est)\s+(?:of\s+(?:the\s+)?)?(?:[a-z-]+\s+)?{_BOX_NOUN}\b", "'{0}' counts boxes"),
     (r"\bheavily\b", "'heavily' may mean 'a lot', not weight"),
     (rf"\bheavy\s+(?:slosh(?:ing)?|clatter(?:ing)?|rattl(?:e|es|ing)|shak(?:e|ing)|wobbl(?:e|ing)|movement|noise|shifting|vibrations?|use|duty)\b"
      rf"(?!\s+(?:[a-z-]+\s+)?{_BOX_NOUN}\b)",
      "'{0}' is not about weight"),
-    (r"\blight(?:s|ing|ed)\s+up\b|\blight\s+up\s+(?:the|a|my|your|this|that|it|them)\b|\b(?:more|less|most|least|need|needs|some|enough)\s+light\b(?!\s*(?:-|,)?\s*(?:[a-z'-]+\s+)?"
-     + _BOX_NOUN + r"\b)|\blight\b[^,;.]*\b(?:stays?|turns?|switch\w*) (?:on|off)\b",
+    (r"\blight(?:s|ing|ed)\s+up\b|\blight\s+up\s+(?:the|a|my|your|this|that|it|them)\b|\b(?:more|less|most|least|need|needs|some|enough|low|dim|bright|poor|good|bad|daylight)\s+light\b(?!\s*(?:-|,)?\s*(?:[a-z'-]+\s+)?"
+     + _BOX_NOUN + r"\b)|\blights?\s+(?:stays?|turns?|switch\w*|goes|go|is|are)\s+(?:on|off|low|dim|bright)\b"
+     r"|\b(?:in|with|under)\s+the\s+light\b(?!\s*(?:-|,)?\s*(?:[a-z'-]+\s+)?" + _BOX_NOUN + r"\b)|\b(?:a|the)\s+(?:(?:small|little|big|bright|dim|lamp)\s+)?light\s*(?:$|[,;.]|\b(?:on|at|in|near|up|above|over|under|below)\b)|\blamps?\b|\bbulbs?\b",
      "'{0}' may be about lighting, not weight"),
     (rf"(?:(?<!\beach )(?<!\bevery )(?<!\bthe )\bone|\bthese|\bthose|\bother|\banother|\bevery other|\bany other|\bno other)\s+(?:of\s+(?:the\s+)?)?(?:very\s+)?(?:{_ADJ_RE})\b(?!-)"
      rf"|(?<!\bso )(?<!\bsuch )(?<!\bafter )(?<!\bbefore )(?<!\bthan )(?<!\bnow )\b(?:this|that)\s+(?:very\s+)?(?:{_ADJ_RE})\s+{_BOX_NOUN}\b",
@@ -2086,34 +2090,90 @@ _SCOPE_REFUSALS = [(re.compile(p), why) for p, why in (
      r"(?:at|on|goes|go|first|last|underneath|beneath|below|above|up|down|should|carries|carry|supports?|holds?)\b",
      "'{0}' is about one box, not an order of all of them"),
     (r"\b(?:start|end|finish|begin)\s+with\s+an?\b", "'{0}' names one box, not an order"),
-    (rf"\b(?:the|a)\s+(?:first|last)\s+(?:(?:{_ADJ_RE})\b|{_BOX_NOUN}\b(?!\s+(?:you|we|i|to|placed|stacked|put|set|laid|going)\b))", "'{0}' names one box, not a position in the order"),
-    (rf"\b(?:{_ADJ_RE})\s+ends?\b(?!\s+(?:up|with))", "'{0}' is about which way a box is turned"),
-    (r"\b(?:floor|ground|base|bottom|table|pallet)\s+(?:which|that)\s+(?:is|are)\b", "'{0}' describes the floor, not a box"),
+    (rf"\b(?:the|a)\s+(?:first|last)\s+(?:(?:{_ADJ_RE})\b|{_BOX_NOUN}\b(?!\s+(?:you|we|i|to|placed|stacked|put|set|laid|going|should|must|is|has|needs|ought)\b))"
+     r"|\b(?:first|last)\s+of\s+(?:the|those|these|them)\b",
+     "'{0}' names one box, not a position in the order"),
+    # two particular boxes: "the heavy box goes under the light box", "put the small one on the big one"
+    (r"\bthe\s+(?![^,;.]*\b(?:" + _CMP_ADJ_RE + r"|more|less)\b)(?:[a-z-]+\s+)?(?:box|one|crate|carton|item|package|parcel|container)\b[^,;.]*?\b(?:on|onto|under|below|above|over|beneath|underneath|on top of|atop)\s+"
+     r"the\s+(?:[a-z-]+\s+)?(?:box|one|crate|carton|item|package|parcel|container)\b",
+     "'{0}' places one box on another, not an order of all of them"),
+    (rf"(?<!\bfrom the )(?<!\bat the )(?<!\bto the )\b(?:{_ADJ_RE})\s+ends?\b(?!\s+(?:up|with))", "'{0}' is about which way a box is turned"),
+    (r"\b(?:floor|ground|base|bottom|table|pallet)\s+(?:which|that)\s+(?:is|are)\b|\b(?:floor|ground|table|pallet|surface|shelf|deck)\s+(?:being|is|was|seems|looks)\b"
+     rf"|\b(?:with|on|given|having)\s+(?:a|the|an)\s+(?:very\s+)?(?!(?:[a-z]+est|most|least)\b)(?:{_ADJ_RE})\s+(?:floor|ground|table|pallet|surface|shelf|deck)\b(?!\s+(?:area|space)\b)",
+     "'{0}' describes the floor, not a box"),
     (rf"\b(?:{_SIZE_ADJ_RE})\s+(?:objects?|parts|pieces|contents?|products|articles|toys|tools|books)\b"
-     rf"|\b(?:with|of|containing|holding|contains?|full of|filled with)\s+(?:the\s+|a\s+|an\s+|some\s+)?(?:{_SIZE_ADJ_RE})\s+(?:items?|things?|stuff|goods)\b",
+     rf"|\b(?:with|of|containing|holding|contains?|full of|filled with)\s+(?:the\s+|a\s+|an\s+|some\s+)?(?:{_SIZE_ADJ_RE})\s+(?:items?|things?|stuff|goods)\b"
+     rf"|\b(?:containing|holding|contains?|full of|filled with)\s+(?:the\s+|some\s+)?(?:{_SIZE_ADJ_RE})\s+ones\b"
+     rf"|\b(?:{_ADJ_RE}|much|a lot|lots|nothing|something|more|less)\s+(?:(?:ones|things|stuff|items)\s+)?(?:in|inside)\s+(?:them|it)\b|-(?:items?|things?|contents?)\b",
      "'{0}' is about what is inside a box, not the box's own size"),
-    (rf"\b(?!rest\b)(?:[a-z]+est|most\s+[a-z-]+|least\s+[a-z-]+)\s+of\s+(?:the|those|these|all\s+the)\b|\bof\s+(?:those|these)\b(?!\s+(?:that|which|who|with|whose)\b)",
+    (rf"\b(?!rest\b)(?:[a-z]+est|most\s+[a-z-]+|least\s+[a-z-]+)\s+of\s+(?:the|those|these|all\s+the)\b(?!\s*(?:boxes|lot|bunch|pile|stack|tower|crates|cartons|packages|parcels|items|ones)\b)"
+     r"|\bof\s+(?:those|these)\b(?!\s+(?:that|which|who|with|whose)\b)"
+     rf"|\b(?:[a-z]+est|most\s+[a-z-]+|least\s+[a-z-]+)\s+of\s+(?:all\s+)?(?:the\s+)?(?:{_ADJ_RE})\s+{_BOX_NOUN}\b",
      "'{0}' limits the rule to some of the boxes"),
     (rf"\b(?:[a-z]+est|most\s+[a-z-]+|least\s+[a-z-]+)\s+(?:{_ADJ_RE})\s+{_BOX_NOUN}\b",
      "'{0}' limits one key to the boxes of another"),
-    (rf"(?:^|[,;.]\s*)(?:{_ADJ_RE})\s+{_BOX_NOUN}\s*:", "'{0}' limits the rule to some of the boxes"),
-    (r"\b(?:other|next|another|their|its|that|those|these|which)\s+(?:towers?|stacks?|piles?|robots?|cases?|loads?|pallets?|shelf|shelves)\b"
-     r"|\b(?:for|in|on|with)\s+(?:those|that|these)\b(?:\s+" + _BOX_NOUN + r")?\s*[,:]|\bin\s+(?:any|this|that|which|these|those|some|most|many)\s+cases?\b",
+    (rf"(?:^|[,;.]\s*)(?:{_ADJ_RE})\s+{_BOX_NOUN}\s*:(?!\s*(?:the\s+)?(?:bottom|top|low|high|lower|higher|up|down|underneath|base)\b)",
+     "'{0}' limits the rule to some of the boxes"),
+    (rf"\b(?:boxes|crates|cartons|packages|parcels|bags|bins)\s+of\s+(?:{_ADJ_RE})\s+(?:ones|things|items|stuff)\b",
+     "'{0}' is about what is inside a box, not the box's own size"),
+    (rf"\b(?:floor|ground|table|pallet|surface)\s+(?:(?:is|being|was|seems|looks)\s+)?(?:very\s+)?(?:{_ADJ_RE})\b"
+     rf"|(?<!\bmost )(?<!\bleast )(?<!\bmore )(?<!\bless )\b(?:{_ADJ_RE})\s+(?:floor|ground|table|pallet|surface)\b(?!\s+(?:space|area|footprint|print)\b)",
+     "'{0}' describes the floor, not a box"),
+    (r"\b(?:in|on|for)\s+one\s+(?:stack|tower|pile|row)\b|(?:^|[,;.]\s*)(?:each|every)\s+(?:layer|row|level|tier)\b(?!\s+(?:is\s+|should\s+be\s+)?(?:[a-z]+er|more|less)\b)",
      "'{0}' may be about another stack or a case not said"),
-    (r"\bnow and then\b|\bby then\b|\b(?:and )?then\s*$|\bat first\b|\bup next\b|\bas (?:above|below)\b|(?<!make it )(?<!keep it )(?<!the stack )(?<!the tower )(?<!the pile )\b(?:top|bottom)[ -]?heavy\b"
-     r"|\b(?:in\s+)?(?:any|no particular|whatever|random)\s+order\b|\brandom(?:ly)?\b|\brows? of\b",
+    (rf"\bas\s+(?:{_ADJ_RE})\s+as\b(?!\s+(?:possible|you can|can be|each other|one another)\b)", "'{0}' compares boxes with something else"),
+    (r"\b(?:other|next|another|their|its|that|those|these|which)\s+(?:towers?|stacks?|piles?|robots?|cases?|loads?|pallets?|shelf|shelves)\b"
+     r"|\b(?:for|in|on|with)\s+(?:those|that|these)\b(?:\s+" + _BOX_NOUN + r")?\s*[,:]|\bin\s+(?:that|which|these|those|some|most|many)\s+cases?\b"
+     r"|\b(?:towers?|stacks?|piles?|rows?|columns?)\s+(?:nearest|closest|near|close|closer|farthest|furthest|far|further|on the left|on the right|by the)\b"
+     r"|\b(?:near|nearer|nearest|closest|closer|far|farther|farthest|further|left|right|front|back|first|second|third|last|new|old)\s+(?:towers?|stacks?|piles?|rows?|columns?)\b"
+     r"|\bone of the (?:towers|stacks|piles|rows)\b|\b(?:in|for|within|on)\s+(?:each|every)\s+(?:layer|row|level|tier|shelf|column)\b|\b(?:per)\s+(?:layer|row|level|tier|shelf|column)\b",
+     "'{0}' may be about another stack or a case not said"),
+    (r"\bnow and then\b|\bby then\b|\bby now\b|\b(?:and )?then\s*$|\bat first\b|\bup next\b|\bas (?:above|below)\b|(?<!make it )(?<!keep it )(?<!the stack )(?<!the tower )(?<!the pile )\b(?:top|bottom)[ -]?heavy\b"
+     r"|\b(?:in\s+)?(?:any|no particular|whatever|random)\s+order\b|\brandom(?:ly)?\b|\brows? of\b"
+     r"|\b(?:the\s+)?(?:rest|others|remaining ones|remainder)\b[^,;.]*\b(?:whatever|however|as you (?:please|want|like|wish)|as they come|as (?:they|it) (?:are|is|comes?|lies?|stands?)|as is|any ?how|anywhere|any way|doesn't matter|don't care)\b"
+     r"|\b(?:in case|considering|now that|given that|seeing that|seeing as|assuming|suppose|supposing)\s+(?:the|a|an|this|that|it|we|you|they|there)\b",
      "'{0}' is not read"),
     (r"(?:^|[;,.!?]\s*)(?:they|he|she|who|whoever|which|people|everyone|somebody|someone|the other robot)\s+(?!should\b|must\b|go\b|belong\b|need\b|have to\b|can\b|all\b|are all\b|'re all\b|'ll\b|will\b|weigh\b|come\b)",
      "'{0}' reports or asks what someone does, not what to do"),
     (r"(?:^|[;,.!?]\s*)you\s+(?:always|keep|usually|generally|often|sometimes|ever|never|put|want|stack|place|placed|did|do|are|were|just)\b"
-     r"|\b(?:would|could|can|will|do|did|should)\s+you\s+(?:ever|generally|usually|normally|typically|always|often)\b"
-     r"|(?:^|[;,.!?]\s*)(?:i'm|i am|i was|i've|i have|i)\s+(?:putting|stacking|placing|always|usually|put|stacked|placed|keep|kept|never)\b",
+     r"|\b(?:would|could|can|will|do|did|should)\s+you\s+(?:ever|generally|usually|normally|typically)\b"
+     r"|(?:^|[;,.!?]\s*)(?:i'm|i am|i was|i've|i have|i)\s+(?:putting|stacking|placing|always|usually|put|stacked|placed|keep|kept)\b"
+     rf"|(?:^|[;,.!?]\s*){_SUBJECT}\s+(?:(?:always|usually|often|sometimes|just|already|still|kept|keeps|keep|now)\s+)?"
+     r"(?:(?!need\b|proceed\b|exceed\b|succeed\b)[a-z]+ed|laid|put|puts|kept|had|has|have|was|were|is|are|am|'re|'s|would(?!\s+(?:like|prefer|rather|love)\b)|will|must have|should have|could have|might|stacks|places|sorts|orders|lays|keeps|ends|tends|"
+     r"builds|built|piles|loads|arranges|sets|made|makes|got|did)\b(?!\s+(?:to\s+)?(?:be\s+)?(?:go|goes|sorted|ordered|placed|stacked|put|arranged|built)\s+(?:so|such|with|by)\b)"
+     r"|\b(?:must|should|would|could|might|may) have\s+(?:been|[a-z]+ed|put|laid|kept|set|built)\b",
      "'{0}' reports or asks what someone does, not what to do"),
     (r"\b(?:is|are|was|were|'re|'s)\s+(?:down|up)\b(?!\s+(?:low|high|top|here|there|the)\b)", "'{0}' says where boxes are, not where to put them"),
-    (r"^\s*(?:up|down)\s+with\b|\bclose\s+up\b|\buse\s+(?:up\s+)?(?:the\s+)?(?:[a-z-]+\s+)?(?:boxes|ones)\s+up\b"
-     r"|\btake\s+(?:the\s+)?(?:[a-z-]+\s+)?(?:boxes|ones|box|one)\s+(?:up|down|off|out)\b|\bmove\s+(?:the\s+)?(?:[a-z-]+\s+)?(?:boxes|ones)\s+over\b",
+    (r"^\s*(?:up|down)\s+with\b|\bclose\s+up\b|\buse\s+(?:up\s+)?(?:the\s+)?(?:[a-z-]+\s+)?(?:boxes|ones)\s+up\b(?!\s+top\b)"
+     r"|\btake\s+(?:the\s+)?(?:[a-z-]+\s+)?(?:boxes|ones|box|one)\s+(?:up|down|off|out)\b(?!\s+(?:top|to the)\b)|\bmove\s+(?:the\s+)?(?:[a-z-]+\s+)?(?:boxes|ones)\s+over\b"
+     r"|\b(?:over|up|down|out|back)\s+(?:by|near|toward|towards|close|next|beside|against|there|here)\b"
+     r"|\b(?:pile|heap|box|build|stack|load|lift|pick|stock|fill|bundle|wrap|tie|line)\s+(?:(?:it|them|everything)|the\s+(?:[a-z-]+\s+)?(?:boxes|ones|box|one))\s+up\b(?!\s+(?:top|high|on|there)\b)"
+     r"|\bnarrow\s+(?:it\s+|them\s+|things\s+)?down\b",
      "'{0}' is not read as a place in the stack"),
 )]
+
+
+#: where boxes are, or how a stack was built: a state, not a request, unless a word of wanting
+#: or obliging comes before it in its clause ("make sure the heavy boxes are at the bottom")
+_STATE = re.compile(
+    r"\b(?:is|are|was|were|'re|have been|has been|had been|been|(?:always|usually|often|keeps?) end(?:s|ing)? up|ended up|lay|lie|lies|sat)\s+"
+    r"(?:now\s+|already\s+|still\s+|currently\s+|always\s+|all\s+)?(?:on|at|up|down|in|near)\s+(?:the\s+)?(?:very\s+)?(?:top|bottom|base|foot)\b"
+    r"|\b(?:is|are|was|were|'re|has been|have been|got|gets|get)\s+(?:already\s+|now\s+)?(?:stacked|built|piled|arranged|sorted|ordered|made|placed|loaded|laid)\b"
+    r"|\b(?:stack|tower|pile|it)\s+(?:has|had|consists?|consisted|contains?|holds|shows?|looks)\b(?!\s+to\b)")
+_WANTING = re.compile(r"\b(?:should|must|shall|make sure|makes sure|ensure|ensures|so that|such that|see that|see to it|want|wants|need|needs|"
+                      r"has to|have to|ought|to be|would like|'d like|prefer|please|let|can|could|will|has got to|have got to|never|always|"
+                      r"only|if|when|whenever|where|unless|until|as long as|so|ideally|preferably|than|whatever|whichever)\b")
+
+
+def _state_said(low: str) -> re.Match | None:
+    """The first state ("the heavy boxes are on top", "this stack has ...") said with no word of
+    wanting before it in its clause."""
+    for m in _STATE.finditer(low):
+        cuts = [c.end() for c in re.finditer(r"[,;.:!?]", low[:m.start()])]
+        clause = low[cuts[-1] if cuts else 0:m.start()]
+        if not _WANTING.search(clause):
+            return m
+    return None
 
 
 #: a place said relative to a pronoun ("the heavy ones under them", "the biggest above that")
@@ -2226,6 +2286,10 @@ def _scope_guard(text: str) -> None:
         if m:
             raise ReadError(f"cannot read preference {text!r}: {why.format(m.group(0).strip(' ,;:.!?'))} "
                             f"(try {EXAMPLES})")
+    m = _state_said(low)
+    if m:
+        raise ReadError(f"cannot read preference {text!r}: {m.group(0)!r} says how boxes are, not how to stack them "
+                        f"(try {EXAMPLES})")
     m = _priority_guard(low)
     if m:
         raise ReadError(f"cannot read preference {text!r}: {m.group(0)!r} ranks a key after others were named; "
