@@ -2279,25 +2279,25 @@ def _priority_guard(low: str) -> re.Match | None:
     return None
 
 
+#: the guards that find a word or construction the reader cannot place, and what each refusal says
+_GUARDS = ((_state_said, "{0!r} says how boxes are, not how to stack them (try {1})"),
+           (_priority_guard, "{0!r} ranks a key after others were named; which comes first? (say the keys in order, e.g. {1})"),
+           (_pronoun_place, "{0!r} places boxes relative to other boxes, not in the stack (try {1})"))
+
+
 def _scope_guard(text: str) -> None:
+    """ReadError when the text limits its rule to some boxes, reports or states instead of asking,
+    ranks keys against their mention order, or places boxes relative to a pronoun."""
     low = " ".join(text.lower().replace("\u2019", "'").replace("\u2018", "'").split())
     for pat, why in _SCOPE_REFUSALS:
         m = pat.search(low)
         if m:
             raise ReadError(f"cannot read preference {text!r}: {why.format(m.group(0).strip(' ,;:.!?'))} "
                             f"(try {EXAMPLES})")
-    m = _state_said(low)
-    if m:
-        raise ReadError(f"cannot read preference {text!r}: {m.group(0)!r} says how boxes are, not how to stack them "
-                        f"(try {EXAMPLES})")
-    m = _priority_guard(low)
-    if m:
-        raise ReadError(f"cannot read preference {text!r}: {m.group(0)!r} ranks a key after others were named; "
-                        f"which comes first? (say the keys in order, e.g. {EXAMPLES})")
-    m = _pronoun_place(low)
-    if m:
-        raise ReadError(f"cannot read preference {text!r}: {m.group(0)!r} places boxes relative to other boxes, "
-                        f"not in the stack (try {EXAMPLES})")
+    for guard, why in _GUARDS:
+        m = guard(low)
+        if m:
+            raise ReadError(f"cannot read preference {text!r}: {why.format(m.group(0), EXAMPLES)}")
 
 
 def _read_preference(text: str) -> list[Reading]:

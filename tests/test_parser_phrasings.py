@@ -764,3 +764,52 @@ def test_arrows_pass_the_command_line_check():
     assert parse_preference("heavy \u2192 light, bottom \u2192 top").name == "weight"
     with pytest.raises(PreferenceError):
         check_text("schwerste unten \u2192 leicht oben \u00fc")
+
+
+#: session 14's guards: each text must be refused (None) or read exactly as given
+GUARDED_14 = [
+    # a priority word after another key was named first, a bare key named again, two orders
+    ("heaviest at the bottom, though size takes priority", None),
+    ("biggest at the bottom and heaviest at the bottom; weight comes first", None),
+    ("heavy boxes low + biggest at the bottom + size matters first", None),
+    ("rank by weight, then size - actually size first", None),
+    ("heaviest at the bottom, mass as a tiebreaker", None),
+    ("weight then size, size then weight", None),
+    ("size & weight; weight & size", None),
+    # ... and the forms that stay readable
+    ("size matters most: biggest at the bottom, then heaviest lower", "size & weight"),
+    ("heaviest at the bottom and biggest at the bottom; weight comes first", "weight & size"),
+    ("weight first, heaviest at the bottom, then size first, biggest lower", "weight & size"),
+    # a pronoun that is not the clause before it about the same key
+    ("the heaviest at the bottom, and the biggest above that", None),
+    ("the heavy box goes below it", None),
+    ("light ones on top, heavy ones under them", "weight"),
+    ("each box is lighter than the one below it", "weight"),
+    # reports, states, questions
+    ("we stacked the heavy ones on top", None),
+    ("the robot has been stacking heavy ones on top", None),
+    ("the heavy boxes are on top", None),
+    ("this stack has the heaviest at the bottom", None),
+    ("make sure the heavy boxes are at the bottom", "weight"),
+    # lighting, the floor, another stack, subsets, contents, phrasal verbs
+    ("in low light, widest at the bottom", None),
+    ("with a firm floor, heaviest at the bottom", None),
+    ("in the near stack, heaviest at the bottom", None),
+    ("heaviest of small boxes at the bottom", None),
+    ("boxes of small ones on top", None),
+    ("boxes as heavy as the robot at the bottom", None),
+    ("pile the big boxes up", None),
+    ("heaviest at the bottom, the rest as they come", None),
+    ("most heavy boxes go at the bottom", None),
+    # legitimate orders the first guard refused
+    ("never put a heavy box on a lighter one", "weight"),
+    ("the most sturdy boxes at the bottom", "stability"),
+    ("take the light boxes up top", "weight"),
+    ("the heaviest of them all at the bottom", "weight"),
+    ("don't make the stack top heavy", "weight"),
+]
+
+
+@pytest.mark.parametrize("text,want", GUARDED_14, ids=[t[:40] for t, _ in GUARDED_14])
+def test_session_14_guards(text, want):
+    assert read(text) == want
