@@ -2104,7 +2104,7 @@ _SCOPE_REFUSALS = [(re.compile(p), why) for p, why in (
     (rf"\b(?:{_SIZE_ADJ_RE})\s+(?:objects?|parts|pieces|contents?|products|articles|toys|tools|books)\b"
      rf"|\b(?:with|of|containing|holding|contains?|full of|filled with)\s+(?:the\s+|a\s+|an\s+|some\s+)?(?:{_SIZE_ADJ_RE})\s+(?:items?|things?|stuff|goods)\b"
      rf"|\b(?:containing|holding|contains?|full of|filled with)\s+(?:the\s+|some\s+)?(?:{_SIZE_ADJ_RE})\s+ones\b"
-     rf"|\b(?:{_ADJ_RE}|much|a lot|lots|nothing|something|more|less)\s+(?:(?:ones|things|stuff|items)\s+)?(?:in|inside)\s+(?:them|it)\b|-(?:items?|things?|contents?)\b",
+     rf"|\b(?:{_ADJ_RE}|much|a lot|lots|nothing|something|more|less)\s+(?:(?:ones|things|stuff|items)\s+)?(?:in|inside)\s+(?:them|it)\b|\b(?:{_SIZE_ADJ_RE})-(?:items?|things?|contents?|stuff)\b",
      "'{0}' is about what is inside a box, not the box's own size"),
     (rf"\b(?!rest\b)(?:[a-z]+est|most\s+[a-z-]+|least\s+[a-z-]+)\s+of\s+(?:the|those|these|all\s+the)\b(?!\s*(?:boxes|lot|bunch|pile|stack|tower|crates|cartons|packages|parcels|items|ones)\b)"
      r"|\bof\s+(?:those|these)\b(?!\s+(?:that|which|who|with|whose)\b)"
@@ -2158,7 +2158,8 @@ _SCOPE_REFUSALS = [(re.compile(p), why) for p, why in (
 _STATE = re.compile(
     r"\b(?:is|are|was|were|'re|have been|has been|had been|been|(?:always|usually|often|keeps?) end(?:s|ing)? up|ended up|lay|lie|lies|sat)\s+"
     r"(?:now\s+|already\s+|still\s+|currently\s+|always\s+|all\s+)?(?:on|at|up|down|in|near)\s+(?:the\s+)?(?:very\s+)?(?:top|bottom|base|foot)\b"
-    r"|\b(?:is|are|was|were|'re|has been|have been|got|gets|get)\s+(?:already\s+|now\s+)?(?:stacked|built|piled|arranged|sorted|ordered|made|placed|loaded|laid)\b"
+    r"|\b(?:(?:was|were|has been|have been|had been|got)\s+|(?:is|are|'re)\s+(?:already|now|currently)\s+)(?:stacked|built|piled|arranged|sorted|ordered|made|placed|loaded|laid)\b"
+    r"|\b(?:is|are|'re)\s+(?:stacked|built|piled|made|loaded)\s+(?:up\s+)?with\b"
     r"|\b(?:stack|tower|pile|it)\s+(?:has|had|consists?|consisted|contains?|holds|shows?|looks)\b(?!\s+to\b)")
 _WANTING = re.compile(r"\b(?:should|must|shall|make sure|makes sure|ensure|ensures|so that|such that|see that|see to it|want|wants|need|needs|"
                       r"has to|have to|ought|to be|would like|'d like|prefer|please|let|can|could|will|has got to|have got to|never|always|"
