@@ -2069,7 +2069,7 @@ _SIZE_ADJ_RE = "|".join(sorted((re.escape(w) for w, (k, _) in ADJECTIVES.items()
 #: something other than the order, or that report instead of asking.  Each refuses, whatever the
 #: rest of the text says (found by the session-13 reviews: all were read as a whole order)
 _CMP_ADJ_RE = "|".join(sorted((re.escape(w) for w in ADJECTIVES if w.endswith("er")), key=len, reverse=True))
-_SUBJECT = (r"(?:we|you|i|it|he|she|the robot|this robot|that robot|the other robot|the other one|the last robot|the previous robot|the new robot|the operator|the arm|someone|somebody|"
+_SUBJECT = (r"(?:we|you|i|he|she|the robot|this robot|that robot|the other robot|the other one|the last robot|the previous robot|the new robot|the operator|the arm|someone|somebody|"
             r"my colleague|the crew|the team|the last shift|the stack|the tower|the pile|the boxes)")
 _SCOPE_REFUSALS = [(re.compile(p), why) for p, why in (
     (rf"(?<!\bthe )\b(?:more|most|fewer|fewest)\s+(?:{_SYNTHETIC})\s+{_BOX_NOUN}\b", "'{0}' may count boxes (more of them) rather than compare them"),
@@ -2083,7 +2083,7 @@ _SCOPE_REFUSALS = [(re.compile(p), why) for p, why in (
      r"|\b(?:in|with|under)\s+the\s+light\b(?!\s*(?:-|,)?\s*(?:[a-z'-]+\s+)?" + _BOX_NOUN + r"\b)|\b(?:a|the)\s+(?:(?:small|little|big|bright|dim|lamp)\s+)?light\s*(?:$|[,;.]|\b(?:on|at|in|near|up|above|over|under|below)\b)|\blamps?\b|\bbulbs?\b",
      "'{0}' may be about lighting, not weight"),
     (rf"(?:(?<!\beach )(?<!\bevery )(?<!\bthe )\bone|\bthese|\bthose|\bother|\banother|\bevery other|\bany other|\bno other)\s+(?:of\s+(?:the\s+)?)?(?:very\s+)?(?:{_ADJ_RE})\b(?!-)"
-     rf"|(?<!\bso )(?<!\bsuch )(?<!\bafter )(?<!\bbefore )(?<!\bthan )(?<!\bnow )\b(?:this|that)\s+(?:very\s+)?(?:{_ADJ_RE})\s+{_BOX_NOUN}\b",
+     rf"|(?:^|[,;.:]\s*|\b(?:put|place|set|stack|move|take|keep|leave|use|get|grab|pick|on|onto|under|below|above|over|beneath|with|for|of|is|be)\s+)(?:this|that)\s+(?:very\s+)?(?:{_ADJ_RE})\s+{_BOX_NOUN}\b",
      "'{0}' picks out some of the boxes, not an order of all of them"),
     (rf"(?:^|[,;:.]\s*|\b(?:put|place|set|stack|start with|end with|finish with|begin with)\s+)an?\s+(?:{_ADJ_RE})\s+{_BOX_NOUN}"
      r"(?![^,;.]*\b(?:on|onto|above|below|under|beneath|underneath|over|atop|of)\s+(?:a|an|any|one)\b)\s+"
@@ -2141,6 +2141,8 @@ _SCOPE_REFUSALS = [(re.compile(p), why) for p, why in (
      rf"|(?:^|[;,.!?]\s*){_SUBJECT}\s+(?:(?:always|usually|often|sometimes|just|already|still|kept|keeps|keep|now)\s+)?"
      r"(?:(?!need\b|proceed\b|exceed\b|succeed\b)[a-z]+ed|laid|put|puts|kept|had|has|have|was|were|is|are|am|'re|'s|would(?!\s+(?:like|prefer|rather|love)\b)|will|must have|should have|could have|might|stacks|places|sorts|orders|lays|keeps|ends|tends|"
      r"builds|built|piles|loads|arranges|sets|made|makes|got|did)\b(?!\s+(?:to\s+)?(?:be\s+)?(?:go|goes|sorted|ordered|placed|stacked|put|arranged|built)\s+(?:so|such|with|by)\b)"
+     r"|(?:^|[;,.!?]\s*)it\s+(?:(?:always|usually|often|just|already|still|kept|keeps)\s+)?(?:puts|stacks|places|sorts|piles|loads|stacked|placed|sorted|piled|loaded|laid|kept|"
+     r"has been|had been|(?:is|was) (?:putting|stacking|placing|piling|loading|sorting)|did|would (?:put|stack|place|pile|load|sort|always|usually|never))\b"
      r"|\b(?:must|should|would|could|might|may) have\s+(?:been|[a-z]+ed|put|laid|kept|set|built)\b",
      "'{0}' reports or asks what someone does, not what to do"),
     (r"\b(?:is|are|was|were|'re|'s)\s+(?:down|up)\b(?!\s+(?:low|high|top|here|there|the)\b)", "'{0}' says where boxes are, not where to put them"),
