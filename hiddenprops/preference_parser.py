@@ -45,18 +45,19 @@ for _key, _hi, _lo in (
      "featherweights"),
     ("stability",
      "stable stabler stablest steady steadier steadiest sturdy sturdier sturdiest solid rigid firm "
-     "firmer firmest secure stout stouter stoutest robust rock-solid rattle-free stiller stillest rock-steady",
+     "firmer firmest secure stout stouter stoutest robust rock-solid rattle-free stiller stillest rock-steady "
+     "settled well-settled",
      "unstable wobbly wobblier wobbliest rattling rattly rattlier rattliest rattle rattles loose "
      "looser loosest shaky shakier shakiest flimsy flimsier flimsiest unsteady rickety wobbling "
      "jiggly sloshing sloshy sloshier sloshiest shifty shiftier shiftiest clattery clattering clatter "
-     "clatters clanking noisy noisier noisiest"),
+     "clatters clanking noisy noisier noisiest unsettled"),
     ("size",
      "big bigger biggest large larger largest bulky bulkier bulkiest chunky chunkier chunkiest "
-     "huge roomy roomier roomiest voluminous hulking giant enormous oversized sizable sizeable",
-     "small smaller smallest tiny tinier tiniest little compact petite mini miniature"),
+     "huge roomy roomier roomiest voluminous hulking giant enormous oversized sizable sizeable high-volume",
+     "small smaller smallest tiny tinier tiniest little compact petite mini miniature low-volume"),
     ("footprint",
-     "wide wider widest broad broader broadest wide-based broad-based",
-     "narrow narrower narrowest slender slenderer slenderest skinny skinnier skinniest"),
+     "wide wider widest broad broader broadest wide-based broad-based wide-footed broad-footed",
+     "narrow narrower narrowest slender slenderer slenderest skinny skinnier skinniest narrow-footed"),
 ):
     for _w in _hi.split():
         ADJECTIVES[_w] = (_key, 1)
@@ -508,7 +509,9 @@ _PHRASES = [
      "lightest"),
     (r"\bwhose (?:contents|insides|innards) (?:do not|don't|dont|never) (?:move|shift|slide|rattle|slosh|budge)(?: at all| around| about)?\b"
      r"|\bwhose (?:contents|insides|innards) stay (?:put|still)\b"
-     r"|\bwith (?:the )?(?:steadiest|fixed|still) contents\b", "steadiest"),
+     r"|\bwith (?:the )?(?:steadiest|fixed|still) contents\b"
+     r"|\b(?:where|in which) nothing (?:moves|shifts|slides|rattles|sloshes)(?: around| about)?(?: inside| in them| in it)?(?: at all)?\b",
+     "steadiest"),
     (r"\bwhose (?:contents|insides|innards) (?:rattle|move|shift|slide|slosh)(?: around| about)? (?:very little|little|less|the least|least|hardly at all|not at all)\b", "steadiest"),
     # "the one whose contents rattle more", "with the most movement inside": the loosest of them
     (r"\bwhose (?:contents|insides|innards) (?:rattle|move|shift|slide|slosh)(?: around| about)? (?:more|the most|most)\b"
@@ -533,11 +536,11 @@ _PHRASES = [
      lambda m: (("widest" if ADJECTIVES[m.group(1)][1] > 0 else "narrowest")
                 if ADJECTIVES.get(m.group(1), ("",))[0] in ("size", "footprint") and _owner_before(m) else m.group(0))),
     (r"\b(?:with|having) (?:the |a )?(?:largest|biggest|widest|broadest|most) (?:base area|footprint|base)\b"
-     r"|\b(?:that|which) (?:takes? up|covers?|occupies|occupy) the most (?:floor space|base area)\b"
+     r"|\b(?:(?:that|which) (?:takes? up|covers?|occupies|occupy)|taking up|covering|occupying) the most (?:floor space|floor area|base area|table space|table area|table|floor|ground|ground space|desk space)\b"
      r"|\b(?:largest|biggest|widest|broadest) (?:base area|footprint)\b",
      "widest"),
     (r"\b(?:with|having) (?:the |a )?(?:smallest|narrowest|least) (?:base area|footprint|base)\b"
-     r"|\b(?:that|which) (?:takes? up|covers?|occupies|occupy) the least (?:floor space|base area)\b"
+     r"|\b(?:(?:that|which) (?:takes? up|covers?|occupies|occupy)|taking up|covering|occupying) the least (?:floor space|floor area|base area|table space|table area|table|floor|ground|ground space|desk space)\b"
      r"|\b(?:smallest|narrowest) (?:base area|footprint)\b",
      "narrowest"),
     (r"\bbase area\b", "basearea"), (r"\bfloor space\b", "floorspace"),
@@ -1887,6 +1890,9 @@ def _footprint_guard(t: str, text: str) -> str:
         part = pieces[i]
         spans = [m.span() for m in _BASE_ADJ.finditer(part) if _base_adjective(m) != m.group(0)]
         spans += [m.span() for m in re.finditer(rf"\b(?:{_FOOTPRINT_NOUNS})\b|\b[a-z]+-(?:footprint|based?)\b", part)]
+        # "a bigger footprint than the box below": a comparative said of the footprint itself
+        spans += [m.span() for m in re.finditer(rf"\b(?:bigger|larger|greater|smaller|lesser) (?:{_FOOTPRINT_NOUNS})(?= than\b)",
+                                                part)]
         named = before
         if re.search(r"[a-z]", part):  # an empty piece between two connectives changes nothing
             before = bool(spans)
@@ -2034,6 +2040,23 @@ def _key_phrases(text: str) -> str:
     return _BOX_CONTENTS.sub("the ", _BY_HOW.sub(how, text))
 
 
+#: "going up: heavy to light", "as you go down the stack, small to big": an orientation before
+#: the range it orients, moved after it ("heavy to light going up"), where the grammar reads it
+_LEADING_ORIENT = re.compile(r"^(?:(?:going|moving|working|reading|counting|as you go|as we go|as it goes)\s+"
+                             r"(?P<way>up|upwards?|down|downwards?)(?:\s+(?:the\s+)?(?:stack|tower|pile))?)"
+                             r"\s*(?:[:,]|\s-+|\s*\u2013|\s*\u2014)\s*"
+                             r"(?P<range>(?:go\s+)?(?:from\s+)?[a-z-]+(?:\s+[a-z-]+)?\s+to\s+(?:the\s+)?[a-z-]+(?:\s+[a-z-]+)?)"
+                             r"\s*(?=[.;!]?\s*$)", re.I)
+
+
+def _leading_orient(text: str) -> str:
+    m = _LEADING_ORIENT.match(text)
+    if m is None:
+        return text
+    way = "up" if m.group("way").lower().startswith("up") else "down"
+    return f"{m.group('range')} going {way}"
+
+
 #: "big to small, bottom to top": an orientation after the range it orients
 _TRAILING_ORIENT = re.compile(r"^(?P<range>[^,;:.]*\b(?:to|from)\b[^,;:.]*?),\s*(?P<orient>(?:going |reading |counted )?"
                               r"(?:from )?(?:the )?(?:bottom|top|floor|ground)[ -]?(?:to|up|down|upwards?|downwards?)"
@@ -2048,6 +2071,7 @@ def read_preference(text: str) -> list[Reading]:
     text = _key_phrases(_arrows(text))
     check_text(text)
     text = _TRAILING_ORIENT.sub(r"\g<orient>, \g<range>", text.strip())
+    text = _leading_orient(text)
     if text == said:
         return _read_preference(text)
     try:

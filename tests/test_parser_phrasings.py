@@ -813,3 +813,48 @@ GUARDED_14 = [
 @pytest.mark.parametrize("text,want", GUARDED_14, ids=[t[:40] for t, _ in GUARDED_14])
 def test_session_14_guards(text, want):
     assert read(text) == want
+
+
+#: session 15: an orientation said before its range, "settled" contents, the table a box covers,
+#: boxes "where nothing moves"; each read exactly, and the near misses refused
+READ_15 = [
+    ("Going up: heavy to light.", "weight"),
+    ("Going up - light to heavy", "weight ascending"),
+    ("going down: heavy to light", "weight ascending"),
+    ("Going up the stack, go from least stable to most stable.", "stability ascending"),
+    ("as you go up: small to big", "size ascending"),
+    ("going upwards: big to small", "size"),
+    ("Top to bottom: sloshiest to most settled.", "stability"),
+    ("unsettled contents on top", "stability"),
+    ("Let the boxes that cover the most table hold up the rest.", "footprint"),
+    ("boxes covering the least floor on top", "footprint"),
+    ("the box that takes up the most table space on top", "footprint ascending"),
+    ("First place the boxes where nothing moves inside, last the ones that rattle.", "stability"),
+    ("boxes in which nothing rattles on top", "stability ascending"),
+    # still refused: a range the grammar cannot see, a clause that reports, an unknown condition
+    ("going up: lightest first, unless fragile", None),
+    ("the boxes have settled, heavy at the bottom", None),
+    ("boxes where nothing moves unless tilted at the bottom", None),
+]
+
+
+@pytest.mark.parametrize("text,want", READ_15, ids=[t[:40] for t, _ in READ_15])
+def test_session_15_forms(text, want):
+    assert read(text) == want
+
+
+#: session 15: a comparative said of the footprint itself against a neighbour, and compounds
+READ_15B = [
+    ("Each box must have a bigger footprint than the box below.", "footprint ascending"),
+    ("Each box should have a smaller base area than the one beneath it.", "footprint"),
+    ("narrow-footed boxes up top, broad-footed ones down low", "footprint"),
+    ("low-volume boxes on top", "size"),
+    # a generic size word that is not said of the footprint still refuses
+    ("every box should have a bigger footprint than the one below, bigger ones on top", None),
+    ("bigger footprint than small ones at the bottom", None),
+]
+
+
+@pytest.mark.parametrize("text,want", READ_15B, ids=[t[:40] for t, _ in READ_15B])
+def test_session_15_footprint_comparatives(text, want):
+    assert read(text) == want
