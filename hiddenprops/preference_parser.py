@@ -53,8 +53,8 @@ for _key, _hi, _lo in (
      "clatters clanking noisy noisier noisiest unsettled"),
     ("size",
      "big bigger biggest large larger largest bulky bulkier bulkiest chunky chunkier chunkiest "
-     "huge roomy roomier roomiest voluminous hulking giant enormous oversized sizable sizeable high-volume",
-     "small smaller smallest tiny tinier tiniest little compact petite mini miniature low-volume"),
+     "huge roomy roomier roomiest voluminous hulking giant enormous oversized sizable sizeable",
+     "small smaller smallest tiny tinier tiniest little compact petite mini miniature"),
     ("footprint",
      "wide wider widest broad broader broadest wide-based broad-based wide-footed broad-footed",
      "narrow narrower narrowest slender slenderer slenderest skinny skinnier skinniest narrow-footed"),
@@ -509,9 +509,11 @@ _PHRASES = [
      "lightest"),
     (r"\bwhose (?:contents|insides|innards) (?:do not|don't|dont|never) (?:move|shift|slide|rattle|slosh|budge)(?: at all| around| about)?\b"
      r"|\bwhose (?:contents|insides|innards) stay (?:put|still)\b"
-     r"|\bwith (?:the )?(?:steadiest|fixed|still) contents\b"
-     r"|\b(?:where|in which) nothing (?:moves|shifts|slides|rattles|sloshes)(?: around| about)?(?: inside| in them| in it)?(?: at all)?\b",
-     "steadiest"),
+     r"|\bwith (?:the )?(?:steadiest|fixed|still) contents\b", "steadiest"),
+    # only said of boxes: "the bottom where nothing moves" is a place, "a box where ..." one box
+    (r"\b(boxes|ones|those|crates|cartons|packages|parcels|items|containers|the (?:box|one|crate|carton|package|parcel|item|container)) "
+     r"(?:where|in which) nothing (?:moves|shifts|slides|rattles|sloshes)(?: around| about)?(?: inside| in them| in it)?(?: at all)?\b",
+     r"\1 steadiest"),
     (r"\bwhose (?:contents|insides|innards) (?:rattle|move|shift|slide|slosh)(?: around| about)? (?:very little|little|less|the least|least|hardly at all|not at all)\b", "steadiest"),
     # "the one whose contents rattle more", "with the most movement inside": the loosest of them
     (r"\bwhose (?:contents|insides|innards) (?:rattle|move|shift|slide|slosh)(?: around| about)? (?:more|the most|most)\b"
@@ -536,13 +538,16 @@ _PHRASES = [
      lambda m: (("widest" if ADJECTIVES[m.group(1)][1] > 0 else "narrowest")
                 if ADJECTIVES.get(m.group(1), ("",))[0] in ("size", "footprint") and _owner_before(m) else m.group(0))),
     (r"\b(?:with|having) (?:the |a )?(?:largest|biggest|widest|broadest|most) (?:base area|footprint|base)\b"
-     r"|\b(?:(?:that|which) (?:takes? up|covers?|occupies|occupy)|taking up|covering|occupying) the most (?:floor space|floor area|base area|table space|table area|table|floor|ground|ground space|desk space)\b"
+     r"|\b(?:that|which) (?:takes? up|covers?|occupies|occupy) the most (?:floor space|floor area|base area|table space|table area|table|floor|ground|ground space|desk space)\b"
      r"|\b(?:largest|biggest|widest|broadest) (?:base area|footprint)\b",
      "widest"),
     (r"\b(?:with|having) (?:the |a )?(?:smallest|narrowest|least) (?:base area|footprint|base)\b"
-     r"|\b(?:(?:that|which) (?:takes? up|covers?|occupies|occupy)|taking up|covering|occupying) the least (?:floor space|floor area|base area|table space|table area|table|floor|ground|ground space|desk space)\b"
+     r"|\b(?:that|which) (?:takes? up|covers?|occupies|occupy) the least (?:floor space|floor area|base area|table space|table area|table|floor|ground|ground space|desk space)\b"
      r"|\b(?:smallest|narrowest) (?:base area|footprint)\b",
      "narrowest"),
+    (r"\b(boxes|ones|those|crates|cartons|packages|parcels|items|containers|the (?:box|one|crate|carton|package|parcel|item|container)) (?:taking up|covering|occupying) the (most|least) "
+     r"(?:floor space|floor area|base area|table space|table area|table|floor|ground|ground space|desk space)\b",
+     lambda m: f"{m.group(1)} {'widest' if m.group(2) == 'most' else 'narrowest'}"),
     (r"\bbase area\b", "basearea"), (r"\bfloor space\b", "floorspace"),
     (r"\b(at the bottom|at the top|on top|on the bottom|underneath|at the base|down low|up high) (?:and )?with (?=(?:the |a )?[a-z]+est\b)",
      r"\1, "),
@@ -2042,7 +2047,7 @@ def _key_phrases(text: str) -> str:
 
 #: "going up: heavy to light", "as you go down the stack, small to big": an orientation before
 #: the range it orients, moved after it ("heavy to light going up"), where the grammar reads it
-_LEADING_ORIENT = re.compile(r"^(?:(?:going|moving|working|reading|counting|as you go|as we go|as it goes)\s+"
+_LEADING_ORIENT = re.compile(r"^(?:(?:going|moving|working|as you go|as we go|as it goes)\s+"
                              r"(?P<way>up|upwards?|down|downwards?)(?:\s+(?:the\s+)?(?:stack|tower|pile))?)"
                              r"\s*(?:[:,]|\s-+|\s*\u2013|\s*\u2014)\s*"
                              r"(?P<range>(?:go\s+)?(?:from\s+)?[a-z-]+(?:\s+[a-z-]+)?\s+to\s+(?:the\s+)?[a-z-]+(?:\s+[a-z-]+)?)"
@@ -2099,6 +2104,8 @@ _SCOPE_REFUSALS = [(re.compile(p), why) for p, why in (
     (rf"(?<!\bthe )\b(?:more|most|fewer|fewest)\s+(?:{_SYNTHETIC})\s+{_BOX_NOUN}\b", "'{0}' may count boxes (more of them) rather than compare them"),
     (rf"\bfew(?:er|est)\s+(?:of\s+(?:the\s+)?)?(?:[a-z-]+\s+)?{_BOX_NOUN}\b", "'{0}' counts boxes"),
     (r"\bheavily\b", "'heavily' may mean 'a lot', not weight"),
+    (r"\b(?:have|has|had|having|'ve|is|are|was|were)\s+(?:(?:not|already|now|just|all|finally)\s+)?(?:settled|unsettled)\b(?!\s+(?:by|with|using|on|through)\b)",
+     "'{0}' says what happened to the boxes, not how their contents lie"),
     (rf"\bheavy\s+(?:slosh(?:ing)?|clatter(?:ing)?|rattl(?:e|es|ing)|shak(?:e|ing)|wobbl(?:e|ing)|movement|noise|shifting|vibrations?|use|duty)\b"
      rf"(?!\s+(?:[a-z-]+\s+)?{_BOX_NOUN}\b)",
      "'{0}' is not about weight"),
@@ -2165,7 +2172,7 @@ _SCOPE_REFUSALS = [(re.compile(p), why) for p, why in (
      rf"|(?:^|[;,.!?]\s*){_SUBJECT}\s+(?:(?:always|usually|often|sometimes|just|already|still|kept|keeps|keep|now)\s+)?"
      r"(?:(?!need\b|proceed\b|exceed\b|succeed\b)[a-z]+ed|laid|put|puts|kept|had|has|have|was|were|is|are|am|'re|'s|would(?!\s+(?:like|prefer|rather|love)\b)|will|must have|should have|could have|might|stacks|places|sorts|orders|lays|keeps|ends|tends|"
      r"builds|built|piles|loads|arranges|sets|made|makes|got|did)\b(?!\s+(?:to\s+)?(?:be\s+)?(?:go|goes|sorted|ordered|placed|stacked|put|arranged|built)\s+(?:so|such|with|by)\b)"
-     r"|(?:^|[;,.!?]\s*)it\s+(?:(?:always|usually|often|just|already|still|kept|keeps)\s+)?(?:puts|stacks|places|sorts|piles|loads|stacked|placed|sorted|piled|loaded|laid|kept|"
+     r"|(?:^|[;,.!?]\s*)it\s+(?:(?:always|usually|often|just|already|still|kept|keeps)\s+)?(?:puts|put|sets|stacks|places|sorts|piles|loads|stacked|placed|sorted|piled|loaded|laid|kept|"
      r"has been|had been|(?:is|was) (?:putting|stacking|placing|piling|loading|sorting)|did|would (?:put|stack|place|pile|load|sort|always|usually|never))\b"
      r"|\b(?:must|should|would|could|might|may) have\s+(?:been|[a-z]+ed|put|laid|kept|set|built)\b",
      "'{0}' reports or asks what someone does, not what to do"),

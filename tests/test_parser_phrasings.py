@@ -827,6 +827,7 @@ READ_15 = [
     ("Top to bottom: sloshiest to most settled.", "stability"),
     ("unsettled contents on top", "stability"),
     ("Let the boxes that cover the most table hold up the rest.", "footprint"),
+    ("the box where nothing moves goes at the bottom", "stability"),
     ("boxes covering the least floor on top", "footprint"),
     ("the box that takes up the most table space on top", "footprint ascending"),
     ("First place the boxes where nothing moves inside, last the ones that rattle.", "stability"),
@@ -835,6 +836,12 @@ READ_15 = [
     ("going up: lightest first, unless fragile", None),
     ("the boxes have settled, heavy at the bottom", None),
     ("boxes where nothing moves unless tilted at the bottom", None),
+    # said of a place, of one box, or at the start; a state the boxes reached; "counting down"
+    ("heavy at the bottom where nothing moves", None), ("where nothing moves, heaviest at the bottom", None),
+    ("a box where nothing moves at the bottom", None), ("Covering the most table, heavy boxes go at the bottom", None),
+    ("a box covering the most table at the bottom", None), ("Put boxes that have settled at the bottom", None),
+    ("counting down: heavy to light", None), ("it put the boxes covering the most table at the bottom", None),
+    ("heaviest at the bottom; ties in the weight are settled by footprint, wider lower", "weight & footprint"),
 ]
 
 
@@ -848,7 +855,8 @@ READ_15B = [
     ("Each box must have a bigger footprint than the box below.", "footprint ascending"),
     ("Each box should have a smaller base area than the one beneath it.", "footprint"),
     ("narrow-footed boxes up top, broad-footed ones down low", "footprint"),
-    ("low-volume boxes on top", "size"),
+    # "-volume" next to a rattle may be loudness: not a size word
+    ("low-volume boxes on top", None), ("high-volume rattling boxes on top", None),
     # a generic size word that is not said of the footprint still refuses
     ("every box should have a bigger footprint than the one below, bigger ones on top", None),
     ("bigger footprint than small ones at the bottom", None),
