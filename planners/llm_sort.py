@@ -45,6 +45,9 @@ EXAMPLES_TEXT = ("Examples: \"heaviest at the bottom\" -> weight; \"smallest box
                  "by stability\" -> size ascending & stability.")
 
 
+_SAY_IT = "say it like \"heaviest at the bottom\" or \"most stable first, then by weight\""
+
+
 class ReadingRefused(PlannerError):
     """The model's reading of a preference text is too unlikely to act on."""
 
@@ -53,7 +56,9 @@ class LLMSortPlanner(Planner):
     """An LLM reads the preference into one of the valid readings; the exact solver plans.
 
     min_p: the lowest reading probability acted on (default 0.97).  parser_first: use the rule
-    parser's reading when it has one (default).  adapter: a reading adapter folder, None (the
+    parser's reading when it has one (default).  check: refuse a model reading that contradicts
+    what the grammar reads of the text's parts (:func:`hiddenprops.reading_check.disagreement`;
+    default).  adapter: a reading adapter folder, None (the
     shipped one for SmolLM2, none for another model) or "none".
     """
 
@@ -65,7 +70,7 @@ class LLMSortPlanner(Planner):
 
     def __init__(self, model: str | None = None, adapter: str | None = None, device: str | None = "auto",
                  dtype: str | None = "auto", min_p: float = 0.97, parser_first: bool = True,
-                 loaded=None):
+                 check: bool = True, loaded=None):
         import time
 
         from .llm import _flag
@@ -77,6 +82,7 @@ class LLMSortPlanner(Planner):
         if not 0.0 <= self.min_p <= 1.0:
             raise PlannerError(f"min_p must be in [0, 1], got {min_p!r}")
         self.parser_first = _flag(parser_first)
+        self.check = _flag(check)
         self.adapter = self._adapter(model, adapter)
         self.examples = self.adapter is None
         t0 = time.perf_counter()
@@ -168,8 +174,14 @@ class LLMSortPlanner(Planner):
             self._memo[text] = (name, p, source)
         if p < self.min_p:
             raise ReadingRefused(f"cannot read preference {text!r} for sure: the model's best reading "
-                                 f"{name!r} has probability {p:.2f} < {self.min_p:.2f}; say it like "
-                                 "\"heaviest at the bottom\" or \"most stable first, then by weight\"")
+                                 f"{name!r} has probability {p:.2f} < {self.min_p:.2f}; {_SAY_IT}")
+        if source == "model" and self.check:
+            from hiddenprops.reading_check import disagreement
+
+            why = disagreement(text, name)
+            if why is not None:
+                raise ReadingRefused(f"cannot read preference {text!r} for sure: the model's reading "
+                                     f"{name!r} (p = {p:.2f}) disagrees with the text: {why}; {_SAY_IT}")
         return name, p, source
 
     def plan(self, request: PlanRequest) -> Plan:

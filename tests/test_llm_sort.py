@@ -13,7 +13,7 @@ from test_constrained import smollm2_tokenizer_llama, word_level_mistral
 
 from hiddenprops.errors import PlannerError
 from hiddenprops.planning import plan_offline, plan_online
-from hiddenprops.preferences import all_readings, from_canonical, parse_preference
+from hiddenprops.preferences import PreferenceError, all_readings, from_canonical, parse_preference
 from hiddenprops.records import BoxObservation
 from planners.constrained import ChoiceTrie, choose, encode_in_context
 from planners.llm import _render, end_ids
@@ -33,7 +33,8 @@ def random_model(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def planner(random_model):
-    return LLMSortPlanner(model=random_model, device="cpu", dtype="float32", min_p=0.0)
+    # (a random model's reading, not checked against the text: these tests are about decoding)
+    return LLMSortPlanner(model=random_model, device="cpu", dtype="float32", min_p=0.0, check=False)
 
 
 def test_all_readings_are_the_valid_canonical_names():
@@ -134,3 +135,36 @@ def test_an_adapter_for_planning_is_refused(tmp_path, random_model):
     (tmp_path / "checkpoint-5" / "adapter_config.json").write_text("{}")
     with pytest.raises(PlannerError, match="not on reading"):
         LLMSortPlanner(model=random_model, adapter=str(tmp_path / "checkpoint-5"))
+
+
+@pytest.mark.parametrize("text,model_reading,refused", [
+    # a key the text never names
+    ("Size matters most: big ones at the bottom. Weight only breaks ties, and then the light one goes "
+     "below the heavy one.", "size & weight ascending & stability ascending", "stability"),
+    # ties spoken of, one key read
+    ("Stable boxes first. Among equally stable ones, the lighter box goes up top.", "stability", "second rule"),
+    # a clause the parser reads alone says the other way
+    ("I want the heaviest on top. If weights match, go by footprint, wide ones on top too.",
+     "weight ascending & footprint", "wide ones on top too"),
+    # ... and the readings that agree pass
+    ("I want the heaviest on top. If weights match, go by footprint, wide ones on top too.",
+     "weight ascending & footprint ascending", None),
+    ("Size matters most: big ones at the bottom. Weight only breaks ties, and then the light one goes "
+     "below the heavy one.", "size & weight ascending", None),
+])
+def test_a_model_reading_that_contradicts_the_text_is_refused(random_model, planner, monkeypatch,
+                                                               text, model_reading, refused):
+    checked = LLMSortPlanner(loaded=(planner.model, planner.tokenizer, "cpu"), model=random_model, min_p=0.5)
+    monkeypatch.setattr(checked, "read_text", lambda t: (model_reading, 0.9))
+    with pytest.raises(PreferenceError):
+        parse_preference(text)  # only the model reads it
+    if refused is None:
+        assert checked.read(text) == (model_reading, 0.9, "model")
+    else:
+        with pytest.raises(ReadingRefused, match="disagrees") as err:
+            checked.read(text)
+        assert refused in str(err.value) and "\n" not in str(err.value)
+    unchecked = LLMSortPlanner(loaded=(planner.model, planner.tokenizer, "cpu"), model=random_model, min_p=0.5,
+                               check=False)
+    monkeypatch.setattr(unchecked, "read_text", lambda t: (model_reading, 0.9))
+    assert unchecked.read(text) == (model_reading, 0.9, "model")

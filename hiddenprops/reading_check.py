@@ -1,0 +1,108 @@
+"""Check a reading the rule parser could not make against what the grammar can still tell.
+
+The rule parser refuses a text as a whole when one part of it is beyond its grammar, but it can
+often read the parts: the keys the text names ("heavy", "base area"), and clauses that stand on
+their own ("wide ones on top").  Another reader, such as the language model of ``llm-sort``,
+reads the whole text; :func:`disagreement` says where its reading contradicts those parts, so
+that the planner refuses instead of acting on it.  The check only ever turns a reading into a
+refusal, never one reading into another.
+
+Three checks, each one the grammar can make for sure:
+
+- the reading uses a key the text never names, although the text names keys ("big ones at the
+  bottom, weight breaks ties" read with a stability key as well);
+- the text speaks of ties or of a second rule ("same", "equal", "tie", "then") and the reading has
+  one key only;
+- a clause the parser reads on its own as one key in one direction ("wide ones on top") is
+  contradicted: the reading has that key the other way, or not at all.
+"""
+
+from __future__ import annotations
+
+import re
+
+#: words that announce a second key: a tie, a match, a second rule
+_SECOND_KEY = re.compile(r"\b(?:same|equal|equally|tie|ties|tied|tying|tiebreak|tiebreaks|tiebreaker|tiebreakers|"
+                         r"tie-break|tie-breaks|tie-breaker|tie-breakers|tie-breaking|tiebreaking|identical|"
+                         r"match|matches|matching|similar|alike|secondarily|second|secondly|then)\b")
+#: where a text is cut into the clauses read on their own
+_CLAUSES = re.compile(r"[.;:!?(),]|\s[-\u2013\u2014]+\s|\bthen\b|\band\b", re.I)
+#: a clause read on its own must say where or which way ("heavy ones on top"), not only name a
+#: key ("sort by weight", whose direction another clause may give)
+_PLACED = re.compile(r"\b(?:bottom|bottoms|top|low|lower|lowest|high|higher|highest|up|down|under|underneath|below|"
+                     r"beneath|above|over|on|onto|base|floor|ground|first|last|ascending|descending|increasing|"
+                     r"decreasing|carry|carries|support|supports|hold)\b")
+#: an orientation that turns "first" and "last" over ("from the top down: lightest first")
+_TOP_DOWN = re.compile(r"\btop[ -]?(?:to[ -]bottom|down)\b|\bfrom (?:the )?top\b|\bdownwards?\b|\bgoing down\b|"
+                       r"\b(?:looking|reading|counting|seen|viewed) (?:from|at) (?:the )?top\b")
+#: words of each key beyond the parser's lexicon, so that a key said in words the grammar does not
+#: know still counts as named (the check must not refuse a reading for a key the text does name)
+_KEY_WORDS = {
+    "weight": r"weigh\w*|heav\w*|light(?:er|est|weights?)?|mass|masses|kilos?|kilograms?|kg|pounds?|lbs?|heft\w*|"
+              r"feather\w*",
+    "stability": r"stab\w*|stead\w*|sturd\w*|contents?|insides?|innards|slosh\w*|rattl\w*|shift\w*|slid\w*|"
+                 r"slide\w*|mov(?:e|es|ed|ing|ement)|wobbl\w*|shak\w*|loose\w*|secure\w*|settl\w*|jiggl\w*|"
+                 r"liquids?|spill\w*|leak\w*|solid\w*|firm\w*|packed|clatter\w*|budge\w*|stay put|hold still",
+    "size": r"siz(?:e|es|ed)|volumes?|bulk\w*|big\w*|larg\w*|small\w*|tin(?:y|ier|iest)|littl\w*|huge|room(?:y|ier|iest)|"
+            r"chunk\w*|compact|giant|enormous|hulking|capacity|takes? up (?:the )?(?:most|least|more|less) (?:room|space)",
+    "footprint": r"footprints?|base areas?|bases|(?<!at the )(?<!on the )(?<!to the )(?<!the )base|bottom (?:face|surface|area)s?|"
+                 r"bottoms|wide\w*|wid(?:er|est)|broad\w*|narrow\w*|slender\w*|skinn\w*|tiers?|"
+                 r"(?:floor|table|ground|desk|contact|surface) (?:space|area)|\w+-(?:based|bottomed|footed)|"
+                 r"cover(?:s|ing)? (?:the )?(?:most|least|more|less)",
+}
+_KEY_WORD_RE = {k: re.compile(rf"\b(?:{v})\b") for k, v in _KEY_WORDS.items()}
+
+
+def keys_named(text: str) -> set[str]:
+    """The keys ``text`` may name: by the parser's lexicon, or by a word of a key beyond it
+    ("sloshes", "bottom face")."""
+    from .preference_parser import _keys_named
+
+    low = text.lower()
+    return _keys_named(low) | {k for k, r in _KEY_WORD_RE.items() if r.search(low)}
+
+
+def clause_readings(text: str) -> list[tuple[str, str]]:
+    """(clause, canonical name) for each clause of ``text`` that the rule parser reads on its own
+    as a single key in one direction and that says where or which way; the text itself is not a
+    clause of itself.  A size word in a text about the footprint ("largest base area down,
+    smallest up") is left out: on its own the clause cannot tell whose end it names."""
+    from .preference_parser import _keys_named
+    from .preferences import reading
+
+    footprint = "footprint" in _keys_named(text.lower()) or _KEY_WORD_RE["footprint"].search(text.lower())
+    out = []
+    for clause in _CLAUSES.split(text):
+        c = clause.strip()
+        if not c or c == text.strip() or not _PLACED.search(c.lower()):
+            continue
+        r = reading(c)
+        if r is None or len(r.parts) != 1:
+            continue
+        if r.parts[0].key == "size" and footprint and not re.search(r"\b(?:volum\w*|bulk\w*|siz\w*|roomy|chunk\w*)\b",
+                                                                    c.lower()):
+            continue
+        out.append((c, r.name))
+    return out
+
+
+def disagreement(text: str, name: str) -> str | None:
+    """Why the reading ``name`` (a canonical name, such as ``weight & size ascending``) of
+    ``text`` contradicts what the grammar reads of ``text``, in a few words; None when nothing
+    does."""
+    parts = name.split(" & ")
+    keys = [p.split()[0] for p in parts]
+    named = keys_named(text)
+    if named and not set(keys) <= named:
+        extra = ", ".join(k for k in keys if k not in named)
+        return f"it uses {extra}, which the text does not name"
+    low = text.lower()
+    if len(keys) == 1 and len(named) >= 2 and (m := _SECOND_KEY.search(low)):
+        return f"the text has a second rule ({m.group(0)!r}) and the reading one key"
+    if _TOP_DOWN.search(low):
+        return None  # its clauses' "first" and "last" are turned over: not read on their own
+    by_key = dict(zip(keys, parts))
+    for clause, said in clause_readings(text):
+        if by_key.get(said.split()[0]) != said:
+            return f"the clause {clause!r} reads as {said!r}"
+    return None

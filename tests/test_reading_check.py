@@ -1,0 +1,64 @@
+"""The check of a model's reading against what the grammar reads of the text's parts
+(hiddenprops.reading_check): it refuses contradictions and lets agreeing readings through,
+including texts whose key words the parser's lexicon does not know."""
+
+from __future__ import annotations
+
+import pytest
+
+from hiddenprops.reading_check import clause_readings, disagreement, keys_named
+
+
+@pytest.mark.parametrize("text,keys", [
+    ("heaviest at the bottom", {"weight"}),
+    ("boxes whose contents slosh go on top, then by weight", {"stability", "weight"}),
+    ("the box with the bigger bottom face lower", {"size", "footprint"}),  # 'bigger' counts too
+    ("by volume, I mean", {"size"}),
+    ("put them at the bottom", set()),
+])
+def test_keys_named(text, keys):
+    assert keys_named(text) == keys
+
+
+def test_clause_readings_take_only_clauses_that_place_a_key():
+    got = clause_readings("Sort by weight, lightest on the floor; break ties by base area, widest lower")
+    assert ("lightest on the floor", "weight ascending") in got
+    assert not any(c == "Sort by weight" for c, _ in got)  # a key with no direction of its own
+    # a size word in a text about the footprint: whose end is it?
+    from hiddenprops.preferences import parse_preference
+
+    assert parse_preference("smallest up").name == "size"  # alone, the size's end
+    assert not any(name.startswith("size") for _, name in clause_readings("Largest base area down, smallest up"))
+
+
+@pytest.mark.parametrize("text,reading,why", [
+    ("Size matters most: big ones at the bottom. Weight only breaks ties, and then the light one goes below "
+     "the heavy one.", "size & weight ascending & stability ascending", "stability"),
+    ("Start with the box with the smallest base; break ties by placing the heavier one first.",
+     "footprint ascending", "second rule"),
+    ("Keep the liquids and loose rattly stuff low; the boxes whose contents stay perfectly still go higher.",
+     "stability", "loose rattly stuff low"),
+    ("Like a pyramid, but by volume: roomy boxes at the base, tiny ones at the tip.", "size ascending",
+     "roomy boxes at the base"),
+])
+def test_contradictions_are_named(text, reading, why):
+    got = disagreement(text, reading)
+    assert got is not None and why in got
+
+
+@pytest.mark.parametrize("text,reading", [
+    ("Size matters most: big ones at the bottom. Weight only breaks ties, and then the light one goes below "
+     "the heavy one.", "size & weight ascending"),
+    ("Start with the box with the smallest base; break ties by placing the heavier one first.",
+     "footprint ascending & weight"),
+    # a range of one key said with 'then' is no second rule
+    ("put the light boxes down first, then keep adding heavier ones", "weight ascending"),
+    # 'first' and 'last' are turned over by a top-down orientation: the clauses are not read alone
+    ("From the top down: lightest first, getting heavier as you go toward the floor.", "weight"),
+    # a key said in words outside the parser's lexicon still counts as named
+    ("Put the box whose contents move the most on top. Break ties by weight: heaviest on top.",
+     "stability & weight ascending"),
+    ("A box should never sit on something with a bigger base than its own.", "footprint ascending"),
+])
+def test_agreeing_readings_pass(text, reading):
+    assert disagreement(text, reading) is None
