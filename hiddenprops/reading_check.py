@@ -25,6 +25,9 @@ import re
 _SECOND_KEY = re.compile(r"\b(?:same|equal|equally|tie|ties|tied|tying|tiebreak|tiebreaks|tiebreaker|tiebreakers|"
                          r"tie-break|tie-breaks|tie-breaker|tie-breakers|tie-breaking|tiebreaking|identical|"
                          r"match|matches|matching|similar|alike|secondarily|second|secondly|then)\b")
+#: words of a tie: the main key is said before them
+_TIE_WORDS = re.compile(r"\b(?:same|equal|equally|tie|ties|tied|tying|tiebreak\w*|tie-break\w*|identical|match|"
+                        r"matches|matching|similar|alike)\b")
 #: where a text is cut into the clauses read on their own
 _CLAUSES = re.compile(r"[.;:!?(),]|\s[-\u2013\u2014]+\s|\bthen\b|\band\b", re.I)
 #: a clause read on its own must say where or which way ("heavy ones on top"), not only name a
@@ -70,9 +73,22 @@ def clause_readings(text: str) -> list[tuple[str, str]]:
     from .preference_parser import _keys_named
     from .preferences import reading
 
+    return [(c, name) for c, name, _ in _clause_readings(text)]
+
+
+def _clause_readings(text: str) -> list[tuple[str, str, int]]:
+    """:func:`clause_readings` with each clause's offset in ``text``."""
+    from .preference_parser import _keys_named
+    from .preferences import reading
+
     footprint = "footprint" in _keys_named(text.lower()) or _KEY_WORD_RE["footprint"].search(text.lower())
-    out = []
-    for clause in _CLAUSES.split(text):
+    out, start = [], 0
+    pieces = []
+    for m in _CLAUSES.finditer(text):
+        pieces.append((text[start:m.start()], start))
+        start = m.end()
+    pieces.append((text[start:], start))
+    for clause, at in pieces:
         c = clause.strip()
         if not c or c == text.strip() or not _PLACED.search(c.lower()):
             continue
@@ -82,7 +98,7 @@ def clause_readings(text: str) -> list[tuple[str, str]]:
         if r.parts[0].key == "size" and footprint and not re.search(r"\b(?:volum\w*|bulk\w*|siz\w*|roomy|chunk\w*)\b",
                                                                     c.lower()):
             continue
-        out.append((c, r.name))
+        out.append((c, r.name, at))
     return out
 
 
@@ -106,3 +122,30 @@ def disagreement(text: str, name: str) -> str | None:
         if by_key.get(said.split()[0]) != said:
             return f"the clause {clause!r} reads as {said!r}"
     return None
+
+
+def confirmed(text: str, name: str) -> bool:
+    """Whether the grammar confirms the reading ``name`` of ``text`` part by part: each of its keys,
+    in its order, is the reading of a clause the parser reads on its own, in that order in the text
+    ("Light to heavy going up. Same weight: shaky ones first." -> ``weight ascending & stability
+    ascending``), the first before any talk of ties, and nothing contradicts it
+    (:func:`disagreement`).  Not for a text that turns "first" and "last" over (from the top down),
+    or whose priority words put a later key first ("heaviest at the bottom, but size matters
+    most"): there the order of the clauses is not the order of the keys."""
+    from .preference_parser import _priority_guard
+
+    low = text.lower()
+    if _TOP_DOWN.search(low) or _priority_guard(low) is not None or disagreement(text, name) is not None:
+        return False
+    found = {}
+    for _, said, at in _clause_readings(text):
+        found.setdefault(said.split()[0], (said, at))
+    at = -1
+    for part in name.split(" & "):
+        said, where = found.get(part.split()[0], (None, -1))
+        if said != part or where <= at:
+            return False
+        at = where
+    first = found[name.split(" & ")[0].split()[0]][1]
+    tie = _TIE_WORDS.search(low)
+    return tie is None or tie.start() > first

@@ -58,7 +58,8 @@ class LLMSortPlanner(Planner):
     min_p: the lowest reading probability acted on (default 0.97).  parser_first: use the rule
     parser's reading when it has one (default).  check: refuse a model reading that contradicts
     what the grammar reads of the text's parts (:func:`hiddenprops.reading_check.disagreement`;
-    default).  adapter: a reading adapter folder, None (the
+    default), and act on one under ``min_p`` but at least ``confirm_p`` (default 0.3) when the
+    parser's clauses confirm each of its keys in order (:func:`~hiddenprops.reading_check.confirmed`).  adapter: a reading adapter folder, None (the
     shipped one for SmolLM2, none for another model) or "none".
     """
 
@@ -70,7 +71,7 @@ class LLMSortPlanner(Planner):
 
     def __init__(self, model: str | None = None, adapter: str | None = None, device: str | None = "auto",
                  dtype: str | None = "auto", min_p: float = 0.97, parser_first: bool = True,
-                 check: bool = True, loaded=None):
+                 check: bool = True, confirm_p: float = 0.3, loaded=None):
         import time
 
         from .llm import _flag
@@ -81,6 +82,12 @@ class LLMSortPlanner(Planner):
             raise PlannerError(f"min_p must be a number in [0, 1], got {min_p!r}") from None
         if not 0.0 <= self.min_p <= 1.0:
             raise PlannerError(f"min_p must be in [0, 1], got {min_p!r}")
+        try:
+            self.confirm_p = float(confirm_p)
+        except (TypeError, ValueError):
+            raise PlannerError(f"confirm_p must be a number in [0, 1], got {confirm_p!r}") from None
+        if not 0.0 <= self.confirm_p <= 1.0:
+            raise PlannerError(f"confirm_p must be in [0, 1], got {confirm_p!r}")
         self.parser_first = _flag(parser_first)
         self.check = _flag(check)
         self.adapter = self._adapter(model, adapter)
@@ -172,16 +179,18 @@ class LLMSortPlanner(Planner):
                 name, p = self.read_text(text)
                 source = "model"
             self._memo[text] = (name, p, source)
-        if p < self.min_p:
-            raise ReadingRefused(f"cannot read preference {text!r} for sure: the model's best reading "
-                                 f"{name!r} has probability {p:.2f} < {self.min_p:.2f}; {_SAY_IT}")
         if source == "model" and self.check:
-            from hiddenprops.reading_check import disagreement
+            from hiddenprops.reading_check import confirmed, disagreement
 
             why = disagreement(text, name)
             if why is not None:
                 raise ReadingRefused(f"cannot read preference {text!r} for sure: the model's reading "
                                      f"{name!r} (p = {p:.2f}) disagrees with the text: {why}; {_SAY_IT}")
+            if self.confirm_p <= p < self.min_p and confirmed(text, name):
+                return name, p, source  # each key, in order, read the same way by the parser's clauses
+        if p < self.min_p:
+            raise ReadingRefused(f"cannot read preference {text!r} for sure: the model's best reading "
+                                 f"{name!r} has probability {p:.2f} < {self.min_p:.2f}; {_SAY_IT}")
         return name, p, source
 
     def plan(self, request: PlanRequest) -> Plan:

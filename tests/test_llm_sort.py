@@ -168,3 +168,25 @@ def test_a_model_reading_that_contradicts_the_text_is_refused(random_model, plan
                                check=False)
     monkeypatch.setattr(unchecked, "read_text", lambda t: (model_reading, 0.9))
     assert unchecked.read(text) == (model_reading, 0.9, "model")
+
+
+def test_a_reading_the_parsers_clauses_confirm_is_taken_under_min_p(random_model, planner, monkeypatch):
+    text = "Light to heavy going up. Same weight: shaky ones first."
+    with pytest.raises(PreferenceError):
+        parse_preference(text)
+    for reading, ok in (("weight ascending & stability ascending", True), ("weight ascending & stability", False)):
+        p = LLMSortPlanner(loaded=(planner.model, planner.tokenizer, "cpu"), model=random_model)  # min_p 0.97
+        monkeypatch.setattr(p, "read_text", lambda t: (reading, 0.5))
+        if ok:
+            assert p.read(text) == (reading, 0.5, "model")
+        else:
+            with pytest.raises(ReadingRefused):
+                p.read(text)
+    # under confirm_p, or with the check off, min_p alone decides
+    for kw in ({"confirm_p": 0.6}, {"check": False}):
+        p = LLMSortPlanner(loaded=(planner.model, planner.tokenizer, "cpu"), model=random_model, **kw)
+        monkeypatch.setattr(p, "read_text", lambda t: ("weight ascending & stability ascending", 0.5))
+        with pytest.raises(ReadingRefused, match="probability 0.50 < 0.97"):
+            p.read(text)
+    with pytest.raises(PlannerError, match="confirm_p"):
+        LLMSortPlanner(loaded=(planner.model, planner.tokenizer, "cpu"), model=random_model, confirm_p=2)

@@ -62,3 +62,23 @@ def test_contradictions_are_named(text, reading, why):
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
+
+
+@pytest.mark.parametrize("text,reading,want", [
+    ("Light to heavy going up. Same weight: shaky ones first.", "weight ascending & stability ascending", True),
+    # the keys in another order than the clauses that say them, or a direction the clauses do not say
+    ("Light to heavy going up. Same weight: shaky ones first.", "stability ascending & weight ascending", False),
+    ("Light to heavy going up. Same weight: shaky ones first.", "weight ascending & stability", False),
+    # a key no clause says on its own
+    ("Light to heavy going up. Same weight: the contents that go clunk first.",
+     "weight ascending & stability ascending", False),
+    # from the top down, 'first' is the top: clauses are not read alone
+    ("From the top down: lightest first, getting heavier as you go toward the floor.", "weight", False),
+    # a priority word puts the later key first
+    ("heaviest at the bottom, though size matters most: biggest lower", "weight & size", False),
+    ("Footprint first - narrow ones on top. Then weight: light ones on top.", "footprint & weight", True),
+])
+def test_confirmed_readings(text, reading, want):
+    from hiddenprops.reading_check import confirmed
+
+    assert confirmed(text, reading) is want
