@@ -35,7 +35,7 @@ def test_the_reader_is_the_one_its_card_describes():
 
 @pytest.fixture(scope="module")
 def reader():
-    return LLMSortPlanner(device="cpu")  # SmolLM2 + the shipped reader, parser first, min_p 0.97
+    return LLMSortPlanner(device="cpu")  # SmolLM2 + the shipped reader, parser first, min_p 0.97, checked
 
 
 def test_the_parser_never_misreads_these(reader):
@@ -58,8 +58,8 @@ def test_llm_sort_reads_right_or_refuses_outside_the_lexicon(reader):
         right += name == c["preference"]
         wrong += name != c["preference"]
     assert right + wrong + refused == len(CASES) == 40
-    assert right >= 34            # 35 measured (session 12), all by the parser
-    assert wrong == 0             # 0 measured at min_p 0.97 (the session-12 reader: 0 down to 0.85)
+    assert right >= 36            # 37 measured (session 15: 35 by the parser, 2 by the model)
+    assert wrong == 0             # 0 measured with the defaults (min_p 0.97, the reading check)
 
 
 def test_plan_for_a_text_only_the_model_reads(reader):
