@@ -49,7 +49,7 @@ _KEY_WORDS = {
     "size": r"siz(?:e|es|ed)|volumes?|bulk\w*|big\w*|larg\w*|small\w*|tin(?:y|ier|iest)|littl\w*|huge|room(?:y|ier|iest)|"
             r"chunk\w*|compact|giant|enormous|hulking|capacity|takes? up (?:the )?(?:most|least|more|less) (?:room|space)",
     "footprint": r"footprints?|base areas?|bases|(?<!at the )(?<!on the )(?<!to the )(?<!the )base|bottom (?:face|surface|area)s?|"
-                 r"bottoms|wide\w*|wid(?:er|est)|broad\w*|narrow\w*|slender\w*|skinn\w*|tiers?|"
+                 r"bottoms|wide\w*|wid(?:er|est|ths?)|depths?|broad\w*|narrow\w*|slender\w*|skinn\w*|tiers?|"
                  r"(?:floor|table|ground|desk|contact|surface) (?:space|area)|\w+-(?:based|bottomed|footed)|"
                  r"cover(?:s|ing)? (?:the )?(?:most|least|more|less)",
 }
@@ -62,7 +62,24 @@ def keys_named(text: str) -> set[str]:
     from .preference_parser import _keys_named
 
     low = text.lower()
-    return _keys_named(low) | {k for k, r in _KEY_WORD_RE.items() if r.search(low)}
+    return _keys_named(low) | {k for k, r in _KEY_WORD_RE.items() if r.search(low)} | _misspelt_keys(low)
+
+
+def _misspelt_keys(low: str) -> set[str]:
+    """Keys of words one edit (a letter added, dropped, changed or two swapped; two edits from 8
+    letters on) from a key word of the lexicon: "footprnt",
+    "wieght", "stabilty" still name their key for the check."""
+    from rapidfuzz.distance import OSA  # a swap of two letters is one edit
+
+    from .preference_parser import ADJECTIVES, NOUNS
+
+    vocab = {w: k for w, (k, _) in ADJECTIVES.items()} | dict(NOUNS)
+    out = set()
+    for w in set(re.findall(r"[a-z]{5,}", low)) - set(vocab):
+        limit = 1 if len(w) < 8 else 2
+        out |= {k for v, k in vocab.items() if abs(len(v) - len(w)) <= limit
+                and OSA.distance(w, v, score_cutoff=limit) <= limit}
+    return out
 
 
 def clause_readings(text: str) -> list[tuple[str, str]]:

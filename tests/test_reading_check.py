@@ -15,6 +15,10 @@ from hiddenprops.reading_check import clause_readings, disagreement, keys_named
     ("the box with the bigger bottom face lower", {"size", "footprint"}),  # 'bigger' counts too
     ("by volume, I mean", {"size"}),
     ("put them at the bottom", set()),
+    # misspelt key words still name their key (one edit; two from 8 letters on)
+    ("pls stack by wieght", {"weight"}), ("order by stabilty", {"stability"}),
+    ("the biggest footprnt first", {"size", "footprint"}),
+    ("sort by width x depth, descending from the ground", {"footprint"}),
 ])
 def test_keys_named(text, keys):
     assert keys_named(text) == keys
