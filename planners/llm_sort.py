@@ -24,6 +24,12 @@ the 40 outside the lexicon), the default llm-sort misread none at 0.97, 2 at 0.9
 (the session-4 reader: 2, 7 and 16).  A refusal
 costs the user a rephrasing, a misread a fallen stack.  Readings are memoised per text, so an
 online episode asks the model once.
+
+Since session 15 a model reading is also checked against what the grammar reads of the text's
+parts (:mod:`hiddenprops.reading_check`): one that contradicts them is refused, and one under
+``min_p`` (down to ``confirm_p``, default 0.3) is acted on when the parser's clauses confirm each
+of its keys in order.  On blind set 11 (150 texts) the defaults read 103 right and 0 wrong
+(docs/planning.md).
 """
 
 from __future__ import annotations
