@@ -2104,6 +2104,10 @@ _SCOPE_REFUSALS = [(re.compile(p), why) for p, why in (
     (rf"(?<!\bthe )\b(?:more|most|fewer|fewest)\s+(?:{_SYNTHETIC})\s+{_BOX_NOUN}\b", "'{0}' may count boxes (more of them) rather than compare them"),
     (rf"\bfew(?:er|est)\s+(?:of\s+(?:the\s+)?)?(?:[a-z-]+\s+)?{_BOX_NOUN}\b", "'{0}' counts boxes"),
     (r"\bheavily\b", "'heavily' may mean 'a lot', not weight"),
+    # "the tower you built has ...": a stack someone made, described (the past tense, or "has/is")
+    (r"\b(?:the|this|that|your|our|my)\s+(?:tower|stack|pile|column|heap)\s+(?:(?:that|which)\s+)?(?:you|we|i|they|he|she|it|the robot|someone)\s+"
+     r"(?:built|made|stacked|piled|did|set up|put together|left|have built|'ve built|just built)\b",
+     "'{0}' describes a stack someone made, not what to do"),
     (r"\b(?:have|has|had|having|'ve|is|are|was|were)\s+(?:(?:not|already|now|just|all|finally)\s+)?(?:settled|unsettled)\b(?!\s+(?:by|with|using|on|through)\b)",
      "'{0}' says what happened to the boxes, not how their contents lie"),
     (rf"\bheavy\s+(?:slosh(?:ing)?|clatter(?:ing)?|rattl(?:e|es|ing)|shak(?:e|ing)|wobbl(?:e|ing)|movement|noise|shifting|vibrations?|use|duty)\b"

@@ -841,6 +841,8 @@ READ_15 = [
     ("a box where nothing moves at the bottom", None), ("Covering the most table, heavy boxes go at the bottom", None),
     ("a box covering the most table at the bottom", None), ("Put boxes that have settled at the bottom", None),
     ("counting down: heavy to light", None), ("it put the boxes covering the most table at the bottom", None),
+    ("the tower you built has the lightest at the bottom", None), ("the stack we made has the heaviest at the bottom", None),
+    ("the stack you build should have the heaviest at the bottom", "weight"),
     ("heaviest at the bottom; ties in the weight are settled by footprint, wider lower", "weight & footprint"),
 ]
 
