@@ -54,6 +54,17 @@ EXAMPLES_TEXT = ("Examples: \"heaviest at the bottom\" -> weight; \"smallest box
 _SAY_IT = "say it like \"heaviest at the bottom\" or \"most stable first, then by weight\""
 
 
+def _probability(name: str, value) -> float:
+    """``value`` as a probability in [0, 1]; :class:`PlannerError` naming the option otherwise."""
+    try:
+        p = float(value)
+    except (TypeError, ValueError):
+        raise PlannerError(f"{name} must be a number in [0, 1], got {value!r}") from None
+    if not 0.0 <= p <= 1.0:
+        raise PlannerError(f"{name} must be in [0, 1], got {value!r}")
+    return p
+
+
 class ReadingRefused(PlannerError):
     """The model's reading of a preference text is too unlikely to act on."""
 
@@ -82,18 +93,8 @@ class LLMSortPlanner(Planner):
 
         from .llm import _flag
 
-        try:
-            self.min_p = float(min_p)
-        except (TypeError, ValueError):
-            raise PlannerError(f"min_p must be a number in [0, 1], got {min_p!r}") from None
-        if not 0.0 <= self.min_p <= 1.0:
-            raise PlannerError(f"min_p must be in [0, 1], got {min_p!r}")
-        try:
-            self.confirm_p = float(confirm_p)
-        except (TypeError, ValueError):
-            raise PlannerError(f"confirm_p must be a number in [0, 1], got {confirm_p!r}") from None
-        if not 0.0 <= self.confirm_p <= 1.0:
-            raise PlannerError(f"confirm_p must be in [0, 1], got {confirm_p!r}")
+        self.min_p = _probability("min_p", min_p)
+        self.confirm_p = _probability("confirm_p", confirm_p)
         self.parser_first = _flag(parser_first)
         self.check = _flag(check)
         self.adapter = self._adapter(model, adapter)
