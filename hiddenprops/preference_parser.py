@@ -2068,11 +2068,48 @@ _TRAILING_ORIENT = re.compile(r"^(?P<range>[^,;:.]*\b(?:to|from)\b[^,;:.]*?),\s*
                               r"(?: (?:the )?(?:top|bottom))?)\s*(?=[.;]|$|,\s*by (?:the )?[a-z]+(?: [a-z]+)?\s*(?:[.;]|$))")
 
 
+#: a sentence that only ranks keys: "Weight trumps size.", "Priority: weight, then size.",
+#: "Weight first, size second."  The rest of the text must then say its rules in that order.
+_DECL_KEY = r"(weight|mass|size|volume|stability|steadiness|footprint|base area)"
+_DECL_THEN = r"(?:\s*,\s*(?:then\s+)?|\s+then\s+|\s*>\s*)"
+_DECL_OVER = r"\s+(?:over|trumps|beats|outranks|before|>)\s+"
+_DECLARATION = re.compile(
+    rf"(?:(?:the\s+)?(?:priority|priorities|order of priority|ranking)\s*:\s*{_DECL_KEY}{_DECL_THEN}{_DECL_KEY}(?:{_DECL_THEN}{_DECL_KEY})?"
+    rf"|{_DECL_KEY}{_DECL_OVER}{_DECL_KEY}(?:{_DECL_OVER}{_DECL_KEY})?"
+    rf"|{_DECL_KEY}\s+first\s*,\s*{_DECL_KEY}\s+second(?:\s*,\s*{_DECL_KEY}\s+third)?)")
+
+
+def _declared_order(text: str) -> tuple[list[str], str] | None:
+    """(keys in the order a ranking sentence gives, the text without that sentence), when the
+    first sentence of ``text`` only ranks keys and more follows; None otherwise."""
+    m = re.match(r"\s*([^.;!?]+?)\s*[.;!]\s+(\S.*)$", text, re.S)
+    if m is None:
+        return None
+    d = _DECLARATION.fullmatch(" ".join(m.group(1).lower().split()))
+    if d is None:
+        return None
+    keys = [NOUNS.get(k, "footprint" if k == "base area" else k) for k in d.groups() if k]
+    if len(set(keys)) != len(keys):
+        return None
+    return keys, m.group(2)
+
+
 def read_preference(text: str) -> list[Reading]:
     """The keys and directions ``text`` asks for, in order; :class:`ReadError` otherwise.
     Tie-break clauses ("...; if two weigh the same, the sturdier one lower") and a dismissed key
     ("ignore the weight; ...") are read part by part (:func:`_composed`)."""
     said = text
+    declared = _declared_order(text)
+    if declared is not None:  # "Weight trumps size. Heaviest at the bottom, then bigger lower."
+        keys, rest = declared
+        try:
+            readings = read_preference(rest)
+        except ReadError as exc:
+            raise ReadError(str(exc).replace(repr(rest), repr(said), 1)) from None
+        if [r.key for r in readings] != keys:
+            raise ReadError(f"cannot read preference {said!r}: the rules after it do not follow the order "
+                            f"{' > '.join(keys)} that its first sentence gives (try {EXAMPLES})")
+        return readings
     text = _key_phrases(_arrows(text))
     check_text(text)
     text = _TRAILING_ORIENT.sub(r"\g<orient>, \g<range>", text.strip())

@@ -868,3 +868,25 @@ READ_15B = [
 @pytest.mark.parametrize("text,want", READ_15B, ids=[t[:40] for t, _ in READ_15B])
 def test_session_15_footprint_comparatives(text, want):
     assert read(text) == want
+
+
+#: session 15: a first sentence that only ranks keys ("Weight trumps size.") is read as a check on
+#: the rules after it: their keys must come in that order, or the text is refused
+DECLARED_15 = [
+    ("Weight trumps size. The heaviest boxes go at the bottom, then bigger lower.", "weight & size"),
+    ("Priority: weight, then size. Heaviest at the bottom, bigger lower.", "weight & size"),
+    ("size over weight. biggest at the bottom, heavier lower when sizes match.", "size & weight"),
+    ("Base area over weight. Widest at the bottom; if two bases match, heavier lower.", "footprint & weight"),
+    # the rules in another order, or fewer of them, than the ranking gives
+    ("Weight trumps size. The biggest boxes go at the bottom, then heavier lower.", None),
+    ("Weight trumps size. Heaviest at the bottom.", None),
+    ("Priority: weight, then size, then stability. Heaviest at the bottom, bigger lower.", None),
+    # a ranking alone, or one with words beyond keys and ranking words
+    ("Weight trumps size.", None), ("not weight over size. heaviest at the bottom, then bigger lower", None),
+    ("heavy over light. big over small.", "weight ascending & size ascending"),  # relations, not a ranking
+]
+
+
+@pytest.mark.parametrize("text,want", DECLARED_15, ids=[t[:40] for t, _ in DECLARED_15])
+def test_session_15_declared_order(text, want):
+    assert read(text) == want
