@@ -2261,8 +2261,7 @@ _CLAUSE_BREAK = re.compile(r"[,;.:]|\band\b|\bbut\b|\bwhile\b|\bwhereas\b")
 
 def _keys_named(s: str) -> set[str]:
     """The keys whose adjectives or nouns ``s`` uses."""
-    words = re.findall(r"[a-z][a-z'-]*", _BASE_ADJ.sub(_base_adjective, s).replace("base area", "basearea"))
-    return {ADJECTIVES[w][0] for w in words if w in ADJECTIVES} | {NOUNS[w] for w in words if w in NOUNS}
+    return set(_named_in_order(s))
 
 
 def _pronoun_place(low: str) -> re.Match | None:
@@ -2313,7 +2312,8 @@ _PUNCT = re.compile(r"[,;.:!?()+&/]|\s-+\s|\b(?:and|then|but|though|although|whi
 
 
 def _named_in_order(s: str) -> list[str]:
-    """The keys ``s`` names, in the order it first names them."""
+    """The keys ``s`` names, in the order it first names them (no word is both an adjective and a
+    noun of the lexicon)."""
     words = re.findall(r"[a-z][a-z'-]*", _BASE_ADJ.sub(_base_adjective, s).replace("base area", "basearea"))
     keys = [ADJECTIVES[w][0] if w in ADJECTIVES else NOUNS[w] for w in words if w in ADJECTIVES or w in NOUNS]
     return list(dict.fromkeys(keys))

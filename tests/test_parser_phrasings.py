@@ -890,3 +890,10 @@ DECLARED_15 = [
 @pytest.mark.parametrize("text,want", DECLARED_15, ids=[t[:40] for t, _ in DECLARED_15])
 def test_session_15_declared_order(text, want):
     assert read(text) == want
+
+
+def test_no_word_is_both_an_adjective_and_a_noun_of_the_lexicon():
+    # _keys_named is the set of _named_in_order, which looks a word up as an adjective first
+    from hiddenprops.preference_parser import ADJECTIVES, NOUNS
+
+    assert not set(ADJECTIVES) & set(NOUNS)
