@@ -21,13 +21,14 @@ from __future__ import annotations
 
 import re
 
-#: words that announce a second key: a tie, a match, a second rule
-_SECOND_KEY = re.compile(r"\b(?:same|equal|equally|tie|ties|tied|tying|tiebreak|tiebreaks|tiebreaker|tiebreakers|"
-                         r"tie-break|tie-breaks|tie-breaker|tie-breakers|tie-breaking|tiebreaking|identical|"
-                         r"match|matches|matching|similar|alike|secondarily|second|secondly|then)\b")
+from .preference_parser import _TOP_DOWN as _PARSER_TOP_DOWN
+
 #: words of a tie: the main key is said before them
-_TIE_WORDS = re.compile(r"\b(?:same|equal|equally|tie|ties|tied|tying|tiebreak\w*|tie-break\w*|identical|match|"
-                        r"matches|matching|similar|alike)\b")
+_TIE = (r"same|equal|equally|tie|ties|tied|tying|tiebreak\w*|tie-break\w*|identical|match|matches|matching|"
+        r"similar|alike")
+_TIE_WORDS = re.compile(rf"\b(?:{_TIE})\b")
+#: words that announce a second key: a tie, a match, a second rule
+_SECOND_KEY = re.compile(rf"\b(?:{_TIE}|secondarily|second|secondly|then)\b")
 #: where a text is cut into the clauses read on their own
 _CLAUSES = re.compile(r"[.;:!?(),]|\s[-\u2013\u2014]+\s|\bthen\b|\band\b", re.I)
 #: a clause read on its own must say where or which way ("heavy ones on top"), not only name a
@@ -35,9 +36,9 @@ _CLAUSES = re.compile(r"[.;:!?(),]|\s[-\u2013\u2014]+\s|\bthen\b|\band\b", re.I)
 _PLACED = re.compile(r"\b(?:bottom|bottoms|top|low|lower|lowest|high|higher|highest|up|down|under|underneath|below|"
                      r"beneath|above|over|on|onto|base|floor|ground|first|last|ascending|descending|increasing|"
                      r"decreasing|carry|carries|support|supports|hold)\b")
-#: an orientation that turns "first" and "last" over ("from the top down: lightest first")
-_TOP_DOWN = re.compile(r"\btop[ -]?(?:to[ -]bottom|down)\b|\bfrom (?:the )?top\b|\bdownwards?\b|\bgoing down\b|"
-                       r"\b(?:looking|reading|counting|seen|viewed) (?:from|at) (?:the )?top\b")
+#: an orientation that turns "first" and "last" over ("from the top down: lightest first"): the
+#: parser's, and "looking / reading from the top"
+_TOP_DOWN = re.compile(_PARSER_TOP_DOWN.pattern + r"|\b(?:looking|reading|counting|seen|viewed) (?:from|at) (?:the )?top\b")
 #: words of each key beyond the parser's lexicon, so that a key said in words the grammar does not
 #: know still counts as named (the check must not refuse a reading for a key the text does name)
 _KEY_WORDS = {
@@ -87,9 +88,6 @@ def clause_readings(text: str) -> list[tuple[str, str]]:
     as a single key in one direction and that says where or which way; the text itself is not a
     clause of itself.  A size word in a text about the footprint ("largest base area down,
     smallest up") is left out: on its own the clause cannot tell whose end it names."""
-    from .preference_parser import _keys_named
-    from .preferences import reading
-
     return [(c, name) for c, name, _ in _clause_readings(text)]
 
 
@@ -123,22 +121,7 @@ def disagreement(text: str, name: str) -> str | None:
     """Why the reading ``name`` (a canonical name, such as ``weight & size ascending``) of
     ``text`` contradicts what the grammar reads of ``text``, in a few words; None when nothing
     does."""
-    parts = name.split(" & ")
-    keys = [p.split()[0] for p in parts]
-    named = keys_named(text)
-    if named and not set(keys) <= named:
-        extra = ", ".join(k for k in keys if k not in named)
-        return f"it uses {extra}, which the text does not name"
-    low = text.lower()
-    if len(keys) == 1 and len(named) >= 2 and (m := _SECOND_KEY.search(low)):
-        return f"the text has a second rule ({m.group(0)!r}) and the reading one key"
-    if _TOP_DOWN.search(low):
-        return None  # its clauses' "first" and "last" are turned over: not read on their own
-    by_key = dict(zip(keys, parts))
-    for clause, said in clause_readings(text):
-        if by_key.get(said.split()[0]) != said:
-            return f"the clause {clause!r} reads as {said!r}"
-    return None
+    return check_reading(text, name)[0]
 
 
 def confirmed(text: str, name: str) -> bool:
@@ -149,20 +132,40 @@ def confirmed(text: str, name: str) -> bool:
     (:func:`disagreement`).  Not for a text that turns "first" and "last" over (from the top down),
     or whose priority words put a later key first ("heaviest at the bottom, but size matters
     most"): there the order of the clauses is not the order of the keys."""
+    return check_reading(text, name)[1]
+
+
+def check_reading(text: str, name: str) -> tuple[str | None, bool]:
+    """(:func:`disagreement`, :func:`confirmed`) of the reading ``name`` of ``text``, with the
+    text's clauses read once."""
     from .preference_parser import _priority_guard
 
+    parts = name.split(" & ")
+    keys = [p.split()[0] for p in parts]
+    named = keys_named(text)
+    if named and not set(keys) <= named:
+        extra = ", ".join(k for k in keys if k not in named)
+        return f"it uses {extra}, which the text does not name", False
     low = text.lower()
-    if _TOP_DOWN.search(low) or _priority_guard(low) is not None or disagreement(text, name) is not None:
-        return False
+    if len(keys) == 1 and len(named) >= 2 and (m := _SECOND_KEY.search(low)):
+        return f"the text has a second rule ({m.group(0)!r}) and the reading one key", False
+    if _TOP_DOWN.search(low):
+        return None, False  # its clauses' "first" and "last" are turned over: not read on their own
+    clauses = _clause_readings(text)
+    by_key = dict(zip(keys, parts))
+    for clause, said, _ in clauses:
+        if by_key.get(said.split()[0]) != said:
+            return f"the clause {clause!r} reads as {said!r}", False
+    if _priority_guard(low) is not None:
+        return None, False
     found = {}
-    for _, said, at in _clause_readings(text):
+    for _, said, at in clauses:
         found.setdefault(said.split()[0], (said, at))
     at = -1
-    for part in name.split(" & "):
+    for part in parts:
         said, where = found.get(part.split()[0], (None, -1))
         if said != part or where <= at:
-            return False
+            return None, False
         at = where
-    first = found[name.split(" & ")[0].split()[0]][1]
     tie = _TIE_WORDS.search(low)
-    return tie is None or tie.start() > first
+    return None, tie is None or tie.start() > found[keys[0]][1]

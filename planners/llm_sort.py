@@ -105,7 +105,8 @@ class LLMSortPlanner(Planner):
         self._trie = None
         self._prefix = None
         self._scorer = None
-        self._memo: dict[str, tuple[str, float, str]] = {}
+        #: text -> (reading, probability, source, disagreement, confirmed): the model and the check run once
+        self._memo: dict[str, tuple[str, float, str, str | None, bool]] = {}
         from hiddenprops.preferences import all_readings
 
         self.choices = all_readings(3)
@@ -172,9 +173,7 @@ class LLMSortPlanner(Planner):
     def read(self, text: str) -> tuple[str, float, str]:
         """(canonical name, probability, source) for ``text``: source "parser" or "model".
         Raises :class:`ReadingRefused` below ``min_p``."""
-        if text in self._memo:
-            name, p, source = self._memo[text]
-        else:
+        if text not in self._memo:
             name = None
             if self.parser_first:
                 from hiddenprops.preferences import reading
@@ -185,16 +184,18 @@ class LLMSortPlanner(Planner):
             if name is None:
                 name, p = self.read_text(text)
                 source = "model"
-            self._memo[text] = (name, p, source)
-        if source == "model" and self.check:
-            from hiddenprops.reading_check import confirmed, disagreement
+            why, confirmed = None, False
+            if source == "model" and self.check:
+                from hiddenprops.reading_check import check_reading
 
-            why = disagreement(text, name)
-            if why is not None:
-                raise ReadingRefused(f"cannot read preference {text!r} for sure: the model's reading "
-                                     f"{name!r} (p = {p:.2f}) disagrees with the text: {why}; {_SAY_IT}")
-            if self.confirm_p <= p < self.min_p and confirmed(text, name):
-                return name, p, source  # each key, in order, read the same way by the parser's clauses
+                why, confirmed = check_reading(text, name)
+            self._memo[text] = (name, p, source, why, confirmed)
+        name, p, source, why, confirmed = self._memo[text]
+        if why is not None:
+            raise ReadingRefused(f"cannot read preference {text!r} for sure: the model's reading "
+                                 f"{name!r} (p = {p:.2f}) disagrees with the text: {why}; {_SAY_IT}")
+        if confirmed and self.confirm_p <= p < self.min_p:
+            return name, p, source  # each key, in order, read the same way by the parser's clauses
         if p < self.min_p:
             raise ReadingRefused(f"cannot read preference {text!r} for sure: the model's best reading "
                                  f"{name!r} has probability {p:.2f} < {self.min_p:.2f}; {_SAY_IT}")
