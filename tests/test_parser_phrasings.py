@@ -810,11 +810,6 @@ GUARDED_14 = [
 ]
 
 
-@pytest.mark.parametrize("text,want", GUARDED_14, ids=[t[:40] for t, _ in GUARDED_14])
-def test_session_14_guards(text, want):
-    assert read(text) == want
-
-
 #: session 15: an orientation said before its range, "settled" contents, the table a box covers,
 #: boxes "where nothing moves"; each read exactly, and the near misses refused
 READ_15 = [
@@ -847,11 +842,6 @@ READ_15 = [
 ]
 
 
-@pytest.mark.parametrize("text,want", READ_15, ids=[t[:40] for t, _ in READ_15])
-def test_session_15_forms(text, want):
-    assert read(text) == want
-
-
 #: session 15: a comparative said of the footprint itself against a neighbour, and compounds
 READ_15B = [
     ("Each box must have a bigger footprint than the box below.", "footprint ascending"),
@@ -863,11 +853,6 @@ READ_15B = [
     ("every box should have a bigger footprint than the one below, bigger ones on top", None),
     ("bigger footprint than small ones at the bottom", None),
 ]
-
-
-@pytest.mark.parametrize("text,want", READ_15B, ids=[t[:40] for t, _ in READ_15B])
-def test_session_15_footprint_comparatives(text, want):
-    assert read(text) == want
 
 
 #: session 15: a first sentence that only ranks keys ("Weight trumps size.") is read as a check on
@@ -887,13 +872,19 @@ DECLARED_15 = [
 ]
 
 
-@pytest.mark.parametrize("text,want", DECLARED_15, ids=[t[:40] for t, _ in DECLARED_15])
-def test_session_15_declared_order(text, want):
-    assert read(text) == want
-
-
 def test_no_word_is_both_an_adjective_and_a_noun_of_the_lexicon():
     # _keys_named is the set of _named_in_order, which looks a word up as an adjective first
     from hiddenprops.preference_parser import ADJECTIVES, NOUNS
 
     assert not set(ADJECTIVES) & set(NOUNS)
+
+
+#: groups read exactly as given (a reading, or None: refused), not only never misread
+EXACT = {"session 14 guards": GUARDED_14, "session 15 forms": READ_15,
+         "session 15 footprint comparatives": READ_15B, "session 15 declared order": DECLARED_15}
+EXACT_CASES = [(group, text, want) for group, cases in EXACT.items() for text, want in cases]
+
+
+@pytest.mark.parametrize("group,text,want", EXACT_CASES, ids=[f"{g}:{t[:40]}" for g, t, _ in EXACT_CASES])
+def test_read_exactly(group, text, want):
+    assert read(text) == want
