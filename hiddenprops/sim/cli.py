@@ -213,14 +213,17 @@ def build_cmd(n_scenes, boxes, seed, preferences, split, episodes, offline, out,
               help="Copies of each --texts phrasing.")
 @click.option("--surface", "surface_share", type=click.FloatRange(0, 1), default=0.0, show_default=True,
               help="Share of texts given sentence case and punctuation, as people type them.")
+@click.option("--composed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="More samples from the clause-by-clause generator (orientations, relations, "
+                   "negated relations, placing order, trends, tie-break clauses, typos).")
 @click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
-def readings_cmd(samples, seed, split, out, texts, exclude, repeat, surface_share, force):
+def readings_cmd(samples, seed, split, out, texts, exclude, repeat, surface_share, composed, force):
     """Write reading samples (a preference text in, its canonical name out) for training the
     llm-sort planner's reader: `hiddenprops finetune OUT -o ADAPTER`."""
     from .readings import write_readings
 
     card = write_readings(out, samples, seed, split, overwrite=force, texts=texts, exclude=exclude,
-                          repeat=repeat, surface_share=surface_share)
+                          repeat=repeat, surface_share=surface_share, composed=composed)
     click.echo(f"wrote {card['samples']} reading samples ({card['distinct_texts']} distinct texts, "
                f"{card['distinct_readings']} readings) to {out}")
 

@@ -92,6 +92,29 @@ def written_pairs(paths, exclude=()) -> tuple[list[tuple[str, str]], dict]:
     return pairs, stats
 
 
+def _composed(n: int, seed: int, exclude=()) -> list[tuple[str, str]]:
+    """``n`` composed (text, name) pairs: none in an ``exclude`` file (up to case and
+    punctuation), none the rule parser reads as another preference."""
+    from ..preferences import reading
+    from .compose import composed_pairs
+    from .evaluate import read_json_list
+
+    banned = set()
+    for path in exclude:
+        banned |= {_norm(e["text"]) for e in read_json_list(path) if isinstance(e, dict)
+                   and isinstance(e.get("text"), str)}
+    out: list[tuple[str, str]] = []
+    want = n
+    while len(out) < n:
+        out = []
+        for text, name in composed_pairs(want, seed):
+            r = reading(text)
+            if _norm(text) not in banned and (r is None or r.name == name):
+                out.append((text, name))
+        want += n - len(out)
+    return out[:n]
+
+
 def reading_sample(text: str, name: str, split: str) -> dict:
     """One JSONL row: the chat messages with the canonical name as the answer, and meta."""
     return {"messages": reading_messages(text) + [{"role": "assistant", "content": name}],
@@ -99,15 +122,18 @@ def reading_sample(text: str, name: str, split: str) -> dict:
 
 
 def write_readings(out, n: int, seed: int = 0, split: str = "train", overwrite: bool = False,
-                   texts=(), exclude=(), repeat: int = 1, surface_share: float = 0.0) -> dict:
+                   texts=(), exclude=(), repeat: int = 1, surface_share: float = 0.0,
+                   composed: int = 0) -> dict:
     """Write ``n`` reading samples to the JSONL file ``out`` (never over an existing file unless
     ``overwrite``) and its card ``<out>.card.json``; returns the card.
 
     texts: labelled phrasing files (:func:`written_pairs`) whose texts join the generator's,
     each ``repeat`` times, less those in the ``exclude`` files.  surface_share: the share of
     generator texts (and of written texts after their first copy) given sentence case and
-    punctuation (:func:`surface`).  With neither, the output is the generator's alone, as before
-    (the shipped reader's recipe reproduces)."""
+    punctuation (:func:`surface`).  composed: this many more samples from the clause-by-clause
+    generator (:func:`hiddenprops.sim.compose.composed_pairs`, seed ``seed``), less any text in
+    the ``exclude`` files or that the rule parser reads otherwise.  With none of these, the
+    output is the generator's alone, as before (older readers' recipes reproduce)."""
     if repeat < 1:
         raise ParameterError(f"repeat must be at least 1, got {repeat}")
     if not 0.0 <= surface_share <= 1.0:
@@ -121,7 +147,11 @@ def write_readings(out, n: int, seed: int = 0, split: str = "train", overwrite: 
         raise ParameterError(f"{out.parent}: no such folder")
     pairs = reading_pairs(n, seed, split)
     written, stats = written_pairs(texts, exclude) if texts else ([], {})
-    if written or surface_share > 0:
+    if composed < 0:
+        raise ParameterError(f"composed must be at least 0, got {composed}")
+    if composed:
+        pairs += _composed(composed, seed, exclude)
+    if written or surface_share > 0 or composed:
         rng = random.Random(f"readings-{seed}")
         pairs = [(surface(t, rng) if rng.random() < surface_share else t, p) for t, p in pairs]
         for k in range(repeat):
@@ -139,7 +169,10 @@ def write_readings(out, n: int, seed: int = 0, split: str = "train", overwrite: 
             "command": (f"hiddenprops dataset readings --samples {n} --seed {seed} --split {split}"
                         + "".join(f" --texts {t}" for t in texts) + "".join(f" --exclude {e}" for e in exclude)
                         + (f" --repeat {repeat}" if texts and repeat != 1 else "")
-                        + (f" --surface {surface_share:g}" if surface_share else "") + f" -o {out.name}")}
+                        + (f" --surface {surface_share:g}" if surface_share else "")
+                        + (f" --composed {composed}" if composed else "") + f" -o {out.name}")}
+    if composed:
+        card["composed_samples"] = composed
     if texts:
         card["written"] = stats
         card["written_samples"] = len(written) * repeat
