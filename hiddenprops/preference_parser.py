@@ -2094,6 +2094,62 @@ def _declared_order(text: str) -> tuple[list[str], str] | None:
     return keys, m.group(2)
 
 
+#: who a trend is said of: "the boxes get lighter as you go up"
+_TREND_SUBJECT = (r"(?:the boxes|boxes|they|it|things|each box|every box|each one|each layer|each level)\s+"
+                  r"(?:should |must |will |need to |needs to |have to |has to |ought to |can )?")
+_GET = r"(?:get|gets|become|becomes|keep getting|keeps getting)"
+_CMP_WORD = r"((?:more |less )?[a-z-]+)"
+_UPWARD = (r"(?:as (?:you|we|it) go(?:es)? (?:up|higher)|going up(?:wards?)?|upwards?|as the (?:stack|tower|pile) "
+           r"(?:rises|grows|goes up|gets taller)|towards? the top|higher up|further up|up the (?:stack|tower|pile))\b")
+_GETTING = re.compile(r"\b" + _TREND_SUBJECT + _GET + r"\s+" + _CMP_WORD + r"(?:\s+and\s+" + _CMP_WORD + r")?\s+(?=" + _UPWARD + ")",
+                      re.I)
+_GETTING_ORIENTED = re.compile(r"\b(?:(?:from |going |reading )?(?:the )?bottom to (?:the )?top|from the (?:bottom|floor|ground) up)"
+                               r"\s*,\s*" + _TREND_SUBJECT + _GET + r"\s+" + _CMP_WORD + r"\s+and\s+" + _CMP_WORD
+                               + r"\s*(?=[,;.!]|$)", re.I)
+#: "remaining ties by footprint", "any further ties: ...": the next key after a tie rule
+_FURTHER_TIES = re.compile(r"\b(?:(?:any|all|the)\s+)?(?:remaining|further|leftover|residual)\s+ties?"
+                           r"(?:\s+(?:are\s+|get\s+)?(?:broken|decided|settled|resolved))?\s*(?:(:)|(?:by|with|using)\b)", re.I)
+_SAME_NOUN = re.compile(r"\b(for|among|amongst|with|between)\s+same-(weight|mass|size|volume|footprint|stability|base)\s+"
+                        r"(boxes|ones|crates|items)\b", re.I)
+_RANGE_BY = re.compile(r"\b([a-z-]+) to ([a-z-]+) (?:by|in) (volume|size|weight|mass|footprint|base area)\b(?!\s*,?\s*(?:from|at)\b)",
+                       re.I)
+
+
+def _comparative_of(word: str) -> bool:
+    """Is ``word`` ("lighter", "more stable") a comparative of the lexicon?"""
+    w = word.lower()
+    if w.startswith(("more ", "less ")):
+        return w.split(" ", 1)[1] in ADJECTIVES
+    return w in ADJECTIVES and w.endswith("er")
+
+
+def _plain_forms(text: str) -> str:
+    """Say a few everyday forms as the grammar's own: "the boxes get lighter as you go up" is
+    "lighter and lighter as you go up", "bottom to top, the boxes get roomier and roomier" the
+    same upward, "remaining ties by footprint" is "then by footprint", "for same-weight boxes"
+    is "for boxes of the same weight", "big to small by volume" is "big to small, by volume".
+    Each form is rewritten only when its words are the lexicon's; otherwise it is left for the
+    grammar to refuse."""
+    def getting(m: re.Match) -> str:
+        a, b = m.group(1), m.group(2) or m.group(1)
+        if not (_comparative_of(a) and a.lower() == b.lower()):
+            return m.group(0)
+        return f"{a} and {a} "
+
+    def oriented(m: re.Match) -> str:
+        a, b = m.group(1), m.group(2)
+        if not (_comparative_of(a) and a.lower() == b.lower()):
+            return m.group(0)
+        return f"{a} and {a} as you go up"
+
+    text = _GETTING_ORIENTED.sub(oriented, text)
+    text = _GETTING.sub(getting, text)
+    text = _FURTHER_TIES.sub(lambda m: "then" if m.group(1) else "then by", text)
+    text = _SAME_NOUN.sub(lambda m: f"{m.group(1)} {m.group(3)} of the same {m.group(2)}", text)
+    return _RANGE_BY.sub(lambda m: f"{m.group(1)} to {m.group(2)}, by {m.group(3)}"
+                         if m.group(1).lower() in ADJECTIVES and m.group(2).lower() in ADJECTIVES else m.group(0), text)
+
+
 def read_preference(text: str) -> list[Reading]:
     """The keys and directions ``text`` asks for, in order; :class:`ReadError` otherwise.
     Tie-break clauses ("...; if two weigh the same, the sturdier one lower") and a dismissed key
@@ -2110,7 +2166,7 @@ def read_preference(text: str) -> list[Reading]:
             raise ReadError(f"cannot read preference {said!r}: the rules after it do not follow the order "
                             f"{' > '.join(keys)} that its first sentence gives (try {EXAMPLES})")
         return readings
-    text = _key_phrases(_arrows(text))
+    text = _plain_forms(_key_phrases(_arrows(text)))
     check_text(text)
     text = _TRAILING_ORIENT.sub(r"\g<orient>, \g<range>", text.strip())
     text = _leading_orient(text)

@@ -872,6 +872,29 @@ DECLARED_15 = [
 ]
 
 
+#: session 16: everyday forms said as the grammar's own (a trend with "get", "remaining ties",
+#: "same-weight boxes", "big to small by volume"), and the near forms that must still refuse
+PLAIN_16 = [
+    ("The boxes should get lighter as you go up.", "weight"),
+    ("it gets steadier toward the top", "stability ascending"),
+    ("Bottom to top, the boxes should get roomier and roomier.", "size ascending"),
+    ("from the floor up, the boxes should get wider and wider", "footprint ascending"),
+    ("heavy at the bottom; for same-weight boxes, the bigger one goes lower", "weight & size"),
+    ("Bulky at the bottom, compact at the top; among same-volume boxes, the narrower base goes underneath.",
+     "size & footprint ascending"),
+    ("heavy at the bottom; ties by volume, bigger lower; remaining ties by footprint, wider lower",
+     "weight & size & footprint"),
+    ("heavy at the bottom; any further ties: the bigger box goes lower", "weight & size"),
+    ("Bottom to top: big to small by volume.", "size"),
+    # said of the stack, negated, mixed, or without an upward direction: refused
+    ("the stack gets heavier as you go up", None), ("the boxes should not get lighter as you go up", None),
+    ("it never gets lighter as you go up", None), ("the boxes get lighter and heavier as you go up", None),
+    ("the boxes get lighter as you go up, except the top one", None), ("the boxes get light as you go up", None),
+    ("top to bottom, the boxes should get lighter and lighter", None),
+    ("light to heavy by volume", None), ("large to small by footprint", None),
+]
+
+
 def test_no_word_is_both_an_adjective_and_a_noun_of_the_lexicon():
     # _keys_named is the set of _named_in_order, which looks a word up as an adjective first
     from hiddenprops.preference_parser import ADJECTIVES, NOUNS
@@ -881,7 +904,8 @@ def test_no_word_is_both_an_adjective_and_a_noun_of_the_lexicon():
 
 #: groups read exactly as given (a reading, or None: refused), not only never misread
 EXACT = {"session 14 guards": GUARDED_14, "session 15 forms": READ_15,
-         "session 15 footprint comparatives": READ_15B, "session 15 declared order": DECLARED_15}
+         "session 15 footprint comparatives": READ_15B, "session 15 declared order": DECLARED_15,
+         "session 16 plain forms": PLAIN_16}
 EXACT_CASES = [(group, text, want) for group, cases in EXACT.items() for text, want in cases]
 
 

@@ -379,7 +379,8 @@ def _joint(keys: list[_Key], r) -> str:
         return "sort by " + ", then ".join(parts) + tail
     text = _short(keys[0], r) if r.random() < 0.5 else SINGLE[_pick(r, list(SINGLE))](keys[0], r)
     for i, k in enumerate(keys[1:]):
-        text += _pick(r, ("; ", ", and ", ". ", ", ")) + _tie_clause(keys[i], k, r, still=i > 0)
+        clause = _tie_clause(keys[i], k, r, still=i > 0)
+        text += _pick(r, ("; ", ". ", ", ") if clause.startswith("and ") else ("; ", ", and ", ". ", ", ")) + clause
     return text
 
 
