@@ -2072,7 +2072,8 @@ _TRAILING_ORIENT = re.compile(r"^(?P<range>[^,;:.]*\b(?:to|from)\b[^,;:.]*?),\s*
 #: "Weight first, size second."  The rest of the text must then say its rules in that order.
 _DECL_KEY = r"(weight|mass|size|volume|stability|steadiness|footprint|base area)"
 _DECL_THEN = r"(?:\s*,\s*(?:then\s+)?|\s+then\s+|\s*>\s*)"
-_DECL_OVER = r"\s+(?:over|trumps|beats|outranks|before|>)\s+"
+_DECL_OVER = (r"\s+(?:over|trumps|beats|outranks|before|>|matters more than|counts more than|is more important than|"
+              r"comes before|takes priority over|takes precedence over|wins over)\s+")
 _DECLARATION = re.compile(
     rf"(?:(?:the\s+)?(?:priority|priorities|order of priority|ranking)\s*:\s*{_DECL_KEY}{_DECL_THEN}{_DECL_KEY}(?:{_DECL_THEN}{_DECL_KEY})?"
     rf"|{_DECL_KEY}{_DECL_OVER}{_DECL_KEY}(?:{_DECL_OVER}{_DECL_KEY})?"
@@ -2083,11 +2084,13 @@ def _declared_order(text: str) -> tuple[list[str], str] | None:
     """(keys in the order a ranking sentence gives, the text without that sentence), when the
     first sentence of ``text`` only ranks keys and more follows; None otherwise."""
     m = re.match(r"\s*([^.;!?]+?)\s*[.;!]\s+(\S.*)$", text, re.S)
-    if m is None:
-        return None
-    d = _DECLARATION.fullmatch(" ".join(m.group(1).lower().split()))
-    if d is None:
-        return None
+    d = m and _DECLARATION.fullmatch(" ".join(m.group(1).lower().split()))
+    if not d:
+        # "Weight trumps size: heaviest at the bottom, bigger lower" (a ranking, then a colon)
+        m = re.match(r"\s*([^.;!?:]+?)\s*(?::|\s[-\u2013\u2014]+)\s+(\S.*)$", text, re.S)
+        d = m and _DECLARATION.fullmatch(" ".join(m.group(1).lower().split()))
+        if not d or re.match(r"(?:the\s+)?(?:priority|priorities|order of priority|ranking)\b", m.group(1).strip().lower()):
+            return None
     keys = [NOUNS.get(k, "footprint" if k == "base area" else k) for k in d.groups() if k]
     if len(set(keys)) != len(keys):
         return None
@@ -2113,6 +2116,21 @@ _SAME_NOUN = re.compile(r"\b(for|among|amongst|with|between)\s+same-(weight|mass
                         r"(boxes|ones|crates|items)\b", re.I)
 _RANGE_BY = re.compile(r"\b([a-z-]+) to ([a-z-]+) (?:by|in) (volume|size|weight|mass|footprint|base area)\b(?!\s*,?\s*(?:from|at)\b)",
                        re.I)
+
+
+#: "break weight ties with ...": the ties of the key just named
+_KEYED_TIES = re.compile(r"\b(break|breaking|settle|settling|resolve|resolving)\s+(?:any\s+)?"
+                         r"(weight|mass|size|volume|stability|footprint|base area|base-area)\s+ties\b", re.I)
+
+
+def _keyed_ties(m: re.Match) -> str:
+    """"break weight ties" is "break ties" after a rule of weight alone; otherwise left as it
+    is (refused: whose ties?)."""
+    before = _named_in_order(re.split(r"[;.]", m.string[:m.start()].lower())[-1])
+    noun = m.group(2).lower().replace("-", " ").replace("base area", "basearea")
+    if before != [NOUNS[noun]]:
+        return m.group(0)
+    return f"{m.group(1)} ties"
 
 
 def _comparative_of(word: str) -> bool:
@@ -2145,6 +2163,7 @@ def _plain_forms(text: str) -> str:
     text = _GETTING_ORIENTED.sub(oriented, text)
     text = _GETTING.sub(getting, text)
     text = _FURTHER_TIES.sub(lambda m: "then" if m.group(1) else "then by", text)
+    text = _KEYED_TIES.sub(_keyed_ties, text)
     text = _SAME_NOUN.sub(lambda m: f"{m.group(1)} {m.group(3)} of the same {m.group(2)}", text)
     return _RANGE_BY.sub(lambda m: f"{m.group(1)} to {m.group(2)}, by {m.group(3)}"
                          if m.group(1).lower() in ADJECTIVES and m.group(2).lower() in ADJECTIVES else m.group(0), text)

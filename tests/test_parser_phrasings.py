@@ -892,6 +892,13 @@ PLAIN_16 = [
     ("the boxes get lighter as you go up, except the top one", None), ("the boxes get light as you go up", None),
     ("top to bottom, the boxes should get lighter and lighter", None),
     ("light to heavy by volume", None), ("large to small by footprint", None),
+    # a ranking before a colon checks the rules after it, as a ranking sentence does
+    ("Weight matters more than size: heaviest at the bottom, bigger lower.", "weight & size"),
+    ("size over weight - biggest at the bottom, then heavier lower", "size & weight"),
+    ("weight trumps size: biggest at the bottom, heavier lower", None), ("weight over size: heaviest at the bottom", None),
+    # "break weight ties" after a rule of weight alone; another key's ties refuse
+    ("heaviest at the bottom, break weight ties by volume, bigger lower", "weight & size"),
+    ("heaviest at the bottom, break size ties by volume, bigger lower", None),
 ]
 
 
