@@ -2133,6 +2133,47 @@ def _keyed_ties(m: re.Match) -> str:
     return f"{m.group(1)} ties"
 
 
+_ONLY_KEY = r"(weight|mass|stability|steadiness|size|volume|footprint|base area)"
+_ONLY_TIES = (r"(?:(?:is\s+)?(?:used\s+)?only\s+(?:to\s+(?:break|settle|decide)\s+ties|when\s+(?:it'?s|there'?s|there\s+is)\s+a\s+tie|"
+              r"as\s+(?:a\s+)?tie-?breaker|for\s+ties|in\s+a\s+tie))")
+#: "heaviest at the bottom, with size used only to break ties (bigger lower)": a second key for ties
+_ONLY_TRAILING = re.compile(r"\s*,?\s*(?:and\s+|with\s+|using\s+)" + _ONLY_KEY + r"\s+" + _ONLY_TIES + r"\s*[:,]?\s*", re.I)
+#: "use size only to break ties (bigger lower); the main rule is heaviest at the bottom",
+#: "size is only a tiebreaker, bigger lower. weight decides first: heaviest at the bottom"
+_ONLY_LEADING = re.compile(r"\s*(?:use\s+" + _ONLY_KEY.replace("(", "(?P<k1>", 1) + r"\s+only\s+to\s+break\s+ties|"
+                           + _ONLY_KEY.replace("(", "(?P<k2>", 1) + r"\s+is\s+only\s+a\s+tie-?breaker)\s*(?P<effect>\([^()]*\)|,[^.;()]*)\s*[.;]\s*"
+                           r"(?:the\s+main\s+rule\s+is\s+|" + _ONLY_KEY.replace("(", "(?P<first>", 1) + r"\s+(?:decides|comes|goes)\s+first\s*:\s*)"
+                           r"(?P<rule>[^.;]+?)\s*[.!]?\s*$", re.I)
+#: "weight only matters if their contents are equally steady, and then the heavier one goes lower"
+_ONLY_MATTERS = re.compile(r"(?P<lead>[.;,]\s*(?:and\s+)?)" + _ONLY_KEY.replace("(", "(?P<key>", 1) + r"\s+only\s+matters\s+(?P<cond>(?:if|when|for|among)\s+[^,;.]+?)"
+                           r"\s*,\s*and\s+then\s+", re.I)
+
+
+def _only_for_ties(text: str) -> str:
+    """A second key said to count "only" for ties, as "then by" that key: "heaviest at the
+    bottom, with size used only to break ties (bigger lower)", "use size only to break ties
+    (bigger lower); the main rule is heaviest at the bottom", "Most stable at the bottom. Weight
+    only matters if their contents are equally steady, and then the heavier one goes lower" (the
+    tie must be of the key just ruled on, or the text is left to refuse)."""
+    def leading(m: re.Match) -> str:
+        key, first = m.group("k1") or m.group("k2"), m.group("first")
+        if first is not None and NOUNS.get(first.lower().replace("base area", "basearea")) not in \
+                _named_in_order(m.group("rule").lower()):
+            return m.group(0)
+        return f"{m.group('rule')}, then by {key}, {m.group('effect').strip(' ,()')}"
+
+    def matters(m: re.Match) -> str:
+        prev = _named_in_order(re.split(r"[.;]", m.string[:m.start()].lower())[-1])
+        cond = _named_in_order(m.group("cond").lower())
+        if len(prev) != 1 or cond != prev:
+            return m.group(0)
+        return f"{m.group('lead')}then by {m.group('key')}, "
+
+    text = _ONLY_LEADING.sub(leading, text)
+    text = _ONLY_MATTERS.sub(matters, text)
+    return _ONLY_TRAILING.sub(lambda m: f", then by {m.group(1)}, ", text)
+
+
 def _comparative_of(word: str) -> bool:
     """Is ``word`` ("lighter", "more stable") a comparative of the lexicon?"""
     w = word.lower()
@@ -2185,7 +2226,7 @@ def read_preference(text: str) -> list[Reading]:
             raise ReadError(f"cannot read preference {said!r}: the rules after it do not follow the order "
                             f"{' > '.join(keys)} that its first sentence gives (try {EXAMPLES})")
         return readings
-    text = _plain_forms(_key_phrases(_arrows(text)))
+    text = _only_for_ties(_plain_forms(_key_phrases(_arrows(text))))
     check_text(text)
     text = _TRAILING_ORIENT.sub(r"\g<orient>, \g<range>", text.strip())
     text = _leading_orient(text)

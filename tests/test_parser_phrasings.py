@@ -899,6 +899,19 @@ PLAIN_16 = [
     # "break weight ties" after a rule of weight alone; another key's ties refuse
     ("heaviest at the bottom, break weight ties by volume, bigger lower", "weight & size"),
     ("heaviest at the bottom, break size ties by volume, bigger lower", None),
+    # a key said to count only for ties is the next key ("then by")
+    ("The lightest boxes go at the bottom, with stability used only to break ties (steadier lower).",
+     "weight ascending & stability"),
+    ("heaviest at the bottom, and size only when it's a tie: smaller lower", "weight & size ascending"),
+    ("Use footprint only to break ties (narrower footprint underneath); the main rule is heaviest on top.",
+     "weight ascending & footprint ascending"),
+    ("Size is only a tiebreaker, bigger lower. Weight decides first: heaviest at the bottom.", "weight & size"),
+    ("Most stable at the bottom. Weight only matters if their contents are equally steady, and then the heavier one "
+     "goes lower.", "stability & weight"),
+    # the key said to decide first is not the one its rule names; the tie is of another key
+    ("size is only a tiebreaker, bigger lower. stability decides first: heaviest at the bottom", None),
+    ("Most stable at the bottom. Weight only matters if two boxes have the same size, and then the heavier one goes "
+     "lower.", None),
 ]
 
 
