@@ -2174,6 +2174,42 @@ def _only_for_ties(text: str) -> str:
     return _ONLY_TRAILING.sub(lambda m: f", then by {m.group(1)}, ", text)
 
 
+#: "no box should be heavier than the one below it": each box the other way than its neighbour
+_NO_REL = re.compile(r"\bno (box|one|crate|carton|parcel|package|item)\s+(should|may|can|must|shall|is to|is allowed to|is ever to)?\s*"
+                     r"(?:ever\s+)?(be|weigh|have)\s+(?:(a|an)\s+)?(?:(more|less)\b|(more [a-z-]+|less [a-z-]+|[a-z-]+er)\b)"
+                     r"(?=[^,;.]*?\bthan (?:the (?:one|box|crate|carton|parcel|package|item)|whatever)\b)", re.I)
+#: the comparative of each key's two ends that the neighbour comparison reads
+_OTHER_WAY = {("weight", 1): "lighter", ("weight", -1): "heavier", ("stability", 1): "less stable",
+              ("stability", -1): "more stable", ("size", 1): "smaller", ("size", -1): "bigger",
+              ("footprint", 1): "narrower", ("footprint", -1): "wider"}
+
+
+def _no_relation(m: re.Match) -> str:
+    """"no box should be heavier than ..." as "each box should be lighter than ...": for a
+    comparative of the lexicon only; "more"/"less" of a noun ("weigh more") flip."""
+    noun, modal, verb, article, more, cmp = m.groups()
+    lead = f"each {noun} should {verb} {article + ' ' if article else ''}"  # "no box may be": none is
+    if more is not None:
+        return lead + ("less" if more.lower() == "more" else "more")
+    w = cmp.lower()
+    word = w.split(" ", 1)[1] if w.startswith(("more ", "less ")) else w
+    adj = ADJECTIVES.get(word)
+    if adj is None or (not w.startswith(("more ", "less ")) and not w.endswith("er")):
+        return m.group(0)
+    sign = adj[1] * (-1 if w.startswith("less ") else 1)
+    other = _OTHER_WAY[(adj[0], sign)]
+    if adj[0] == "footprint" and article:  # "a bigger footprint": the noun follows
+        return m.group(0)
+    return lead + other
+
+
+#: "If two weigh the same, the steadier one goes lower; otherwise heaviest at the bottom": a tie
+#: rule said first, then the rule it breaks ties of
+_TIE_FIRST = re.compile(r"^\s*(?P<tie>(?:if|when|whenever|where|for|among|amongst|with|between|in case of)\b[^.;?!]*?)\s*[.;,]\s*"
+                        r"(?:but\s+)?(?:otherwise|apart from that|other than that|aside from that|beyond that|in general|"
+                        r"the main rule is|but the main rule is)\s*[,:]?\s+(?P<rule>[^.;?!]+?)\s*[.!]?\s*$", re.I)
+
+
 def _comparative_of(word: str) -> bool:
     """Is ``word`` ("lighter", "more stable") a comparative of the lexicon?"""
     w = word.lower()
@@ -2203,6 +2239,8 @@ def _plain_forms(text: str) -> str:
 
     text = _GETTING_ORIENTED.sub(oriented, text)
     text = _GETTING.sub(getting, text)
+    text = _TIE_FIRST.sub(lambda m: f"{m.group('rule')}; {m.group('tie')}", text)
+    text = _NO_REL.sub(_no_relation, text)
     text = _FURTHER_TIES.sub(lambda m: "then" if m.group(1) else "then by", text)
     text = _KEYED_TIES.sub(_keyed_ties, text)
     text = _SAME_NOUN.sub(lambda m: f"{m.group(1)} {m.group(3)} of the same {m.group(2)}", text)

@@ -912,6 +912,19 @@ PLAIN_16 = [
     ("size is only a tiebreaker, bigger lower. stability decides first: heaviest at the bottom", None),
     ("Most stable at the bottom. Weight only matters if two boxes have the same size, and then the heavier one goes "
      "lower.", None),
+    # "no box heavier than the one below it": each box the other way
+    ("no box should be heavier than the box under it", "weight"), ("no box may be lighter than the one above it", "weight"),
+    ("no box should be less stable than the one on top of it", "stability"),
+    ("no box should have more volume than the one beneath it", "size"),
+    ("no box should be heavier than the box under it, except the top one", None),
+    ("no box should be heavier than the one next to it", None), ("no box should be heavier than the heaviest one", None),
+    # a tie rule first, then "otherwise" the rule it breaks ties of
+    ("If the weights tie, put the wobblier one underneath; otherwise light boxes go underneath heavy ones.",
+     "weight ascending & stability ascending"),
+    ("For boxes of equal weight, put the smaller one underneath. Apart from that, lightest on top.", "weight & size ascending"),
+    ("If two weigh the same, the steadier one goes lower; otherwise biggest at the bottom.", None),
+    ("if the boxes are wet, heaviest at the bottom; otherwise lightest at the bottom", None),
+    ("among the heavy ones, the wider one goes lower; apart from that, heaviest at the bottom", None),
 ]
 
 
