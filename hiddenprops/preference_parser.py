@@ -2098,19 +2098,19 @@ def _declared_order(text: str) -> tuple[list[str], str] | None:
 
 
 #: who a trend is said of: "the boxes get lighter as you go up"
-_TREND_SUBJECT = (r"(?:the boxes|boxes|they|it|things|each box|every box|each one|each layer|each level)\s+"
-                  r"(?:should |must |will |need to |needs to |have to |has to |ought to |can )?")
+_TREND_SUBJECT = (r"(?P<lead>^\s*|[,;.]\s*|\band\s+)(?:the boxes|boxes|the crates|crates|each box|every box|each one)\s+"
+                  r"(?:should |must |will |need to |needs to |have to |has to |ought to )?")
 _GET = r"(?:get|gets|become|becomes|keep getting|keeps getting)"
 _CMP_WORD = r"((?:more |less )?[a-z-]+)"
 _UPWARD = (r"(?:as (?:you|we|it) go(?:es)? (?:up|higher)|going up(?:wards?)?|upwards?|as the (?:stack|tower|pile) "
            r"(?:rises|grows|goes up|gets taller)|towards? the top|higher up|further up|up the (?:stack|tower|pile))\b")
-_GETTING = re.compile(r"\b" + _TREND_SUBJECT + _GET + r"\s+" + _CMP_WORD + r"(?:\s+and\s+" + _CMP_WORD + r")?\s+(?=" + _UPWARD + ")",
+_GETTING = re.compile(_TREND_SUBJECT + _GET + r"\s+" + _CMP_WORD + r"(?:\s+and\s+" + _CMP_WORD + r")?\s+(?=" + _UPWARD + ")",
                       re.I)
 _GETTING_ORIENTED = re.compile(r"\b(?:(?:from |going |reading )?(?:the )?bottom to (?:the )?top|from the (?:bottom|floor|ground) up)"
-                               r"\s*,\s*" + _TREND_SUBJECT + _GET + r"\s+" + _CMP_WORD + r"\s+and\s+" + _CMP_WORD
+                               r"\s*" + _TREND_SUBJECT + _GET + r"\s+" + _CMP_WORD + r"\s+and\s+" + _CMP_WORD
                                + r"\s*(?=[,;.!]|$)", re.I)
 #: "remaining ties by footprint", "any further ties: ...": the next key after a tie rule
-_FURTHER_TIES = re.compile(r"\b(?:(?:any|all|the)\s+)?(?:remaining|further|leftover|residual)\s+ties?"
+_FURTHER_TIES = re.compile(r"\b(?:(?:and\s+)?(?:any|all|the)\s+)?(?:remaining|further|leftover|residual)\s+ties?"
                            r"(?:\s+(?:are\s+|get\s+)?(?:broken|decided|settled|resolved))?\s*(?:(:)|(?:by|with|using)\b)", re.I)
 _SAME_NOUN = re.compile(r"\b(for|among|amongst|with|between)\s+same-(weight|mass|size|volume|footprint|stability|base)\s+"
                         r"(boxes|ones|crates|items)\b", re.I)
@@ -2226,22 +2226,31 @@ def _plain_forms(text: str) -> str:
     Each form is rewritten only when its words are the lexicon's; otherwise it is left for the
     grammar to refuse."""
     def getting(m: re.Match) -> str:
-        a, b = m.group(1), m.group(2) or m.group(1)
+        a, b = m.group(2), m.group(3) or m.group(2)
         if not (_comparative_of(a) and a.lower() == b.lower()):
             return m.group(0)
-        return f"{a} and {a} "
+        return f"{m.group('lead')}{a} and {a} "
 
     def oriented(m: re.Match) -> str:
-        a, b = m.group(1), m.group(2)
+        a, b = m.group(2), m.group(3)
         if not (_comparative_of(a) and a.lower() == b.lower()):
             return m.group(0)
         return f"{a} and {a} as you go up"
+
+    def further(m: re.Match) -> str:
+        # only after a rule, and only as the last tie rule ("remaining" says it comes last)
+        if re.search(r"\bties?\b|\btied\b|\btie-?break|\bequal|\bsame\b|\bmatch", m.string[m.end():], re.I):
+            raise ReadError(f"cannot read preference {m.string!r}: {m.group(0).strip(' :')!r} comes before another "
+                            f"tie rule; which is last? (try {EXAMPLES})")
+        if not _named_in_order(m.string[:m.start()].lower()):
+            return m.group(0)
+        return " then" if m.group(1) else " then by"
 
     text = _GETTING_ORIENTED.sub(oriented, text)
     text = _GETTING.sub(getting, text)
     text = _TIE_FIRST.sub(lambda m: f"{m.group('rule')}; {m.group('tie')}", text)
     text = _NO_REL.sub(_no_relation, text)
-    text = _FURTHER_TIES.sub(lambda m: "then" if m.group(1) else "then by", text)
+    text = _FURTHER_TIES.sub(further, text)
     text = _KEYED_TIES.sub(_keyed_ties, text)
     text = _SAME_NOUN.sub(lambda m: f"{m.group(1)} {m.group(3)} of the same {m.group(2)}", text)
     return _RANGE_BY.sub(lambda m: f"{m.group(1)} to {m.group(2)}, by {m.group(3)}"

@@ -509,7 +509,9 @@ CASES = {
         # the orientation of the first part may or may not hold for the tie-break
         ("from top to bottom: lightest to heaviest; for equal weights, most stable first", None),
         ("ignore the weight; heaviest at the bottom", None),
-        ("if two weigh the same, the sturdier one lower; otherwise heaviest at the bottom", None),
+        # a tie rule said first, then "otherwise" its rule: read since session 16 (reviews 16-17
+        # labelled 45 such texts as the joint preference)
+        ("if two weigh the same, the sturdier one lower; otherwise heaviest at the bottom", "weight & stability"),
         ("heaviest at the bottom; if two weigh the same, it doesn't matter", None),
     ],
     "priority labels": [
@@ -547,7 +549,9 @@ CASES = {
         ("each box less stable than the one on top of it", SA), ("each box steadier than the one on top of it", S),
         ("make sure each box is lighter than the one below it", W),
         # a negation before it, a comparison without a key, or two keys for one comparison: refused
-        ("no box should be heavier than the one below it", None),
+        # "no box heavier than the one below it" is each box lighter (read since session 16; review
+        # 16 labelled it so)
+        ("no box should be heavier than the one below it", W),
         ("don't let each box be heavier than the one below it", None),
         ("each box should not be heavier than the one below it", None),
         ("each box should contain less than the one below it", None),
@@ -876,7 +880,7 @@ DECLARED_15 = [
 #: "same-weight boxes", "big to small by volume"), and the near forms that must still refuse
 PLAIN_16 = [
     ("The boxes should get lighter as you go up.", "weight"),
-    ("it gets steadier toward the top", "stability ascending"),
+    ("it gets steadier toward the top", None),  # "it" may be the stack
     ("Bottom to top, the boxes should get roomier and roomier.", "size ascending"),
     ("from the floor up, the boxes should get wider and wider", "footprint ascending"),
     ("heavy at the bottom; for same-weight boxes, the bigger one goes lower", "weight & size"),
@@ -892,6 +896,12 @@ PLAIN_16 = [
     ("the boxes get lighter as you go up, except the top one", None), ("the boxes get light as you go up", None),
     ("top to bottom, the boxes should get lighter and lighter", None),
     ("light to heavy by volume", None), ("large to small by footprint", None),
+    # review 18: a trend said of some boxes, of the stack, of what is done to the boxes, or as a
+    # permission; "remaining ties" first, alone, or before another tie rule
+    ("The big boxes get lighter as you go up", None), ("Paint them so they get lighter as you go up", None),
+    ("The tower: it gets narrower toward the top", None), ("The boxes can get lighter as you go up", None),
+    ("Remaining ties by footprint, wider lower; heavy at the bottom", None), ("remaining ties: heavier lower", None),
+    ("Heavy at the bottom; remaining ties by footprint; ties by volume", None),
     # a ranking before a colon checks the rules after it, as a ranking sentence does
     ("Weight matters more than size: heaviest at the bottom, bigger lower.", "weight & size"),
     ("size over weight - biggest at the bottom, then heavier lower", "size & weight"),
