@@ -184,6 +184,8 @@ def whole_stack_answer(fmt: str) -> bool:
 
 #: the prompt format of reading samples and adapters (a text in, a canonical preference name out)
 READING_FORMAT = "reading"
+#: the reading answer of a text with no single reading (readers trained with `dataset readings --unclear`)
+UNCLEAR = "unclear"
 READING_INSTRUCTION = ("Read a box-stacking preference. Keys: weight, stability (contents do not "
                        "move), size (volume), footprint (base area). Answer with the keys it names, "
                        "most important first, joined by \" & \"; add \" ascending\" to a key whose "

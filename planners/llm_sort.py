@@ -39,6 +39,7 @@ from pathlib import Path
 
 from hiddenprops.errors import PlannerError
 from hiddenprops.planning import Planner
+from hiddenprops.prompt import UNCLEAR
 from hiddenprops.records import Plan, PlanRequest
 
 from .llm import _render, end_ids, load_model
@@ -63,6 +64,18 @@ def _probability(name: str, value) -> float:
     if not 0.0 <= p <= 1.0:
         raise PlannerError(f"{name} must be in [0, 1], got {value!r}")
     return p
+
+
+def _answers_unclear(adapter: Path) -> bool:
+    """Was the reading adapter trained to answer "unclear" (its run's training.json says so)?"""
+    import json
+
+    from hiddenprops.training.lora import training_record
+
+    try:
+        return "unclear" in str(json.loads(training_record(adapter).read_text()).get("answers", ""))
+    except (OSError, ValueError, AttributeError):
+        return False
 
 
 class ReadingRefused(PlannerError):
@@ -110,6 +123,10 @@ class LLMSortPlanner(Planner):
         from hiddenprops.preferences import all_readings
 
         self.choices = all_readings(3)
+        #: a reader trained with `dataset readings --unclear` may answer "unclear": a refusal
+        self.unclear = self.adapter is not None and _answers_unclear(self.adapter)
+        if self.unclear:
+            self.choices = self.choices + [UNCLEAR]
         from .rule_based import RuleBasedPlanner
 
         self.solver = RuleBasedPlanner()
@@ -185,12 +202,15 @@ class LLMSortPlanner(Planner):
                 name, p = self.read_text(text)
                 source = "model"
             why, confirmed = None, False
-            if source == "model" and self.check:
+            if source == "model" and self.check and name != UNCLEAR:
                 from hiddenprops.reading_check import check_reading
 
                 why, confirmed = check_reading(text, name)
             self._memo[text] = (name, p, source, why, confirmed)
         name, p, source, why, confirmed = self._memo[text]
+        if name == UNCLEAR:
+            raise ReadingRefused(f"cannot read preference {text!r} for sure: the reader finds no single reading "
+                                 f"in it (p = {p:.2f}); {_SAY_IT}")
         if why is not None:
             raise ReadingRefused(f"cannot read preference {text!r} for sure: the model's reading "
                                  f"{name!r} (p = {p:.2f}) disagrees with the text: {why}; {_SAY_IT}")

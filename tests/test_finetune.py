@@ -357,3 +357,17 @@ def test_training_continues_from_an_adapter_and_refuses_one_that_does_not_fit(ti
                "--device", "cpu", "--init-adapter", tmp_path)
     assert r.exit_code == 1 and "not a LoRA adapter folder" in r.output
     assert len(r.output.strip().splitlines()) == 1 and "Traceback" not in r.output
+
+
+def test_a_reading_run_with_unclear_answers_says_so_in_training_json(tiny, tmp_path):
+    # llm-sort adds "unclear" to a reader's choices only when its run's training.json says it learned it
+    from hiddenprops.sim.readings import reading_sample
+
+    for answers, said in ((["weight", "size ascending"], None), (["weight", "unclear"], "readings and 'unclear'")):
+        data = tmp_path / f"r{len(answers)}{answers[-1]}.jsonl"
+        data.write_text("".join(json.dumps(reading_sample(f"text {i}", a, "train")) + "\n"
+                                for i, a in enumerate(answers * 2)))
+        out = tmp_path / f"run-{answers[-1]}"
+        finetune(data, out, model=str(tiny), steps=1, seed=0, **FAST)
+        info = json.loads((out / "training.json").read_text())
+        assert info["prompt_format"] == "reading" and info.get("answers") == said

@@ -190,3 +190,22 @@ def test_a_reading_the_parsers_clauses_confirm_is_taken_under_min_p(random_model
             p.read(text)
     with pytest.raises(PlannerError, match="confirm_p"):
         LLMSortPlanner(loaded=(planner.model, planner.tokenizer, "cpu"), model=random_model, confirm_p=2)
+
+
+def test_a_reader_trained_to_answer_unclear_refuses_with_it(tmp_path, random_model, planner, monkeypatch):
+    loaded = (planner.model, planner.tokenizer, "cpu")
+    (tmp_path / "adapter_config.json").write_text("{}")
+    (tmp_path / "training.json").write_text(json.dumps({"prompt_format": "reading"}))
+    assert "unclear" not in LLMSortPlanner(loaded=loaded, model=random_model, adapter=str(tmp_path)).choices
+    (tmp_path / "training.json").write_text(json.dumps({"prompt_format": "reading", "answers": "readings and 'unclear'"}))
+    p = LLMSortPlanner(loaded=loaded, model=random_model, adapter=str(tmp_path), min_p=0.0)
+    assert p.choices == all_readings(3) + ["unclear"]
+    name, prob = p.read_text("heavy boxes at the bottom, maybe")  # a real decode over 249 choices
+    assert name in p.choices and 0.0 < prob <= 1.0
+    text = "heaviest at the bottom, or was it the lightest?"
+    monkeypatch.setattr(p, "read_text", lambda t: ("unclear", 0.99))
+    with pytest.raises(ReadingRefused, match="no single reading") as err:
+        p.read(text)
+    assert "\n" not in str(err.value)
+    with pytest.raises(ReadingRefused):
+        plan_offline(p, BOXES, None, text=text)

@@ -93,3 +93,21 @@ def test_the_generators_combination_stride_is_the_products():
         want = [(i, c) for i, c in enumerate(itertools.product(*[range(n) for n in sizes]))
                 if i % stride == start]
         assert list(_combinations(sizes, start, stride)) == want
+
+
+def test_with_unclear_the_texts_with_no_reading_join_as_unclear(tmp_path):
+    written = [{"text": "heaviest at the bottom, or was it the lightest?", "preference": None},
+               {"text": "heavy ones low, bases up", "preference": "weight", "acceptable": [None]},
+               {"text": "sort by weight, maybe", "preference": None, "acceptable": ["weight", None]},
+               {"text": "Park the heavy crates low", "preference": "weight"}]
+    (tmp_path / "w.json").write_text(json.dumps(written))
+    plain = write_readings(tmp_path / "a.jsonl", 5, seed=1, texts=[tmp_path / "w.json"])
+    assert "unclear" not in {n for _, n in _answers(tmp_path / "a.jsonl")} and "unclear_samples" not in plain
+    card = write_readings(tmp_path / "b.jsonl", 5, seed=1, texts=[tmp_path / "w.json"], unclear=True)
+    got = _answers(tmp_path / "b.jsonl")
+    assert ("heaviest at the bottom, or was it the lightest?", "unclear") in got
+    assert ("heavy ones low, bases up", "unclear") in got  # only a refusal is right for it
+    assert not any(t == "sort by weight, maybe" for t, _ in got)  # a reading is acceptable: neither
+    assert ("Park the heavy crates low", "weight") in got
+    assert card["unclear_samples"] == 2 and card["written"]["w.json"]["unclear"] == 2
+    assert card["command"].endswith("--unclear -o b.jsonl")

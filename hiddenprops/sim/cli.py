@@ -216,14 +216,17 @@ def build_cmd(n_scenes, boxes, seed, preferences, split, episodes, offline, out,
 @click.option("--composed", type=click.IntRange(min=0), default=0, show_default=True,
               help="More samples from the clause-by-clause generator (orientations, relations, "
                    "negated relations, placing order, trends, tie-break clauses, typos).")
+@click.option("--unclear", is_flag=True,
+              help="Keep the --texts entries with no single reading, with the answer 'unclear' (the "
+                   "reader learns to refuse them).")
 @click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
-def readings_cmd(samples, seed, split, out, texts, exclude, repeat, surface_share, composed, force):
+def readings_cmd(samples, seed, split, out, texts, exclude, repeat, surface_share, composed, unclear, force):
     """Write reading samples (a preference text in, its canonical name out) for training the
     llm-sort planner's reader: `hiddenprops finetune OUT -o ADAPTER`."""
     from .readings import write_readings
 
     card = write_readings(out, samples, seed, split, overwrite=force, texts=texts, exclude=exclude,
-                          repeat=repeat, surface_share=surface_share, composed=composed)
+                          repeat=repeat, surface_share=surface_share, composed=composed, unclear=unclear)
     click.echo(f"wrote {card['samples']} reading samples ({card['distinct_texts']} distinct texts, "
                f"{card['distinct_readings']} readings) to {out}")
 

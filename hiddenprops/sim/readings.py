@@ -21,7 +21,7 @@ from pathlib import Path
 
 from ..errors import ParameterError
 from ..preferences import all_readings
-from ..prompt import READING_FORMAT, reading_messages
+from ..prompt import READING_FORMAT, UNCLEAR, reading_messages
 from .phrasings import DATASET_PREFERENCES, SPLITS, phrasings
 
 #: share of samples whose text is the canonical name itself
@@ -63,11 +63,23 @@ def surface(text: str, rng: random.Random) -> str:
     return t + rng.choice([".", ".", "!", ", please.", " please", "", " - thanks"])
 
 
-def written_pairs(paths, exclude=()) -> tuple[list[tuple[str, str]], dict]:
+def _no_reading(e) -> bool:
+    """A labelled entry whose only right answer is a refusal: no preference, and no reading
+    among its "acceptable" ones (or a preference its "acceptable" list leaves out)."""
+    if not isinstance(e, dict) or not isinstance(e.get("text"), str) or not e["text"].strip():
+        return False
+    acc = e.get("acceptable")
+    if isinstance(acc, list):
+        return not any(isinstance(a, str) for a in acc)
+    return e.get("preference") is None
+
+
+def written_pairs(paths, exclude=(), unclear: bool = False) -> tuple[list[tuple[str, str]], dict]:
     """(text, canonical name) of each labelled phrasing in the JSON files ``paths`` (a list of
     ``{"text": ..., "preference": <canonical name>}``, as ``evaluate --phrasings`` takes; an
     entry whose preference is null, a text with no single reading, is left out, and so is one
-    whose "acceptable" list leaves its preference out), less any text
+    whose "acceptable" list leaves its preference out; with ``unclear`` those with no reading at
+    all are kept with the answer "unclear"), less any text
     that also appears, up to case and punctuation, in a file of ``exclude`` (the sets a reader
     is evaluated on).  Returns the pairs and per-file counts for the card."""
     from .evaluate import check_phrasings, read_json_list
@@ -83,10 +95,15 @@ def written_pairs(paths, exclude=()) -> tuple[list[tuple[str, str]], dict]:
         # is not a text to learn a reading from
         data = [{**e, "preference": None} if isinstance(e, dict) and isinstance(e.get("acceptable"), list)
                 and e.get("preference") not in e["acceptable"] else e for e in data]
+        refuse = [e for e in data if _no_reading(e)] if unclear else []
         checked = check_phrasings(path, data, skip_unread=True)
         kept = [(e["text"], e["preference"]) for e in checked if _norm(e["text"]) not in banned]
+        n_unclear = len(kept)
+        kept += [(e["text"], UNCLEAR) for e in refuse if _norm(e["text"]) not in banned]
+        n_unclear = len(kept) - n_unclear
         stats[Path(path).name] = {"entries": len(data), "no single reading": len(data) - len(checked),
-                                  "excluded": len(checked) - len(kept), "used": len(kept),
+                                  "excluded": len(checked) + len(refuse) - len(kept), "used": len(kept),
+                                  **({"unclear": n_unclear} if unclear else {}),
                                   "sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest()}
         pairs += kept
     return pairs, stats
@@ -123,7 +140,7 @@ def reading_sample(text: str, name: str, split: str) -> dict:
 
 def write_readings(out, n: int, seed: int = 0, split: str = "train", overwrite: bool = False,
                    texts=(), exclude=(), repeat: int = 1, surface_share: float = 0.0,
-                   composed: int = 0) -> dict:
+                   composed: int = 0, unclear: bool = False) -> dict:
     """Write ``n`` reading samples to the JSONL file ``out`` (never over an existing file unless
     ``overwrite``) and its card ``<out>.card.json``; returns the card.
 
@@ -133,7 +150,9 @@ def write_readings(out, n: int, seed: int = 0, split: str = "train", overwrite: 
     punctuation (:func:`surface`).  composed: this many more samples from the clause-by-clause
     generator (:func:`hiddenprops.sim.compose.composed_pairs`, seed ``seed``), less any text in
     the ``exclude`` files or that the rule parser reads otherwise.  With none of these, the
-    output is the generator's alone, as before (older readers' recipes reproduce)."""
+    output is the generator's alone, as before (older readers' recipes reproduce).  unclear: the
+    written texts with no single reading join with the answer "unclear", which a reader trained
+    on them gives to refuse."""
     if repeat < 1:
         raise ParameterError(f"repeat must be at least 1, got {repeat}")
     if not 0.0 <= surface_share <= 1.0:
@@ -146,7 +165,7 @@ def write_readings(out, n: int, seed: int = 0, split: str = "train", overwrite: 
     if not out.parent.is_dir():
         raise ParameterError(f"{out.parent}: no such folder")
     pairs = reading_pairs(n, seed, split)
-    written, stats = written_pairs(texts, exclude) if texts else ([], {})
+    written, stats = written_pairs(texts, exclude, unclear=unclear) if texts else ([], {})
     if composed < 0:
         raise ParameterError(f"composed must be at least 0, got {composed}")
     if composed:
@@ -170,9 +189,12 @@ def write_readings(out, n: int, seed: int = 0, split: str = "train", overwrite: 
                         + "".join(f" --texts {t}" for t in texts) + "".join(f" --exclude {e}" for e in exclude)
                         + (f" --repeat {repeat}" if texts and repeat != 1 else "")
                         + (f" --surface {surface_share:g}" if surface_share else "")
-                        + (f" --composed {composed}" if composed else "") + f" -o {out.name}")}
+                        + (f" --composed {composed}" if composed else "")
+                        + (" --unclear" if unclear else "") + f" -o {out.name}")}
     if composed:
         card["composed_samples"] = composed
+    if unclear:
+        card["unclear_samples"] = sum(name == UNCLEAR for _, name in pairs)
     if texts:
         card["written"] = stats
         card["written_samples"] = len(written) * repeat

@@ -39,6 +39,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from hiddenprops.errors import ParameterError
+from hiddenprops.prompt import UNCLEAR
 
 from .data import collate, encode_dataset, file_sha256, read_jsonl
 
@@ -405,6 +406,8 @@ def finetune(data_path, out_dir, model: str | None = None, steps: int = 1000, ba
     identity = {"model": _model_id(model),
                 "data": str(data_path.resolve()), "data_sha256": file_sha256(data_path),
                 "prompt_format": examples[0].prompt_format}
+    if examples[0].prompt_format == "reading" and any(e.messages[-1]["content"] == UNCLEAR for e in examples):
+        identity["answers"] = f"readings and {UNCLEAR!r}"  # the reader may refuse (llm-sort reads this)
     config = {"steps": steps, "batch_size": batch_size, "grad_accum": grad_accum, "lr": lr,
               "rank": rank, "alpha": alpha, "dropout": dropout,
               "target_modules": list(target_modules) if target_modules else None, "seed": seed,
