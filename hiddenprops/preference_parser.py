@@ -704,7 +704,7 @@ _RELATIONAL = re.compile(
     r"(?:(be|is|are|has|have|weighs?|weigh|takes? up|covers?|occupies|occupy) )?(?:a |an )?"
     r"(?:(more|less) (?:([a-z]+(?: area| space)?) )?|([a-z-]+er) (?:([a-z]+(?: area| space)?) )?)"
     r"(?:(?:in|by) ([a-z]+(?: area| space)?) )?"
-    rf"than {_REL_NEIGHBOUR}\b(?!\s+(?:which|that|where|whom|what)\b)")
+    rf"than {_REL_NEIGHBOUR}\b(?!\s+(?:which|that|where|whom|what|the)\b)")
 #: words that place or orient a neighbour comparison's sentence (refused next to it)
 _NEIGHBOUR_FRAME = re.compile(r"\b(?:from|at|toward|towards|top|bottom|upwards?|downwards?|starting|"
                               r"counted|counting|read|reading|listed|going|first|last|floor|ground|base)\b")
@@ -2109,6 +2109,9 @@ _GETTING = re.compile(_TREND_SUBJECT + _GET + r"\s+" + _CMP_WORD + r"(?:\s+and\s
 _GETTING_ORIENTED = re.compile(r"\b(?:(?:from |going |reading )?(?:the )?bottom to (?:the )?top|from the (?:bottom|floor|ground) up)"
                                r"\s*" + _TREND_SUBJECT + _GET + r"\s+" + _CMP_WORD + r"\s+and\s+" + _CMP_WORD
                                + r"\s*(?=[,;.!]|$)", re.I)
+#: "then by size, whichever": no direction said
+_OPEN_DIRECTION = re.compile(r"[,;:(]\s*((?:whichever|whatever|either|any)(?:\s+(?:way|order|one|direction))?)"
+                             r"\s*[.!)]?\s*$", re.I)
 #: "remaining ties by footprint", "any further ties: ...": the next key after a tie rule
 _FURTHER_TIES = re.compile(r"\b(?:(?:and\s+)?(?:any|all|the)\s+)?(?:remaining|further|leftover|residual)\s+ties?"
                            r"(?:\s+(?:are\s+|get\s+)?(?:broken|decided|settled|resolved))?\s*(?:(:)|(?:by|with|using)\b)", re.I)
@@ -2137,7 +2140,12 @@ _ONLY_KEY = r"(weight|mass|stability|steadiness|size|volume|footprint|base area)
 _ONLY_TIES = (r"(?:(?:is\s+)?(?:used\s+)?only\s+(?:to\s+(?:break|settle|decide)\s+ties|when\s+(?:it'?s|there'?s|there\s+is)\s+a\s+tie|"
               r"as\s+(?:a\s+)?tie-?breaker|for\s+ties|in\s+a\s+tie))")
 #: "heaviest at the bottom, with size used only to break ties (bigger lower)": a second key for ties
-_ONLY_TRAILING = re.compile(r"\s*,?\s*(?:and\s+|with\s+|using\s+)" + _ONLY_KEY + r"\s+" + _ONLY_TIES + r"\s*[:,]?\s*", re.I)
+_ONLY_TRAILING = re.compile(r"\s*,?\s*(?:and\s+|with\s+|using\s+)" + _ONLY_KEY + r"\s+" + _ONLY_TIES
+                            + r"(?!\s*(?:in|on|of|by)\s+(?:the\s+)?" + _ONLY_KEY + r")\s*[:,]?\s*", re.I)
+#: a condition that is a tie, and words that make it something else ("not equal", "nearly the same")
+_A_TIE = re.compile(r"\b(?:equal|equally|same|identical|match|matches|matching|tie|tied|ties)\b", re.I)
+_NOT_A_TIE = re.compile(r"\b(?:not|no|never|un[a-z]+|nearly|roughly|about|almost|approximately|close|similar|"
+                        r"more or less|differ|differs|different)\b|n't\b", re.I)
 #: "use size only to break ties (bigger lower); the main rule is heaviest at the bottom",
 #: "size is only a tiebreaker, bigger lower. weight decides first: heaviest at the bottom"
 _ONLY_LEADING = re.compile(r"\s*(?:use\s+" + _ONLY_KEY.replace("(", "(?P<k1>", 1) + r"\s+only\s+to\s+break\s+ties|"
@@ -2165,13 +2173,20 @@ def _only_for_ties(text: str) -> str:
     def matters(m: re.Match) -> str:
         prev = _named_in_order(re.split(r"[.;]", m.string[:m.start()].lower())[-1])
         cond = _named_in_order(m.group("cond").lower())
-        if len(prev) != 1 or cond != prev:
+        if len(prev) != 1 or cond != prev or not _A_TIE.search(m.group("cond")) or _NOT_A_TIE.search(m.group("cond")):
             return m.group(0)
         return f"{m.group('lead')}then by {m.group('key')}, "
 
     text = _ONLY_LEADING.sub(leading, text)
     text = _ONLY_MATTERS.sub(matters, text)
-    return _ONLY_TRAILING.sub(lambda m: f", then by {m.group(1)}, ", text)
+    def trailing(m: re.Match) -> str:
+        # after a rule, and for the ties of that rule ("ties in volume" names the key itself)
+        if not _named_in_order(m.string[:m.start()].lower()) or \
+                re.match(r"\s*(?:in|on|of|by)\s+(?:the\s+)?" + _ONLY_KEY, m.string[m.end():], re.I):
+            return m.group(0)
+        return f", then by {m.group(1)}, "
+
+    return _ONLY_TRAILING.sub(trailing, text)
 
 
 #: "no box should be heavier than the one below it": each box the other way than its neighbour
@@ -2246,6 +2261,10 @@ def _plain_forms(text: str) -> str:
             return m.group(0)
         return " then" if m.group(1) else " then by"
 
+    open_end = _OPEN_DIRECTION.search(text)
+    if open_end:
+        raise ReadError(f"cannot read preference {text!r}: {open_end.group(1)!r} leaves a direction open "
+                        f"(try {EXAMPLES})")
     text = _GETTING_ORIENTED.sub(oriented, text)
     text = _GETTING.sub(getting, text)
     text = _TIE_FIRST.sub(lambda m: f"{m.group('rule')}; {m.group('tie')}", text)

@@ -922,6 +922,17 @@ PLAIN_16 = [
     ("size is only a tiebreaker, bigger lower. stability decides first: heaviest at the bottom", None),
     ("Most stable at the bottom. Weight only matters if two boxes have the same size, and then the heavier one goes "
      "lower.", None),
+    # review 19: a condition that is no tie, a tie rule first, a tie of the key itself, no direction
+    ("Most stable at the bottom. Weight only matters if their contents are not equally steady, and then the heavier "
+     "one goes lower.", None),
+    ("Heaviest at the bottom. Size only matters if they're about the same weight, and then the bigger one goes lower.",
+     None),
+    ("With size used only to break ties (bigger lower), put the heaviest at the bottom.", None),
+    ("Heaviest at the bottom, and size only when it's a tie in size: bigger lower.", None),
+    ("Heaviest at the bottom, and size only when it's a tie: whichever.", None),
+    ("heaviest at the bottom, then by size, whichever", None),
+    ("each box should be lighter than the one on top of the stack", None),
+    ("no box should be heavier than the one on top of the stack", None),
     # "no box heavier than the one below it": each box the other way
     ("no box should be heavier than the box under it", "weight"), ("no box may be lighter than the one above it", "weight"),
     ("no box should be less stable than the one on top of it", "stability"),
