@@ -2109,6 +2109,10 @@ _GETTING = re.compile(_TREND_SUBJECT + _GET + r"\s+" + _CMP_WORD + r"(?:\s+and\s
 _GETTING_ORIENTED = re.compile(r"\b(?:(?:from |going |reading )?(?:the )?bottom to (?:the )?top|from the (?:bottom|floor|ground) up)"
                                r"\s*" + _TREND_SUBJECT + _GET + r"\s+" + _CMP_WORD + r"\s+and\s+" + _CMP_WORD
                                + r"\s*(?=[,;.!]|$)", re.I)
+#: "the wobbly one on top, everything else whatever": the other boxes in no order
+_REST_ANY = re.compile(r"\b(?:everything else|everything other|the rest|the others|all the rest|all others|the other boxes|"
+                       r"the other ones|the remaining (?:boxes|ones)|others|rest)\s*(?:can go\s+|go\s+|goes\s+|in\s+)?,?\s*"
+                       r"(?:whatever|anywhere|any order|any way|anyhow|however|as you like|randomly|random)\b", re.I)
 #: "then by size, whichever": no direction said
 _OPEN_DIRECTION = re.compile(r"[,;:(]\s*((?:whichever|whatever|either|any)(?:\s+(?:way|order|one|direction))?)"
                              r"\s*[.!)]?\s*$", re.I)
@@ -2261,6 +2265,10 @@ def _plain_forms(text: str) -> str:
             return m.group(0)
         return " then" if m.group(1) else " then by"
 
+    rest = _REST_ANY.search(text)
+    if rest:
+        raise ReadError(f"cannot read preference {text!r}: a rule for some of the boxes only ({rest.group(0)!r}) "
+                        f"(try {EXAMPLES})")
     open_end = _OPEN_DIRECTION.search(text)
     if open_end:
         raise ReadError(f"cannot read preference {text!r}: {open_end.group(1)!r} leaves a direction open "

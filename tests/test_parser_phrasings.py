@@ -931,6 +931,7 @@ PLAIN_16 = [
     ("Heaviest at the bottom, and size only when it's a tie in size: bigger lower.", None),
     ("Heaviest at the bottom, and size only when it's a tie: whichever.", None),
     ("heaviest at the bottom, then by size, whichever", None),
+    ("the wobbly one on top, everything else whatever", None), ("heaviest at the bottom, the rest can go anywhere", None),
     ("each box should be lighter than the one on top of the stack", None),
     ("no box should be heavier than the one on top of the stack", None),
     # "no box heavier than the one below it": each box the other way
