@@ -2229,6 +2229,49 @@ _TIE_FIRST = re.compile(r"^\s*(?P<tie>(?:if|when|whenever|where|for|among|amongs
                         r"the main rule is|but the main rule is)\s*[,:]?\s+(?P<rule>[^.;?!]+?)\s*[.!]?\s*$", re.I)
 
 
+#: a property that rises or falls along the tower, said as the whole text: "Going upward, the
+#: kilos should increase box by box", "arrange them so the base areas grow as the tower goes up"
+_TREND_NOUNS = {"weight": "weight", "weights": "weight", "mass": "weight", "kilos": "weight", "kilograms": "weight",
+                "kg": "weight", "heft": "weight", "stability": "stability", "stability of the contents": "stability",
+                "content stability": "stability", "steadiness": "stability", "size": "size", "volume": "size",
+                "volumes": "size", "capacity": "size", "capacity in litres": "size", "bulk": "size",
+                "footprint": "footprint", "footprints": "footprint", "base area": "footprint", "base areas": "footprint",
+                "width times depth": "footprint", "width x depth": "footprint", "bottom area": "footprint",
+                "bottom areas": "footprint"}
+_TN_RE = "|".join(sorted((re.escape(n).replace(r"\ ", r"\s+") for n in _TREND_NOUNS), key=len, reverse=True))
+_T_UP = r"increase|increases|increasing|grow|grows|growing|rise|rises|rising|go up|goes up|going up"
+_T_DOWN = r"decrease|decreases|decreasing|shrink|shrinks|shrinking|drop|drops|dropping|fall|falls|falling|go down|goes down"
+_T_MODAL = r"(?:(?:should|must|will|has to|have to|needs to|need to|ought to|is to)\s+)?(?:keeps?\s+(?:on\s+)?)?"
+_T_FILLER = r"(?:\s+(?:box by box|layer by layer|step by step|steadily|gradually|with each box|from box to box|each time))?"
+_T_UPWARD = (r"as (?:you|we) go up(?: the (?:tower|stack|pile))?|as the (?:tower|stack|pile) (?:goes up|rises|grows)|"
+             r"going up(?:wards?)?|upwards?|up the (?:tower|stack|pile)|towards? the top|from (?:the )?bottom to (?:the )?top")
+_T_DOWNWARD = (r"as (?:you|we) go down(?: the (?:tower|stack|pile))?|going down(?:wards?)?|downwards?|down the (?:tower|stack|pile)|"
+               r"towards? the bottom|from (?:the )?top to (?:the )?bottom")
+_T_LEAD_UP = (r"going up(?:wards?)?(?: the (?:tower|stack))?|as (?:you|we) go up(?: the (?:tower|stack))?|moving up|"
+              r"up the (?:tower|stack)|from the (?:bottom|floor|ground) up|(?:from )?bottom to top")
+_T_LEAD_DOWN = (r"going down(?:wards?)?(?: the (?:tower|stack))?|as (?:you|we) go down(?: the (?:tower|stack))?|moving down|"
+                r"down the (?:tower|stack)|from the top down|(?:from )?top to bottom")
+_T_CORE = (r"(?:the\s+)?(?P<noun>" + _TN_RE + r")\s+" + _T_MODAL + r"(?:(?P<up>" + _T_UP + r")|(?P<down>" + _T_DOWN + r"))"
+           + _T_FILLER)
+_TREND_LEADING = re.compile(r"^\s*(?:(?P<lup>" + _T_LEAD_UP + r")|(?P<ldown>" + _T_LEAD_DOWN + r"))\s*[,:]\s*" + _T_CORE
+                            + r"\s*[.!]?\s*$", re.I)
+_TREND_TRAILING = re.compile(r"^\s*(?:(?:please\s+)?(?:arrange|stack|order|build|set up)\s+(?:them|it|the boxes|the tower|the stack)"
+                             r"\s+so(?:\s+that)?\s+)?" + _T_CORE + r"\s+(?:(?P<tup>" + _T_UPWARD + r")|(?P<tdown>"
+                             + _T_DOWNWARD + r"))\s*[.!]?\s*$", re.I)
+
+
+def _trend_text(text: str) -> str:
+    """A whole text that only says one property rises or falls along the tower, as the key's
+    canonical name; any other text unchanged."""
+    m = _TREND_LEADING.match(text) or _TREND_TRAILING.match(text)
+    if m is None:
+        return text
+    key = _TREND_NOUNS[" ".join(m.group("noun").lower().split())]
+    upward = bool(m.groupdict().get("lup") or m.groupdict().get("tup"))
+    rises = m.group("up") is not None
+    return f"{key} ascending" if rises == upward else key
+
+
 def _comparative_of(word: str) -> bool:
     """Is ``word`` ("lighter", "more stable") a comparative of the lexicon?"""
     w = word.lower()
@@ -2265,6 +2308,7 @@ def _plain_forms(text: str) -> str:
             return m.group(0)
         return " then" if m.group(1) else " then by"
 
+    text = _trend_text(text)
     rest = _REST_ANY.search(text)
     if rest:
         raise ReadError(f"cannot read preference {text!r}: a rule for some of the boxes only ({rest.group(0)!r}) "

@@ -922,6 +922,13 @@ PLAIN_16 = [
     ("size is only a tiebreaker, bigger lower. stability decides first: heaviest at the bottom", None),
     ("Most stable at the bottom. Weight only matters if two boxes have the same size, and then the heavier one goes "
      "lower.", None),
+    # a whole text that says one property rises or falls along the tower
+    ("Going upward, the kilos should increase box by box.", "weight ascending"),
+    ("Please arrange it so the stability of the contents increases as you go up the tower.", "stability ascending"),
+    ("Arrange them so the base areas grow as the tower goes up.", "footprint ascending"),
+    ("Top to bottom, the volume should grow.", "size"),
+    ("going up, the weight should increase, except for the top box", None),
+    ("going up, the weight should increase and the size decrease", None), ("going up, the price should increase", None),
     # review 19: a condition that is no tie, a tie rule first, a tie of the key itself, no direction
     ("Most stable at the bottom. Weight only matters if their contents are not equally steady, and then the heavier "
      "one goes lower.", None),
