@@ -57,7 +57,8 @@ for _key, _hi, _lo in (
      "small smaller smallest tiny tinier tiniest little compact petite mini miniature"),
     ("footprint",
      "wide wider widest broad broader broadest wide-based broad-based wide-footed broad-footed",
-     "narrow narrower narrowest slender slenderer slenderest skinny skinnier skinniest narrow-footed"),
+     "narrow narrower narrowest slender slenderer slenderest skinny skinnier skinniest narrow-footed "
+     "slim slimmer slimmest"),
 ):
     for _w in _hi.split():
         ADJECTIVES[_w] = (_key, 1)
@@ -205,7 +206,7 @@ def _owner_before(m) -> bool:
 
 #: an adjective on a base phrase ("wider base", "the smallest footprint"); not "a broad base" (the
 #: stack's), "base-first", "base of" or a box turned "widest base down"
-_BASE_ADJ = re.compile(r"(?<!\ba )\b(?:(more|less|most|least) )?([a-z]+) (?:base areas?|footprints?|bases?|bottom face|bottom surface|"
+_BASE_ADJ = re.compile(r"(?:(?<=\bbox with a )|(?<=\bone with a )|(?<=\bboxes with a )|(?<=\bones with a )|(?<!\ba ))\b(?:(more|less|most|least) )?([a-z]+) (?:base areas?|footprints?|bases?|bottom face|bottom surface|"
                        r"floor area)\b(?!-)(?! of\b)(?! (?:down|up)\b)")
 
 

@@ -929,6 +929,11 @@ PLAIN_16 = [
     ("Top to bottom, the volume should grow.", "size"),
     ("going up, the weight should increase, except for the top box", None),
     ("going up, the weight should increase and the size decrease", None), ("going up, the price should increase", None),
+    # "a box with a small footprint" is the box's base; "a broad base" alone may be the stack's
+    ("Don't put a box with a small footprint on top of one with a larger footprint.", "footprint ascending"),
+    ("boxes with a small footprint on top", "footprint"), ("Top down: broadest footprint to slimmest footprint.",
+                                                           "footprint ascending"),
+    ("a broad base, heaviest at the bottom", None), ("stack them with a wide base at the bottom", None),
     # review 19: a condition that is no tie, a tie rule first, a tie of the key itself, no direction
     ("Most stable at the bottom. Weight only matters if their contents are not equally steady, and then the heavier "
      "one goes lower.", None),
