@@ -63,6 +63,17 @@ def surface(text: str, rng: random.Random) -> str:
     return t + rng.choice([".", ".", "!", ", please.", " please", "", " - thanks"])
 
 
+def _banned(exclude) -> set[str]:
+    """The texts of the ``exclude`` files, up to case and punctuation (:func:`_norm`)."""
+    from .evaluate import read_json_list
+
+    banned = set()
+    for path in exclude:
+        banned |= {_norm(e["text"]) for e in read_json_list(path) if isinstance(e, dict)
+                   and isinstance(e.get("text"), str)}
+    return banned
+
+
 def _no_reading(e) -> bool:
     """A labelled entry whose only right answer is a refusal: no preference, and no reading
     among its "acceptable" ones (or a preference its "acceptable" list leaves out)."""
@@ -84,10 +95,7 @@ def written_pairs(paths, exclude=(), unclear: bool = False) -> tuple[list[tuple[
     is evaluated on).  Returns the pairs and per-file counts for the card."""
     from .evaluate import check_phrasings, read_json_list
 
-    banned = set()
-    for path in exclude:
-        banned |= {_norm(e["text"]) for e in read_json_list(path) if isinstance(e, dict)
-                   and isinstance(e.get("text"), str)}
+    banned = _banned(exclude)
     pairs, stats = [], {}
     for path in paths:
         data = read_json_list(path)
@@ -114,12 +122,8 @@ def _composed(n: int, seed: int, exclude=()) -> list[tuple[str, str]]:
     punctuation), none the rule parser reads as another preference."""
     from ..preferences import reading
     from .compose import composed_pairs
-    from .evaluate import read_json_list
 
-    banned = set()
-    for path in exclude:
-        banned |= {_norm(e["text"]) for e in read_json_list(path) if isinstance(e, dict)
-                   and isinstance(e.get("text"), str)}
+    banned = _banned(exclude)
     out: list[tuple[str, str]] = []
     want = n
     while len(out) < n:
