@@ -22,7 +22,8 @@ def llm_options(f):
         click.option("--prompt-format", default=None, type=click.Choice(list(PROMPT_FORMATS)),
                      help="LLM prompt: compact (default) or the paper's (fine-tuned: as trained)."),
         click.option("--min-p", "min_p", default=None, type=click.FloatRange(0, 1),
-                     help="llm-sort: refuse a model reading whose probability is below this [default 0.97]."),
+                     help="llm-sort: refuse a model reading whose probability is below this [default 0.9 "
+                          "with the shipped reader, which can answer 'unclear'; 0.97 with another]."),
         click.option("--endpoint", default=None, metavar="URL",
                      help="LLM planners: an OpenAI-compatible server (vLLM, llama.cpp, Ollama) instead "
                           "of a model in this process; --model is then the server's model name."),

@@ -66,6 +66,11 @@ def _probability(name: str, value) -> float:
     return p
 
 
+#: the default min_p of a reader that can answer "unclear" (chosen on dev set 12 and 200 trap
+#: texts, docs/planning.md, session 16)
+UNCLEAR_MIN_P = 0.9
+
+
 def _answers_unclear(adapter: Path) -> bool:
     """Was the reading adapter trained to answer "unclear" (its run's training.json says so)?"""
     import json
@@ -85,7 +90,8 @@ class ReadingRefused(PlannerError):
 class LLMSortPlanner(Planner):
     """An LLM reads the preference into one of the valid readings; the exact solver plans.
 
-    min_p: the lowest reading probability acted on (default 0.97).  parser_first: use the rule
+    min_p: the lowest reading probability acted on (default 0.97; 0.9 for a reader that can
+    answer "unclear", as the shipped one, which refuses what it cannot read itself).  parser_first: use the rule
     parser's reading when it has one (default).  check: refuse a model reading that contradicts
     what the grammar reads of the text's parts (:func:`hiddenprops.reading_check.disagreement`;
     default), and act on one under ``min_p`` but at least ``confirm_p`` (default 0.3) when the
@@ -100,17 +106,20 @@ class LLMSortPlanner(Planner):
     reads_text = True
 
     def __init__(self, model: str | None = None, adapter: str | None = None, device: str | None = "auto",
-                 dtype: str | None = "auto", min_p: float = 0.97, parser_first: bool = True,
+                 dtype: str | None = "auto", min_p: float | None = None, parser_first: bool = True,
                  check: bool = True, confirm_p: float = 0.3, loaded=None):
         import time
 
         from .llm import _flag
 
-        self.min_p = _probability("min_p", min_p)
         self.confirm_p = _probability("confirm_p", confirm_p)
         self.parser_first = _flag(parser_first)
         self.check = _flag(check)
         self.adapter = self._adapter(model, adapter)
+        #: a reader trained with `dataset readings --unclear` may answer "unclear": a refusal
+        self.unclear = self.adapter is not None and _answers_unclear(self.adapter)
+        # such a reader refuses what it cannot read, so a lower probability is acted on
+        self.min_p = _probability("min_p", min_p if min_p is not None else UNCLEAR_MIN_P if self.unclear else 0.97)
         self.examples = self.adapter is None
         t0 = time.perf_counter()
         self.model, self.tokenizer, self.device = loaded if loaded is not None else self._load(model, device, dtype)
@@ -123,8 +132,6 @@ class LLMSortPlanner(Planner):
         from hiddenprops.preferences import all_readings
 
         self.choices = all_readings(3)
-        #: a reader trained with `dataset readings --unclear` may answer "unclear": a refusal
-        self.unclear = self.adapter is not None and _answers_unclear(self.adapter)
         if self.unclear:
             self.choices = self.choices + [UNCLEAR]
         from .rule_based import RuleBasedPlanner

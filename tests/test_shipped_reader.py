@@ -35,7 +35,7 @@ def test_the_reader_is_the_one_its_card_describes():
 
 @pytest.fixture(scope="module")
 def reader():
-    return LLMSortPlanner(device="cpu")  # SmolLM2 + the shipped reader, parser first, min_p 0.97, checked
+    return LLMSortPlanner(device="cpu")  # SmolLM2 + the shipped reader, parser first, min_p 0.9, checked
 
 
 def test_the_parser_never_misreads_these(reader):
@@ -58,8 +58,8 @@ def test_llm_sort_reads_right_or_refuses_outside_the_lexicon(reader):
         right += name == c["preference"]
         wrong += name != c["preference"]
     assert right + wrong + refused == len(CASES) == 40
-    assert right >= 36            # 37 measured (session 15: 35 by the parser, 2 by the model)
-    assert wrong == 0             # 0 measured with the defaults (min_p 0.97, the reading check)
+    assert right >= 36            # 36 measured (session 16: 35 by the parser, 1 by the model; the session-15 reader 37)
+    assert wrong == 0             # 0 measured with the defaults (min_p 0.9 with this reader, the reading check)
 
 
 def test_plan_for_a_text_only_the_model_reads(reader):
@@ -72,7 +72,7 @@ def test_plan_for_a_text_only_the_model_reads(reader):
     scene = sample_scene(5, 424242)
     boxes = list(scene.observations().values())
     plan = plan_offline(reader, boxes, None, text=text)
-    assert plan.reading == "weight & size" and plan.reading_p >= 0.97 and plan.reading_by == "model"
+    assert plan.reading == "weight & size" and plan.reading_p >= reader.min_p and plan.reading_by == "model"
     want = RuleBasedPlanner().plan(PlanRequest(boxes, [], from_canonical("weight & size")))
     assert plan.final_stack == want.final_stack
 
@@ -98,3 +98,21 @@ def test_llm_sort_on_163_unseen_phrasings_is_right_or_refused(reader):
 
 
 CASES_OUTSIDE = CASES
+
+
+def test_the_reader_answers_unclear_and_llm_sort_refuses_most_blind_traps(reader):
+    """200 texts with no single reading, written apart from the project (tests/data/
+    blind_traps_16.json, never trained on): the shipped reader can answer "unclear", llm-sort's
+    default min_p is then 0.9, and it acts on at most 25 of them (23 measured in session 16, 3 of
+    those by the parser's negation convention; the session-15 reader acted on 34)."""
+    assert reader.unclear and "unclear" in reader.choices and reader.min_p == 0.9
+    traps = json.loads((Path(__file__).parent / "data" / "blind_traps_16.json").read_text())
+    assert len(traps) == 200 and all(t["preference"] is None for t in traps)
+    acted = 0
+    for t in traps:
+        try:
+            reader.read(t["text"])
+        except ReadingRefused:
+            continue
+        acted += 1
+    assert acted <= 25, acted
