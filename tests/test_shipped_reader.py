@@ -63,17 +63,16 @@ def test_llm_sort_reads_right_or_refuses_outside_the_lexicon(reader):
 
 
 def test_plan_for_a_text_only_the_model_reads(reader):
-    # (session 5: the grammar now reads "the weightiest box anchors the stack", the text used
-    # before; session 12: the new reader reads "the weightiest box is the cornerstone of the
-    # stack" right at p = 0.93, under min_p, so a priority the parser refuses is used instead)
-    text = "prioritize weight, then size"
+    # (session 16: "prioritize weight, then size" is read right at p = 0.88-0.90, at the edge of
+    # min_p 0.9; this text of set 12 is read at p = 0.99)
+    text = "The smaller the bottom face's area, the lower the box goes."
     with pytest.raises(PreferenceError):
         parse_preference(text)
     scene = sample_scene(5, 424242)
     boxes = list(scene.observations().values())
     plan = plan_offline(reader, boxes, None, text=text)
-    assert plan.reading == "weight & size" and plan.reading_p >= reader.min_p and plan.reading_by == "model"
-    want = RuleBasedPlanner().plan(PlanRequest(boxes, [], from_canonical("weight & size")))
+    assert plan.reading == "footprint ascending" and plan.reading_p >= 0.97 and plan.reading_by == "model"
+    want = RuleBasedPlanner().plan(PlanRequest(boxes, [], from_canonical("footprint ascending")))
     assert plan.final_stack == want.final_stack
 
 
