@@ -2071,14 +2071,13 @@ _TRAILING_ORIENT = re.compile(r"^(?P<range>[^,;:.]*\b(?:to|from)\b[^,;:.]*?),\s*
 
 #: a sentence that only ranks keys: "Weight trumps size.", "Priority: weight, then size.",
 #: "Weight first, size second."  The rest of the text must then say its rules in that order.
-_DECL_KEY = r"(weight|mass|size|volume|stability|steadiness|footprint|base area)"
 _DECL_THEN = r"(?:\s*,\s*(?:then\s+)?|\s+then\s+|\s*>\s*)"
 _DECL_OVER = (r"\s+(?:over|trumps|beats|outranks|before|>|matters more than|counts more than|is more important than|"
               r"comes before|takes priority over|takes precedence over|wins over)\s+")
 _DECLARATION = re.compile(
-    rf"(?:(?:the\s+)?(?:priority|priorities|order of priority|ranking)\s*:\s*{_DECL_KEY}{_DECL_THEN}{_DECL_KEY}(?:{_DECL_THEN}{_DECL_KEY})?"
-    rf"|{_DECL_KEY}{_DECL_OVER}{_DECL_KEY}(?:{_DECL_OVER}{_DECL_KEY})?"
-    rf"|{_DECL_KEY}\s+first\s*,\s*{_DECL_KEY}\s+second(?:\s*,\s*{_DECL_KEY}\s+third)?)")
+    rf"(?:(?:the\s+)?(?:priority|priorities|order of priority|ranking)\s*:\s*{_SECTION_NOUN}{_DECL_THEN}{_SECTION_NOUN}(?:{_DECL_THEN}{_SECTION_NOUN})?"
+    rf"|{_SECTION_NOUN}{_DECL_OVER}{_SECTION_NOUN}(?:{_DECL_OVER}{_SECTION_NOUN})?"
+    rf"|{_SECTION_NOUN}\s+first\s*,\s*{_SECTION_NOUN}\s+second(?:\s*,\s*{_SECTION_NOUN}\s+third)?)")
 
 
 def _declared_order(text: str) -> tuple[list[str], str] | None:
@@ -2092,7 +2091,7 @@ def _declared_order(text: str) -> tuple[list[str], str] | None:
         d = m and _DECLARATION.fullmatch(" ".join(m.group(1).lower().split()))
         if not d or re.match(r"(?:the\s+)?(?:priority|priorities|order of priority|ranking)\b", m.group(1).strip().lower()):
             return None
-    keys = [NOUNS.get(k, "footprint" if k == "base area" else k) for k in d.groups() if k]
+    keys = [NOUNS[k.replace(" ", "")] for k in d.groups() if k]
     if len(set(keys)) != len(keys):
         return None
     return keys, m.group(2)
@@ -2135,30 +2134,28 @@ def _keyed_ties(m: re.Match) -> str:
     """"break weight ties" is "break ties" after a rule of weight alone; otherwise left as it
     is (refused: whose ties?)."""
     before = _named_in_order(re.split(r"[;.]", m.string[:m.start()].lower())[-1])
-    noun = m.group(2).lower().replace("-", " ").replace("base area", "basearea")
-    if before != [NOUNS[noun]]:
+    if before != [NOUNS[m.group(2).lower().replace("-", "").replace(" ", "")]]:
         return m.group(0)
     return f"{m.group(1)} ties"
 
 
-_ONLY_KEY = r"(weight|mass|stability|steadiness|size|volume|footprint|base area)"
 _ONLY_TIES = (r"(?:(?:is\s+)?(?:used\s+)?only\s+(?:to\s+(?:break|settle|decide)\s+ties|when\s+(?:it'?s|there'?s|there\s+is)\s+a\s+tie|"
               r"as\s+(?:a\s+)?tie-?breaker|for\s+ties|in\s+a\s+tie))")
 #: "heaviest at the bottom, with size used only to break ties (bigger lower)": a second key for ties
-_ONLY_TRAILING = re.compile(r"\s*,?\s*(?:and\s+|with\s+|using\s+)" + _ONLY_KEY + r"\s+" + _ONLY_TIES
-                            + r"(?!\s*(?:in|on|of|by)\s+(?:the\s+)?" + _ONLY_KEY + r")\s*[:,]?\s*", re.I)
+_ONLY_TRAILING = re.compile(r"\s*,?\s*(?:and\s+|with\s+|using\s+)" + _SECTION_NOUN + r"\s+" + _ONLY_TIES
+                            + r"(?!\s*(?:in|on|of|by)\s+(?:the\s+)?" + _SECTION_NOUN + r")\s*[:,]?\s*", re.I)
 #: a condition that is a tie, and words that make it something else ("not equal", "nearly the same")
 _A_TIE = re.compile(r"\b(?:equal|equally|same|identical|match|matches|matching|tie|tied|ties)\b", re.I)
 _NOT_A_TIE = re.compile(r"\b(?:not|no|never|un[a-z]+|nearly|roughly|about|almost|approximately|close|similar|"
                         r"more or less|differ|differs|different)\b|n't\b", re.I)
 #: "use size only to break ties (bigger lower); the main rule is heaviest at the bottom",
 #: "size is only a tiebreaker, bigger lower. weight decides first: heaviest at the bottom"
-_ONLY_LEADING = re.compile(r"\s*(?:use\s+" + _ONLY_KEY.replace("(", "(?P<k1>", 1) + r"\s+only\s+to\s+break\s+ties|"
-                           + _ONLY_KEY.replace("(", "(?P<k2>", 1) + r"\s+is\s+only\s+a\s+tie-?breaker)\s*(?P<effect>\([^()]*\)|,[^.;()]*)\s*[.;]\s*"
-                           r"(?:the\s+main\s+rule\s+is\s+|" + _ONLY_KEY.replace("(", "(?P<first>", 1) + r"\s+(?:decides|comes|goes)\s+first\s*:\s*)"
+_ONLY_LEADING = re.compile(r"\s*(?:use\s+" + _SECTION_NOUN.replace("(", "(?P<k1>", 1) + r"\s+only\s+to\s+break\s+ties|"
+                           + _SECTION_NOUN.replace("(", "(?P<k2>", 1) + r"\s+is\s+only\s+a\s+tie-?breaker)\s*(?P<effect>\([^()]*\)|,[^.;()]*)\s*[.;]\s*"
+                           r"(?:the\s+main\s+rule\s+is\s+|" + _SECTION_NOUN.replace("(", "(?P<first>", 1) + r"\s+(?:decides|comes|goes)\s+first\s*:\s*)"
                            r"(?P<rule>[^.;]+?)\s*[.!]?\s*$", re.I)
 #: "weight only matters if their contents are equally steady, and then the heavier one goes lower"
-_ONLY_MATTERS = re.compile(r"(?P<lead>[.;,]\s*(?:and\s+)?)" + _ONLY_KEY.replace("(", "(?P<key>", 1) + r"\s+only\s+matters\s+(?P<cond>(?:if|when|for|among)\s+[^,;.]+?)"
+_ONLY_MATTERS = re.compile(r"(?P<lead>[.;,]\s*(?:and\s+)?)" + _SECTION_NOUN.replace("(", "(?P<key>", 1) + r"\s+only\s+matters\s+(?P<cond>(?:if|when|for|among)\s+[^,;.]+?)"
                            r"\s*,\s*and\s+then\s+", re.I)
 
 
@@ -2170,8 +2167,7 @@ def _only_for_ties(text: str) -> str:
     tie must be of the key just ruled on, or the text is left to refuse)."""
     def leading(m: re.Match) -> str:
         key, first = m.group("k1") or m.group("k2"), m.group("first")
-        if first is not None and NOUNS.get(first.lower().replace("base area", "basearea")) not in \
-                _named_in_order(m.group("rule").lower()):
+        if first is not None and NOUNS[first.lower().replace(" ", "")] not in _named_in_order(m.group("rule").lower()):
             return m.group(0)
         return f"{m.group('rule')}, then by {key}, {m.group('effect').strip(' ,()')}"
 
@@ -2182,15 +2178,15 @@ def _only_for_ties(text: str) -> str:
             return m.group(0)
         return f"{m.group('lead')}then by {m.group('key')}, "
 
-    text = _ONLY_LEADING.sub(leading, text)
-    text = _ONLY_MATTERS.sub(matters, text)
     def trailing(m: re.Match) -> str:
         # after a rule, and for the ties of that rule ("ties in volume" names the key itself)
         if not _named_in_order(m.string[:m.start()].lower()) or \
-                re.match(r"\s*(?:in|on|of|by)\s+(?:the\s+)?" + _ONLY_KEY, m.string[m.end():], re.I):
+                re.match(r"\s*(?:in|on|of|by)\s+(?:the\s+)?" + _SECTION_NOUN, m.string[m.end():], re.I):
             return m.group(0)
         return f", then by {m.group(1)}, "
 
+    text = _ONLY_LEADING.sub(leading, text)
+    text = _ONLY_MATTERS.sub(matters, text)
     return _ONLY_TRAILING.sub(trailing, text)
 
 
@@ -2216,11 +2212,9 @@ def _no_relation(m: re.Match) -> str:
     adj = ADJECTIVES.get(word)
     if adj is None or (not w.startswith(("more ", "less ")) and not w.endswith("er")):
         return m.group(0)
-    sign = adj[1] * (-1 if w.startswith("less ") else 1)
-    other = _OTHER_WAY[(adj[0], sign)]
-    if adj[0] == "footprint" and article:  # "a bigger footprint": the noun follows
+    if adj[0] == "footprint" and article:  # "a wider footprint": the noun follows
         return m.group(0)
-    return lead + other
+    return lead + _OTHER_WAY[(adj[0], adj[1] * (-1 if w.startswith("less ") else 1))]
 
 
 #: "If two weigh the same, the steadier one goes lower; otherwise heaviest at the bottom": a tie
@@ -2287,7 +2281,8 @@ def _plain_forms(text: str) -> str:
     same upward, "remaining ties by footprint" is "then by footprint", "for same-weight boxes"
     is "for boxes of the same weight", "big to small by volume" is "big to small, by volume".
     Each form is rewritten only when its words are the lexicon's; otherwise it is left for the
-    grammar to refuse."""
+    grammar to refuse.  A few forms refuse here: "everything else whatever" (a rule for some boxes),
+    a trailing "whichever" (no direction), "remaining ties" before another tie rule."""
     def getting(m: re.Match) -> str:
         a, b = m.group(2), m.group(3) or m.group(2)
         if not (_comparative_of(a) and a.lower() == b.lower()):
