@@ -71,16 +71,18 @@ def _probability(name: str, value) -> float:
 UNCLEAR_MIN_P = 0.9
 
 
-def _answers_unclear(adapter: Path) -> bool:
-    """Was the reading adapter trained to answer "unclear" (its run's training.json says so)?"""
+def _run_info(adapter: Path) -> dict:
+    """The training.json of an adapter's run ({} when there is none or it is unreadable); a
+    checkpoint folder is described by its run's."""
     import json
 
     from hiddenprops.training.lora import training_record
 
     try:
-        return "unclear" in str(json.loads(training_record(adapter).read_text()).get("answers", ""))
+        info = json.loads(training_record(adapter).read_text())
     except (OSError, ValueError, AttributeError):
-        return False
+        return {}
+    return info if isinstance(info, dict) else {}
 
 
 class ReadingRefused(PlannerError):
@@ -117,7 +119,7 @@ class LLMSortPlanner(Planner):
         self.check = _flag(check)
         self.adapter = self._adapter(model, adapter)
         #: a reader trained with `dataset readings --unclear` may answer "unclear": a refusal
-        self.unclear = self.adapter is not None and _answers_unclear(self.adapter)
+        self.unclear = self.adapter is not None and UNCLEAR in str(_run_info(self.adapter).get("answers", ""))
         # such a reader refuses what it cannot read, so a lower probability is acted on
         self.min_p = _probability("min_p", min_p if min_p is not None else UNCLEAR_MIN_P if self.unclear else 0.97)
         self.examples = self.adapter is None
@@ -140,8 +142,6 @@ class LLMSortPlanner(Planner):
 
     @staticmethod
     def _adapter(model, adapter) -> Path | None:
-        import json
-
         if adapter is not None and str(adapter).lower() == "none":
             return None
         smollm2 = model is None or str(model).lower() in ("smollm2", "smollm2-135m-instruct")
@@ -155,12 +155,7 @@ class LLMSortPlanner(Planner):
         path = Path(adapter)
         if not (path / "adapter_config.json").is_file():
             raise PlannerError(f"{path}: not a LoRA adapter directory (no adapter_config.json)")
-        from hiddenprops.training.lora import training_record
-
-        try:  # a checkpoint folder is described by its run's training.json
-            fmt = json.loads(training_record(path).read_text()).get("prompt_format")
-        except (OSError, ValueError, AttributeError):
-            fmt = None
+        fmt = _run_info(path).get("prompt_format")
         if fmt is not None and fmt != "reading":
             raise PlannerError(f"{path}: adapter was trained on the {fmt!r} prompt format, not on "
                                "reading preferences (`hiddenprops dataset readings`)")

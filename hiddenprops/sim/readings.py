@@ -106,12 +106,11 @@ def written_pairs(paths, exclude=(), unclear: bool = False) -> tuple[list[tuple[
         refuse = [e for e in data if _no_reading(e)] if unclear else []
         checked = check_phrasings(path, data, skip_unread=True)
         kept = [(e["text"], e["preference"]) for e in checked if _norm(e["text"]) not in banned]
-        n_unclear = len(kept)
-        kept += [(e["text"], UNCLEAR) for e in refuse if _norm(e["text"]) not in banned]
-        n_unclear = len(kept) - n_unclear
+        refused = [(e["text"], UNCLEAR) for e in refuse if _norm(e["text"]) not in banned]
+        kept += refused
         stats[Path(path).name] = {"entries": len(data), "no single reading": len(data) - len(checked),
                                   "excluded": len(checked) + len(refuse) - len(kept), "used": len(kept),
-                                  **({"unclear": n_unclear} if unclear else {}),
+                                  **({"unclear": len(refused)} if unclear else {}),
                                   "sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest()}
         pairs += kept
     return pairs, stats
