@@ -10,6 +10,7 @@ import pytest
 from click.testing import CliRunner
 
 from hiddenprops.cli import main
+from hiddenprops.errors import ParameterError
 from hiddenprops.preferences import all_readings
 from hiddenprops.sim.readings import _norm, reading_pairs, surface, write_readings
 
@@ -111,3 +112,13 @@ def test_with_unclear_the_texts_with_no_reading_join_as_unclear(tmp_path):
     assert ("Park the heavy crates low", "weight") in got
     assert card["unclear_samples"] == 2 and card["written"]["w.json"]["unclear"] == 2
     assert card["command"].endswith("--unclear -o b.jsonl")
+
+
+def test_a_negative_composed_count_is_one_line_and_writes_nothing(tmp_path):
+    out = tmp_path / "r.jsonl"
+    res = CliRunner().invoke(main, ["dataset", "readings", "--samples", "5", "--composed", "-1", "-o", str(out)])
+    assert res.exit_code != 0 and "--composed" in res.output and "Traceback" not in res.output
+    assert not out.exists()
+    with pytest.raises(ParameterError, match="composed must be at least 0"):
+        write_readings(out, 5, composed=-1)
+    assert not out.exists()
