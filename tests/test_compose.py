@@ -48,6 +48,17 @@ class _First:
     ("sort", "weight", True, 0.1, "sort by weight descending, from the floor"),
     ("carry", "weight", False, 0.0, "the lightest box should carry the others"),
     ("keep", "footprint", True, 0.1, "keep narrow boxes off the bottom"),
+    # the box below is the one compared: heavier below, heaviest at the bottom
+    ("rest-on", "weight", True, 0.1, "a box may only rest on a box that is heavier than it"),
+    ("rest-on", "weight", True, 0.7, "a box may only rest on a box that is no lighter than it"),
+    ("rest-on", "stability", False, 0.1, "a box may only rest on a box whose contents move more than its own"),
+    ("never-rest", "size", True, 0.1, "a box must never rest on a smaller one"),
+    ("slots", "weight", True, 0.1,
+     "bottom slot: the heaviest box. second from the floor: the next heaviest. top: the lightest box"),
+    ("spec", "weight", False, 0.1, "spec: mass shall increase monotonically with height in the stack"),
+    ("analogy", "weight", False, 0.9, "like an upside-down pyramid by weight"),
+    # read from the top, the widest base comes first: it is on top
+    ("noun-range", "footprint", False, 0.1, "Top down: largest base area to smallest base area"),
 ])
 def test_each_shape_says_its_label(template, key, descending, u, want):
     r = _First(u)

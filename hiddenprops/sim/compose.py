@@ -7,7 +7,11 @@ few sentence shapes.  The blind sets people wrote for llm-sort fail the reader m
 a relation to the neighbour ("each box steadier than the one it rests on"), a negated relation
 ("never put a lighter box under a heavier one"), the order of placing ("start with ..., end with
 ..."), a trend ("the bases get broader as you go up"), and tie-break clauses after a main rule
-("when two weigh the same, the wider one goes lower").  This module writes those shapes for every
+("when two weigh the same, the wider one goes lower").  Blind set 13 added a rule on the box
+below ("a box may only rest on a box that weighs at least as much"), lists of places ("bottom
+slot: ..., second from the floor: ..."), specifications ("mass shall decrease with height"),
+shapes ("an upside-down pyramid by volume") and ranges of nouns ("Top down: biggest footprint to
+smallest footprint"), and tie clauses read from the top.  This module writes those shapes for every
 key and both directions, joins them into joint preferences of two and three keys, and adds the
 surface of typed text (case, punctuation, "pls", a misspelt word).
 
@@ -113,6 +117,23 @@ TIE_COND = {
 #: "for same-___ boxes", "among equal-___ boxes"
 TIE_ADJ_NOUN = {"weight": ("weight", "mass"), "stability": ("stability",), "size": ("volume", "size"),
                 "footprint": ("footprint", "base")}
+
+#: key -> (noun phrases of the high end, of the low end) without an article: "most mass to least mass"
+NOUN_END = {
+    "weight": (("most mass", "most kilos", "highest weight", "most kilograms"),
+               ("least mass", "fewest kilos", "lowest weight", "fewest kilograms")),
+    "stability": (("steadiest contents", "most stable contents", "least movement inside", "stillest load"),
+                  ("loosest contents", "most movement inside", "shakiest contents", "most rattling")),
+    "size": (("largest volume", "most volume", "most litres", "most space inside"),
+             ("smallest volume", "least volume", "fewest litres", "least space inside")),
+    "footprint": (("largest base area", "biggest footprint", "widest base", "most floor space"),
+                  ("smallest base area", "smallest footprint", "narrowest base", "least floor space")),
+}
+#: key -> nouns a specification uses ("mass shall decrease with height")
+SPEC_NOUNS = {"weight": ("mass", "weight", "box weight"), "stability": ("stability", "content stability", "steadiness"),
+              "size": ("volume", "box volume", "size"), "footprint": ("base area", "footprint", "bottom-face area")}
+#: key -> (what the box below has "more of" than the one resting on it, ... "less of"): "on a box with more ___"
+REST_MORE = {"weight": ("mass", "weight"), "size": ("volume", "space inside"), "footprint": ("base area", "floor space")}
 
 BOTTOM = ("at the bottom", "on the bottom", "on the floor", "at the base", "down low", "on the ground",
           "at the very bottom", "lowest")
@@ -290,10 +311,119 @@ def _keep(k: _Key, r) -> str:
     return f"keep {k.b(0)} boxes {_pick(r, ('off the top', 'away from the top', 'near the floor', 'down low'))}"
 
 
+def _rest_on(k: _Key, r) -> str:
+    """A rule on the box below: "a box may only rest on a box that is at least as heavy as it"."""
+    subj = _pick(r, ("a box may only", "a box can only", "each box may only", "only let a box", "a box should only"))
+    verb = _pick(r, ("rest on", "sit on", "be placed on", "be stacked on", "go on"))
+    if subj == "only let a box":
+        verb = _pick(r, ("rest on", "sit on", "go on"))
+    below = _pick(r, ("a box", "one", "a box"))
+    c = r.random()
+    if k.key == "stability" and c < 0.3:
+        # the box below moves less (descending) or more (ascending) than the one resting on it
+        if c < 0.15:
+            how = "less" if k.desc else "more"
+            return f"{subj} {verb} {below} whose contents move {how} than {_pick(r, ('its own', 'its own do', 'its contents'))}"
+        how = "no more than" if k.desc else "at least as much as"
+        return f"{subj} {verb} {below} whose contents move {how} its own"
+    if c < 0.35:
+        return f"{subj} {verb} {below} that is {k.b(1)} than {_pick(r, ('it', 'itself', 'it is'))}"
+    if c < 0.6:
+        return f"{subj} {verb} {below} that is at least as {k.b(0)} as {_pick(r, ('it', 'it is', 'itself'))}"
+    if c < 0.8:
+        return f"{subj} {verb} {below} that is no {k.t(1)} than {_pick(r, ('it', 'it is', 'itself'))}"
+    if k.key in REST_MORE:
+        noun = _pick(r, REST_MORE[k.key])
+        if r.random() < 0.5:
+            return f"{subj} {verb} {below} with {'more' if k.desc else 'less'} {noun} than {_pick(r, ('it', 'itself', 'it has'))}"
+        return f"{subj} {verb} {below} with {'at least as much' if k.desc else 'no more'} {noun} " + \
+            ("as it" if k.desc else "than it")
+    return f"{subj} {verb} {below} that is {k.b(1)}"
+
+
+def _never_rest(k: _Key, r) -> str:
+    """The same rule negated: "a box must never rest on a lighter one"."""
+    c = r.random()
+    if c < 0.5:
+        return f"a box {_pick(r, ('must never', 'should never', 'may never', 'must not'))} " \
+               f"{_pick(r, ('rest on', 'sit on', 'be stacked on', 'go on top of'))} a {k.t(1)} one"
+    return f"{_pick(r, ('never stack a box on', 'do not stack anything on', 'nothing goes on'))} " \
+           f"{_pick(r, ('a box that is', 'one that is'))} {k.t(1)} than {_pick(r, ('itself', 'it', 'the box above'))}"
+
+
+def _slots(k: _Key, r) -> str:
+    """A list of places: "bottom slot: the heaviest box. second from the floor: the next heaviest. top: the lightest"."""
+    b, t = k.b_words, k.t_words
+    bw = _pick(r, b)[2]
+    tw = _pick(r, t)[2]
+    one = _pick(r, ("box", "one"))
+    c = r.random()
+    sep = _pick(r, (". ", ", ", "; ", " "))
+    if c < 0.3:
+        return sep.join((f"{_pick(r, ('bottom slot', 'bottom', 'floor level', 'level 1'))}: the {bw} {one}",
+                         f"{_pick(r, ('second from the floor', 'next one up', 'level 2'))}: the next {bw}",
+                         f"{_pick(r, ('top', 'top slot', 'last level'))}: the {tw} {one}"))
+    if c < 0.5:
+        return f"bottom slot the {bw} {one}{sep}second from the floor the next {bw}{sep}and so on up to the {tw} at the top"
+    if c < 0.7:
+        return sep.join((f"{_pick(r, ('top slot', 'top', 'highest level'))}: the {tw} {one}",
+                         f"{_pick(r, ('next one down', 'second from the top', 'below that'))}: the next {tw}",
+                         f"{_pick(r, ('bottom', 'floor', 'bottom slot'))}: the {bw} {one}"))
+    if c < 0.85:
+        return f"position 1 (the floor) = the {bw} {one}, position 2 = the next {bw}, and so on until the {tw} on top"
+    return f"bottom: the {bw} {one}{sep}middle: the ones in between{sep}top: the {tw} {one}"
+
+
+def _spec(k: _Key, r) -> str:
+    """A specification: "Spec: mass shall decrease monotonically with height"."""
+    noun = _pick(r, SPEC_NOUNS[k.key])
+    lead = _pick(r, ("spec: ", "requirement: ", "constraint: ", "rule: ", ""))
+    modal = _pick(r, ("shall", "must", "should"))
+    c = r.random()
+    if c < 0.35:
+        verb = _pick(r, ("decrease", "go down", "fall")) if k.desc else _pick(r, ("increase", "go up", "rise"))
+        return f"{lead}{noun} {modal} {verb} {_pick(r, ('monotonically ', 'strictly ', ''))}with height " \
+               f"{_pick(r, ('in the stack', 'in the tower', 'above the floor', ''))}"
+    if c < 0.7:
+        word = "non-increasing" if k.desc else "non-decreasing"
+        return f"{lead}{noun} {modal} be {word} from the {_pick(r, ('floor', 'bottom', 'base'))} upward"
+    word = "descending" if k.desc else "ascending"
+    return f"{lead}{noun} {word} with height, {'largest' if k.desc else 'smallest'} value at the floor"
+
+
+def _analogy(k: _Key, r) -> str:
+    """A shape: "like a pyramid by weight: heavy at the base, light at the peak"."""
+    noun = _pick(r, NOUNS[k.key][:2])
+    shape = _pick(r, ("like a pyramid", "a pyramid", "like a wedding cake", "pyramid-style")) if k.desc else \
+        _pick(r, ("like an upside-down pyramid", "an inverted pyramid", "upside-down pyramid", "a reverse pyramid"))
+    tail = ""
+    if r.random() < 0.7:
+        what = _pick(r, ("stuff", "boxes", "ones"))
+        base = _pick(r, (("makes the base" if what == "stuff" else "make up the base"), "at the base", "at the bottom"))
+        tail = f": the {k.b(0)} {what} {base}, the {k.t(0)} {_pick(r, ('stuff', 'ones', 'boxes'))} " \
+               f"{_pick(r, ('the peak', 'at the peak', 'on top'))}"
+    return f"{shape} {_pick(r, ('by', 'going by', 'in terms of'))} {noun}{tail}"
+
+
+def _noun_range(k: _Key, r) -> str:
+    """Ends named by nouns: "Top down: biggest footprint to smallest footprint", "most kilos at the floor"."""
+    hb, lb = NOUN_END[k.key]
+    bn, tn = (_pick(r, hb), _pick(r, lb)) if k.desc else (_pick(r, lb), _pick(r, hb))
+    c = r.random()
+    if c < 0.3:
+        return f"{_pick(r, TOP_DOWN)}{_pick(r, (': ', ', ', ' - '))}{tn} to {bn}"
+    if c < 0.5:
+        return f"{_pick(r, BOTTOM_UP)}{_pick(r, (': ', ', ', ' - '))}{bn} to {tn}"
+    if c < 0.75:
+        return f"the box with the {bn} {_pick(r, BOTTOM)}, working up to the {tn} at the top"
+    return f"{bn} {_pick(r, ('on the floor', 'at the base', 'at the bottom'))}, {tn} {_pick(r, TOP)}"
+
+
 SINGLE = {"orient-range": _orient_range, "range-orient": _range_orient, "relation": _relation,
           "relation-noun": _relation_noun, "negated-relation": _negated_relation, "negated-with": _negated_with,
           "placing": _placing, "trend": _trend, "comparative": _comparative, "sort": _sort,
-          "positions": _positions, "pairs": _pairs, "carry": _carry, "keep": _keep}
+          "positions": _positions, "pairs": _pairs, "carry": _carry, "keep": _keep, "rest-on": _rest_on,
+          "never-rest": _never_rest, "slots": _slots, "spec": _spec, "analogy": _analogy, "noun-range": _noun_range}
 
 
 # --- short rules and tie clauses for joint preferences --------------------------------------------
@@ -326,6 +456,9 @@ def _tie_effect(k: _Key, r) -> str:
         return f"put the {k.b(1)} {one} {_pick(r, ('lower', 'below', 'underneath', 'first'))}"
     if c < 0.8:
         return f"the one {_pick(r, k.b_with)} {_pick(r, ('goes lower', 'goes first', 'goes underneath'))}"
+    if c < 0.9:
+        # read from the top, the top end comes first
+        return f"{_pick(r, ('top down', 'from the top', 'reading from the top'))}, go from {k.t(2)} to {k.b(2)}"
     return f"go {k.b(0)} to {k.t(0)} {_pick(r, ('from the bottom', 'going up', 'from the floor up'))}"
 
 
@@ -340,6 +473,8 @@ def _tie_clause(prev: _Key, k: _Key, r, still: bool) -> str:
     noun = _pick(r, TIE_ADJ_NOUN[prev.key])
     if c < 0.3:
         return f"{_pick(r, ('when', 'if', 'where'))} two boxes {_pick(r, TIE_COND[prev.key])}, {effect}"
+    if c < 0.36:
+        return f"{_pick(r, ('tie on', 'same', 'equal'))} {noun}? {_pick(r, ('then ', 'then, ', ''))}{effect}"
     if c < 0.45:
         return f"{_pick(r, ('for', 'among'))} same-{noun} boxes, {effect}"
     if c < 0.55:
