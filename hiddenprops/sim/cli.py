@@ -215,7 +215,8 @@ def build_cmd(n_scenes, boxes, seed, preferences, split, episodes, offline, out,
               help="Share of texts given sentence case and punctuation, as people type them.")
 @click.option("--composed", type=click.IntRange(min=0), default=0, show_default=True,
               help="More samples from the clause-by-clause generator (orientations, relations, "
-                   "negated relations, placing order, trends, rules on the box below, lists of places, specifications, tie-break clauses, typos).")
+                   "negated relations, placing order, trends, rules on the box below, lists of "
+                   "places, specifications, tie-break clauses, typos).")
 @click.option("--unclear", is_flag=True,
               help="Keep the --texts entries with no single reading, with the answer 'unclear' (the "
                    "reader learns to refuse them).")
