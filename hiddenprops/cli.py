@@ -281,7 +281,10 @@ def plan(inputs, preference, planner_name, stack, online, model, adapter, device
             return reading
         extra["preference"] = d["reading"]
         by = ("by the rule parser" if d.get("reading_by") == "parser" else
-              f"by the {planner_name} model, p = {d['reading_p']:.2f}")
+              f"by the rule parser and the {planner_name} model, p = {d['reading_p']:.2f}"
+              if d.get("reading_by") == "spelling" else f"by the {planner_name} model, p = {d['reading_p']:.2f}")
+        if d.get("reading_text"):
+            by += f", of the text with its spelling mended: {d['reading_text']!r}"
         return f"read as: {from_canonical(d['reading']).describe()} ({by})"
     t0 = time.perf_counter()
     planner = get_planner(planner_name, **options)

@@ -166,10 +166,13 @@ class Plan:
     #: and its probability
     reading: str | None = None
     reading_p: float | None = None
-    reading_by: str | None = None  #: "model" or "parser"
+    reading_by: str | None = None  #: "model", "parser" or "spelling" (the parser and the model, of the mended text)
+    reading_text: str | None = None  #: the text as read, when its spelling was mended first
 
     def to_dict(self) -> dict:
         d = {"actions": [str(a) for a in self.actions], "final_stack": list(self.final_stack)}
         if self.reading is not None:
             d["reading"], d["reading_p"], d["reading_by"] = self.reading, self.reading_p, self.reading_by
+            if self.reading_text is not None:
+                d["reading_text"] = self.reading_text
         return d

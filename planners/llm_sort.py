@@ -97,8 +97,10 @@ class LLMSortPlanner(Planner):
     parser's reading when it has one (default).  check: refuse a model reading that contradicts
     what the grammar reads of the text's parts (:func:`hiddenprops.reading_check.disagreement`;
     default), and act on one under ``min_p`` but at least ``confirm_p`` (default 0.3) when the
-    parser's clauses confirm each of its keys in order (:func:`~hiddenprops.reading_check.confirmed`).  adapter: a reading adapter folder, None (the
-    shipped one for SmolLM2, none for another model) or "none".
+    parser's clauses confirm each of its keys in order (:func:`~hiddenprops.reading_check.confirmed`).  spelling: mend
+    misspelt words first (:mod:`hiddenprops.spelling`; default): the model reads the mended text, and
+    when the rule parser reads it too, the two readings must agree.  adapter: a reading adapter folder,
+    None (the shipped one for SmolLM2, none for another model) or "none".
     """
 
     name = "llm-sort"
@@ -109,7 +111,7 @@ class LLMSortPlanner(Planner):
 
     def __init__(self, model: str | None = None, adapter: str | None = None, device: str | None = "auto",
                  dtype: str | None = "auto", min_p: float | None = None, parser_first: bool = True,
-                 check: bool = True, confirm_p: float = 0.3, loaded=None):
+                 check: bool = True, confirm_p: float = 0.3, spelling: bool = True, loaded=None):
         import time
 
         from .llm import _flag
@@ -123,6 +125,10 @@ class LLMSortPlanner(Planner):
         # such a reader refuses what it cannot read, so a lower probability is acted on
         self.min_p = _probability("min_p", min_p if min_p is not None else UNCLEAR_MIN_P if self.unclear else 0.97)
         self.examples = self.adapter is None
+        self.spelling = _flag(spelling)
+        self._is_word = None
+        #: text -> (mended text, [(word, mended word)]) for the texts whose spelling was mended
+        self.mended: dict[str, tuple[str, list[tuple[str, str]]]] = {}
         t0 = time.perf_counter()
         self.model, self.tokenizer, self.device = loaded if loaded is not None else self._load(model, device, dtype)
         self.load_s = time.perf_counter() - t0
@@ -189,26 +195,21 @@ class LLMSortPlanner(Planner):
             self._prefix, self._scorer = PrefixCache(), _Scorer(self.model)
         return choose(self.model, ids, self._trie, self._prefix, self._scorer)
 
+    def mend(self, text: str) -> tuple[str, list[tuple[str, str]]]:
+        """``text`` with its misspelt words mended (:func:`hiddenprops.spelling.correct`, with the
+        model's tokenizer as a second judge of what is a word), and the words changed."""
+        from hiddenprops.spelling import correct, tokenizer_is_word
+
+        if self._is_word is None:
+            self._is_word = tokenizer_is_word(self.tokenizer)
+        return correct(text, self._is_word)
+
     def read(self, text: str) -> tuple[str, float, str]:
-        """(canonical name, probability, source) for ``text``: source "parser" or "model".
-        Raises :class:`ReadingRefused` below ``min_p``."""
+        """(canonical name, probability, source) for ``text``: source "parser", "model" or
+        "spelling" (the parser read the mended text, :meth:`mend`, and the model read it the same
+        way).  Raises :class:`ReadingRefused` below ``min_p``."""
         if text not in self._memo:
-            name = None
-            if self.parser_first:
-                from hiddenprops.preferences import reading
-
-                parsed = reading(text)
-                if parsed is not None:
-                    name, p, source = parsed.name, 1.0, "parser"
-            if name is None:
-                name, p = self.read_text(text)
-                source = "model"
-            why, confirmed = None, False
-            if source == "model" and self.check and name != UNCLEAR:
-                from hiddenprops.reading_check import check_reading
-
-                why, confirmed = check_reading(text, name)
-            self._memo[text] = (name, p, source, why, confirmed)
+            self._memo[text] = self._read(text)
         name, p, source, why, confirmed = self._memo[text]
         if name == UNCLEAR:
             raise ReadingRefused(f"cannot read preference {text!r} for sure: the reader finds no single reading "
@@ -216,12 +217,44 @@ class LLMSortPlanner(Planner):
         if why is not None:
             raise ReadingRefused(f"cannot read preference {text!r} for sure: the model's reading "
                                  f"{name!r} (p = {p:.2f}) disagrees with the text: {why}; {_SAY_IT}")
+        if source == "spelling":
+            return name, p, source  # the parser and the model read the mended text the same way
         if confirmed and self.confirm_p <= p < self.min_p:
             return name, p, source  # each key, in order, read the same way by the parser's clauses
         if p < self.min_p:
             raise ReadingRefused(f"cannot read preference {text!r} for sure: the model's best reading "
                                  f"{name!r} has probability {p:.2f} < {self.min_p:.2f}; {_SAY_IT}")
         return name, p, source
+
+    def _read(self, text: str) -> tuple[str, float, str, str | None, bool]:
+        """(reading, probability, source, disagreement, confirmed) of ``text``, uncached."""
+        from hiddenprops.preferences import reading
+
+        if self.parser_first:
+            parsed = reading(text)
+            if parsed is not None:
+                return parsed.name, 1.0, "parser", None, False
+        read = text
+        if self.spelling:
+            mended, changes = self.mend(text)
+            if changes:
+                self.mended[text] = (mended, changes)
+                read = mended
+                parsed = reading(mended) if self.parser_first else None
+                if parsed is not None:
+                    # two readers of the mended text: act only when they agree
+                    name, p = self.read_text(mended)
+                    if name == parsed.name:
+                        return name, p, "spelling", None, False
+                    said = ", ".join(f"{a!r} as {b!r}" for a, b in changes)
+                    return name, p, "model", (f"with {said}, the rule parser reads it as {parsed.name!r}"), False
+        name, p = self.read_text(read)
+        why, confirmed = None, False
+        if self.check and name != UNCLEAR:
+            from hiddenprops.reading_check import check_reading
+
+            why, confirmed = check_reading(read, name)
+        return name, p, "model", why, confirmed
 
     def plan(self, request: PlanRequest) -> Plan:
         from hiddenprops.preferences import JointPreference, from_canonical
@@ -230,4 +263,6 @@ class LLMSortPlanner(Planner):
         pref = JointPreference(from_canonical(name).parts, request.text)
         plan = self.solver.plan(replace(request, preference=pref))
         plan.reading, plan.reading_p, plan.reading_by = name, round(p, 4), source
+        if request.text in self.mended:
+            plan.reading_text = self.mended[request.text][0]
         return plan

@@ -209,3 +209,43 @@ def test_a_reader_trained_to_answer_unclear_refuses_with_it(tmp_path, random_mod
     assert "\n" not in str(err.value)
     with pytest.raises(ReadingRefused):
         plan_offline(p, BOXES, None, text=text)
+
+
+def test_a_misspelt_text_is_acted_on_when_the_parser_and_the_model_read_it_mended_alike(random_model, planner,
+                                                                                       monkeypatch):
+    text = "pls heavist on botom, ligthest on top"
+    mended = "pls heaviest on bottom, lightest on top"
+    with pytest.raises(PreferenceError):
+        parse_preference(text)  # the parser alone refuses it (it names 'bottom' as a guess)
+    loaded = (planner.model, planner.tokenizer, "cpu")
+
+    def reader(answer):
+        seen = []
+        return seen, lambda t: (seen.append(t), answer)[1]
+
+    agree = LLMSortPlanner(loaded=loaded, model=random_model)  # min_p 0.97
+    seen, fake = reader(("weight", 0.6))
+    monkeypatch.setattr(agree, "read_text", fake)
+    assert agree.read(text) == ("weight", 0.6, "spelling")  # two readers agree: min_p does not apply
+    assert seen == [mended]
+    plan = plan_offline(agree, BOXES, None, text=text)
+    assert plan.final_stack == ["box2", "box4", "box1", "box3"]  # heaviest first
+    assert plan.to_dict()["reading_text"] == mended and plan.to_dict()["reading_by"] == "spelling"
+
+    disagree = LLMSortPlanner(loaded=loaded, model=random_model)
+    monkeypatch.setattr(disagree, "read_text", reader(("weight ascending", 0.99))[1])
+    with pytest.raises(ReadingRefused, match="'botom' as 'bottom'") as err:
+        disagree.read(text)
+    assert "'weight'" in str(err.value) and "\n" not in str(err.value)
+
+    # a mended text the parser still cannot read goes to the model mended, checked as usual
+    other = "stack the heavist ones where they feel right"
+    model = LLMSortPlanner(loaded=loaded, model=random_model, min_p=0.5)
+    seen, fake = reader(("weight", 0.9))
+    monkeypatch.setattr(model, "read_text", fake)
+    assert model.read(other) == ("weight", 0.9, "model") and seen == ["stack the heaviest ones where they feel right"]
+
+    off = LLMSortPlanner(loaded=loaded, model=random_model, spelling=False)
+    seen, fake = reader(("weight", 0.99))
+    monkeypatch.setattr(off, "read_text", fake)
+    assert off.read(text) == ("weight", 0.99, "model") and seen == [text]
