@@ -30,6 +30,12 @@ parts (:mod:`hiddenprops.reading_check`): one that contradicts them is refused, 
 ``min_p`` (down to ``confirm_p``, default 0.3) is acted on when the parser's clauses confirm each
 of its keys in order.  On blind set 11 (150 texts) the defaults read 103 right and 0 wrong
 (docs/planning.md).
+
+Since session 17 misspelt words are mended first (:mod:`hiddenprops.spelling`: a word in no English
+dictionary and not whole in the model's vocabulary, one edit from exactly one word of the grammar:
+"botom" -> "bottom").  The model reads the mended text; when the rule parser reads the mended
+text as well, the planner acts only if both readings agree (``reading_by`` "spelling"), and
+refuses if they differ.
 """
 
 from __future__ import annotations
