@@ -7,7 +7,11 @@ reads the whole text; :func:`disagreement` says where its reading contradicts th
 that the planner refuses instead of acting on it.  The check only ever turns a reading into a
 refusal, never one reading into another.
 
-Three checks, each one the grammar can make for sure:
+Four checks, each one the grammar can make for sure:
+
+- the text takes its rule back or leaves it open ("heaviest at the bottom - no wait", "order by
+  base area, I'll decide the direction tomorrow", "perhaps by weight"), or makes it hold only under
+  a condition that is not a tie ("if it rains, biggest at the bottom"): no reading is the user's;
 
 - the reading uses a key the text never names, although the text names keys ("big ones at the
   bottom, weight breaks ties" read with a stability key as well);
@@ -55,6 +59,32 @@ _KEY_WORDS = {
                  r"cover(?:s|ing)? (?:the )?(?:most|least|more|less)",
 }
 _KEY_WORD_RE = {k: re.compile(rf"\b(?:{v})\b") for k, v in _KEY_WORDS.items()}
+#: a text that leaves its rule open: "direction? dunno", "perhaps by weight", "up to you"
+_OPEN = re.compile(r"\b(?:no idea|dunno|i don'?t know|idk|not sure|i'?ll (?:decide|think about it)|undecided|up to you|"
+                   r"leave it to you|your call|who knows|perhaps|maybe|or something|"
+                   r"don'?t care about the (?:others|rest))\b")
+#: a text that ends by taking its rule back: "heaviest at the bottom - no wait", "... Cancel that."
+_TAKEN_BACK = re.compile(r"\b(?:no,? wait|wait|scratch that|cancel(?: that)?|never ?mind|hang on|hold on|"
+                         r"let me (?:rethink|think|reconsider)(?: (?:that|it))?|"
+                         r"i take (?:it|that|both|them|everything|all that) back|forget (?:it|that))\W*$")
+#: a condition that opens a clause: "if it rains, ...", "when the floor is uneven, ..." (not one
+#: inside a clause: "the box that moves least when tilted")
+_CONDITION = re.compile(r"(?:^|[.;,:!?]\s*|\b(?:but|and|only)\s+)(?:if|when|unless|in case|whenever)\b([^,.;:]*)")
+#: a condition that is a tie, a key, or courtesy ("if two weigh the same", "if a box is heavy",
+#: "if you can", "when stacking"), not one about the world
+_NOT_WORLD = re.compile(r"\b(?:same|equal\w*|tie\w*|identic\w*|match\w*|similar\w*|alike|level|draw|"
+                        r"you can|possible|trouble|doubt|stack\w*|load\w*|plac\w*|build\w*|you|i|we)\b")
+
+
+def _world_condition(low: str) -> str | None:
+    """The first condition of ``low`` that is about the world ("if it rains"), not a tie, a key or
+    courtesy; None when there is none."""
+    for m in _CONDITION.finditer(low):
+        clause = m.group(1)
+        if _NOT_WORLD.search(clause) or keys_named(clause):
+            continue
+        return m.group(0).strip(" .;,:!?")
+    return None
 
 
 def keys_named(text: str) -> set[str]:
@@ -140,13 +170,17 @@ def check_reading(text: str, name: str) -> tuple[str | None, bool]:
     text's clauses read once."""
     from .preference_parser import _priority_guard
 
+    low = text.lower()
+    if (m := _OPEN.search(low) or _TAKEN_BACK.search(low)) is not None:
+        return f"it takes its rule back or leaves it open ({m.group(0).strip(' .,!?')!r})", False
+    if (cond := _world_condition(low)) is not None:
+        return f"its rule holds only under a condition ({cond!r})", False
     parts = name.split(" & ")
     keys = [p.split()[0] for p in parts]
     named = keys_named(text)
     if named and not set(keys) <= named:
         extra = ", ".join(k for k in keys if k not in named)
         return f"it uses {extra}, which the text does not name", False
-    low = text.lower()
     if len(keys) == 1 and len(named) >= 2 and (m := _SECOND_KEY.search(low)):
         return f"the text has a second rule ({m.group(0)!r}) and the reading one key", False
     if _TOP_DOWN.search(low):

@@ -31,11 +31,12 @@ MIN_LETTERS = 4
 @functools.lru_cache(maxsize=1)
 def known_words() -> frozenset[str]:
     """The words the rule parser's lexicon knows: adjectives, key nouns, places, degrees,
-    carrying verbs, negations and the neutral words ("please", "boxes")."""
+    carrying verbs, negations, the words of a tie ("equally") and the neutral words ("please",
+    "boxes")."""
     from . import preference_parser as p
 
     words = set(p.ADJECTIVES) | set(p.NOUNS) | p.BOTTOM | p.TOP | set(p.DEGREE) | p.NEUTRAL | p.CARRY \
-        | p.NEGATION | p.BOX_NOUNS
+        | p.NEGATION | p.BOX_NOUNS | p._TIE_WORDS
     return frozenset(words)
 
 

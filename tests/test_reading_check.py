@@ -44,6 +44,16 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
      "stability", "loose rattly stuff low"),
     ("Like a pyramid, but by volume: roomy boxes at the base, tiny ones at the tip.", "size ascending",
      "roomy boxes at the base"),
+    # a rule taken back at the end, or left open, is nobody's reading
+    ("heaviest at the bottom - no wait", "weight", "no wait"),
+    ("Biggest on the bottom. Scratch that.", "size", "scratch that"),
+    ("heavy ones low, light ones high... hmm, hang on", "weight", "hang on"),
+    ("order by base area, I'll decide the direction tomorrow", "footprint", "i'll decide"),
+    ("sort on weight. direction? no idea", "weight", "no idea"),
+    ("perhaps the sturdy ones at the bottom", "stability", "perhaps"),
+    # a condition about the world, not about the boxes
+    ("if it rains, biggest at the bottom", "size", "condition"),
+    ("When the floor is wet, heavy boxes low.", "weight", "condition"),
 ])
 def test_contradictions_are_named(text, reading, why):
     got = disagreement(text, reading)
@@ -63,6 +73,11 @@ def test_contradictions_are_named(text, reading, why):
     ("Put the box whose contents move the most on top. Break ties by weight: heaviest on top.",
      "stability & weight ascending"),
     ("A box should never sit on something with a bigger base than its own.", "footprint ascending"),
+    # conditions of a tie, of a key or of courtesy, are readings
+    ("Heavy ones low; if two are equaly heavy, the steadier one lower.", "weight & stability"),
+    ("if a box weighs more than another, it goes under it", "weight"),
+    ("if you can, put the sturdy ones at the bottom", "stability"),
+    ("when stacking, the heaviest box goes at the bottom", "weight"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
