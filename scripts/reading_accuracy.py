@@ -5,10 +5,11 @@ preferences of two and three keys: :func:`hiddenprops.sim.readings.heldout_cases
 phrasings written by hand in tests/test_parser_phrasings.py (readable ones; their wording is apart
 from the generator), and tests/data/outside_lexicon.json (40 phrasings written outside the parser's
 lexicon, with their meaning).  For each phenomenon: how many the rule parser reads right, refuses and
-misreads; how many the model reads right alone; and llm-sort's result at its ``min_p`` (right,
-refused, wrong), model alone and parser first.
+misreads; how many the model reads right alone; and what llm-sort does with the text, with every
+default (parser first, spelling mended, the reading check, ``min_p``; or the ``--min-p`` given):
+right, refused, wrong.
 
-    python scripts/reading_accuracy.py [--adapter DIR] [--min-p 0.8] [--mixed 200] [--json OUT]
+    python scripts/reading_accuracy.py [--adapter DIR] [--min-p P] [--mixed 200] [--json OUT]
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--adapter", default=None)
     ap.add_argument("--model", default=None)
-    ap.add_argument("--min-p", type=float, default=0.8)
+    ap.add_argument("--min-p", type=float, default=None, help="llm-sort's min_p (default: the planner's)")
     ap.add_argument("--mixed", type=int, default=200)
     ap.add_argument("--json", default=None)
     ap.add_argument("--only", default=None, help="only the sets whose name contains this")
@@ -39,7 +40,7 @@ def main() -> None:
 
     from hiddenprops.preferences import PreferenceError, parse_preference
     from hiddenprops.sim.readings import heldout_cases
-    from planners.llm_sort import LLMSortPlanner
+    from planners.llm_sort import LLMSortPlanner, ReadingRefused
 
     outside = json.loads((ROOT / "tests" / "data" / "outside_lexicon.json").read_text())
     dev4 = json.loads((ROOT / "tests" / "data" / "dev_phrasings_4.json").read_text())
@@ -57,6 +58,9 @@ def main() -> None:
     t0 = time.perf_counter()
     planner = LLMSortPlanner(model=args.model, adapter=args.adapter, min_p=0.0)
     load_s = time.perf_counter() - t0
+    # llm-sort as a user runs it, on the same loaded model
+    llm_sort = LLMSortPlanner(model=args.model, adapter=args.adapter, min_p=args.min_p,
+                              loaded=(planner.model, planner.tokenizer, planner.device))
     rows, times = [], []
     for set_name, cases in sets.items():
         for phenomenon, text, want in cases:
@@ -67,8 +71,12 @@ def main() -> None:
             t = time.perf_counter()
             name, p = planner.read_text(text)
             times.append(time.perf_counter() - t)
+            try:
+                decided, _, by = llm_sort.read(text)
+            except ReadingRefused:
+                decided, by = None, None
             rows.append({"set": set_name, "phenomenon": phenomenon, "text": text, "want": want,
-                         "parser": parsed, "model": name, "p": round(p, 4)})
+                         "parser": parsed, "model": name, "p": round(p, 4), "llm-sort": decided, "by": by})
     table = defaultdict(lambda: defaultdict(int))
     for r in rows:
         c = table[(r["set"], r["phenomenon"])]
@@ -77,15 +85,11 @@ def main() -> None:
         c["parser refused"] += r["parser"] is None
         c["parser wrong"] += r["parser"] not in (None, r["want"])
         c["model right"] += r["model"] == r["want"]
-        ok = r["p"] >= args.min_p
-        c["llm-sort right"] += ok and r["model"] == r["want"]
-        c["llm-sort refused"] += not ok
-        c["llm-sort wrong"] += ok and r["model"] != r["want"]
-        hybrid = r["parser"] or (r["model"] if ok else None)
-        c["parser first right"] += hybrid == r["want"]
-        c["parser first wrong"] += hybrid not in (None, r["want"])
+        c["llm-sort right"] += r["llm-sort"] == r["want"]
+        c["llm-sort refused"] += r["llm-sort"] is None
+        c["llm-sort wrong"] += r["llm-sort"] not in (None, r["want"])
     cols = ["n", "parser right", "parser refused", "parser wrong", "model right", "llm-sort right",
-            "llm-sort refused", "llm-sort wrong", "parser first right", "parser first wrong"]
+            "llm-sort refused", "llm-sort wrong"]
     print(f"| set | phenomenon | {' | '.join(cols)} |")
     print("|" + "---|" * (len(cols) + 2))
     totals = defaultdict(lambda: defaultdict(int))
@@ -95,10 +99,10 @@ def main() -> None:
             totals[s][k] += c[k]
     for s, c in totals.items():
         print(f"| {s} | **all** | " + " | ".join(str(c[k]) for k in cols) + " |")
-        print(f"{s}: model alone {c['model right'] / c['n']:.3f} right; llm-sort at min_p "
-              f"{args.min_p}: {c['llm-sort right'] / c['n']:.3f} right, {c['llm-sort wrong'] / c['n']:.3f} "
-              f"wrong; parser first {c['parser first right'] / c['n']:.3f} right, "
-              f"{c['parser first wrong'] / c['n']:.3f} wrong", file=sys.stderr)
+        print(f"{s}: parser {c['parser right'] / c['n']:.3f} right, {c['parser wrong'] / c['n']:.3f} wrong; "
+              f"model alone {c['model right'] / c['n']:.3f} right; llm-sort (min_p {llm_sort.min_p}) "
+              f"{c['llm-sort right'] / c['n']:.3f} right, {c['llm-sort wrong'] / c['n']:.3f} wrong",
+              file=sys.stderr)
     print(f"load {load_s:.1f} s, mean reading {sum(times) / len(times):.3f} s over {len(times)} texts",
           file=sys.stderr)
     if args.json:

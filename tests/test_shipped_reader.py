@@ -102,8 +102,9 @@ CASES_OUTSIDE = CASES
 def test_the_reader_answers_unclear_and_llm_sort_refuses_most_blind_traps(reader):
     """200 texts with no single reading, written apart from the project (tests/data/
     blind_traps_16.json, never trained on): the shipped reader can answer "unclear", llm-sort's
-    default min_p is then 0.9, and it acts on at most 25 of them (23 measured in session 16, 3 of
-    those by the parser's negation convention; the session-15 reader acted on 34)."""
+    default min_p is then 0.9, and it acts on at most 12 of them (9 measured in session 17, 3 of
+    those by the parser's negation convention; 23 in session 16, before the reading check refused
+    texts that take their rule back, leave it open or hold under a condition)."""
     assert reader.unclear and "unclear" in reader.choices and reader.min_p == 0.9
     traps = json.loads((Path(__file__).parent / "data" / "blind_traps_16.json").read_text())
     assert len(traps) == 200 and all(t["preference"] is None for t in traps)
@@ -114,4 +115,53 @@ def test_the_reader_answers_unclear_and_llm_sort_refuses_most_blind_traps(reader
         except ReadingRefused:
             continue
         acted += 1
-    assert acted <= 25, acted
+    assert acted <= 12, acted
+
+
+def test_a_misspelt_text_is_planned_when_the_mended_text_reads_alike_to_both(tmp_path):
+    """The parser refuses "heavist on botom" (it never guesses); llm-sort mends the two words, the
+    parser and the shipped reader both read the mended text as weight, and `plan` says so."""
+    from click.testing import CliRunner
+
+    from hiddenprops.cli import main
+
+    text = "pls heavist on botom, ligthest on top"
+    with pytest.raises(PreferenceError, match="did you mean 'bottom'"):
+        parse_preference(text)
+    scene = sample_scene(4, 777)
+    obs = tmp_path / "obs.json"
+    obs.write_text(json.dumps([b.to_dict() for b in scene.observations().values()]))
+    r = CliRunner().invoke(main, ["plan", str(obs), "-p", text, "--planner", "llm-sort", "--json"])
+    assert r.exit_code == 0, r.output
+    out = json.loads(r.stdout)
+    assert out["preference"] == "weight" and out["reading_by"] == "spelling"
+    assert out["reading_text"] == "pls heaviest on bottom, lightest on top"
+    weights = {b.box: b.weight_kg for b in scene.observations().values()}
+    assert out["final_stack"] == sorted(weights, key=weights.get, reverse=True)
+    line = r.stderr.strip().splitlines()[-1]
+    assert line.startswith("read as: weight (heaviest at the bottom) (by the rule parser and the llm-sort model")
+    assert "spelling mended" in line
+
+
+def test_llm_sort_on_blind_set_14_and_its_traps(reader):
+    """Set 14 (150 labelled texts) and 100 trap texts, written by a helper that read nothing of the
+    project and measured once after the reader was chosen (session 17: 93 right, 1 wrong, 12 traps
+    acted on; the parser alone 67 right, 0 wrong)."""
+    data = Path(__file__).parent / "data"
+    right = wrong = 0
+    for c in json.loads((data / "fresh_phrasings_14.json").read_text()):
+        try:
+            name, _, _ = reader.read(c["text"])
+        except ReadingRefused:
+            continue
+        right += name == c["preference"]
+        wrong += name != c["preference"]
+    assert right >= 90 and wrong <= 1, (right, wrong)
+    acted = 0
+    for t in json.loads((data / "blind_traps_17.json").read_text()):
+        try:
+            reader.read(t["text"])
+        except ReadingRefused:
+            continue
+        acted += 1
+    assert acted <= 14, acted
