@@ -34,7 +34,7 @@ _TIE_WORDS = re.compile(rf"\b(?:{_TIE})\b")
 #: words that announce a second key: a tie, a match, a second rule
 _SECOND_KEY = re.compile(rf"\b(?:{_TIE}|secondarily|second|secondly|then)\b")
 #: where a text is cut into the clauses read on their own
-_CLAUSES = re.compile(r"[.;:!?(),]|\s[-\u2013\u2014]+\s|\bthen\b|\band\b", re.I)
+_CLAUSES = re.compile(r"[.;:!?(),]|\s[-\u2013\u2014]+\s|\bthen\b|\band\b|\bbut\b|\bexcept\b", re.I)
 #: a clause read on its own must say where or which way ("heavy ones on top"), not only name a
 #: key ("sort by weight", whose direction another clause may give)
 _PLACED = re.compile(r"\b(?:bottom|bottoms|top|low|lower|lowest|high|higher|highest|up|down|under|underneath|below|"
@@ -62,7 +62,8 @@ _KEY_WORD_RE = {k: re.compile(rf"\b(?:{v})\b") for k, v in _KEY_WORDS.items()}
 #: a text that leaves its rule open: "direction? dunno", "perhaps by weight", "up to you"
 _OPEN = re.compile(r"\b(?:no idea|dunno|i don'?t know|idk|not sure|i'?ll (?:decide|think about it)|undecided|up to you|"
                    r"leave it to you|your call|who knows|perhaps|maybe|or something|"
-                   r"don'?t care about the (?:others|rest))\b")
+                   r"don'?t care about the (?:others|rest)|(?:will |i'?ll )?finish (?:it |this |the rest )?later|"
+                   r"got interrupted|to be continued)\b")
 #: a text that ends by taking its rule back: "heaviest at the bottom - no wait", "... Cancel that."
 _TAKEN_BACK = re.compile(r"\b(?:no,? wait|wait|scratch that|cancel(?: that)?|never ?mind|hang on|hold on|"
                          r"let me (?:rethink|think|reconsider)(?: (?:that|it))?|"
@@ -74,6 +75,69 @@ _CONDITION = re.compile(r"(?:^|[.;,:!?]\s*|\b(?:but|and|only)\s+)(?:if|when|unle
 #: "if you can", "when stacking"), not one about the world
 _NOT_WORLD = re.compile(r"\b(?:same|equal\w*|tie\w*|identic\w*|match\w*|similar\w*|alike|level|draw|"
                         r"you can|possible|trouble|doubt|stack\w*|load\w*|plac\w*|build\w*|you|i|we)\b")
+
+
+#: the direction left open, unless said of a tie ("if two weigh the same, either way" is a rule)
+_OPEN_WAY = re.compile(r"\b(?:whichever (?:way|end|direction|order|you like|you want|you prefer)|whichever\W*$|"
+                       r"which (?:end|way|direction)|either (?:way|direction|end)|any (?:way|direction)|can'?t decide|"
+                       r"(?:no matter|doesn'?t matter|does not matter) (?:which|what) (?:way|end|direction|order)|"
+                       r"(?:direction|the order|which way)\W+(?:\w+\W+){0,3}(?:doesn'?t|does not) matter)")
+#: both directions offered: "ascending or descending", "at the top or bottom"
+_BOTH_WAYS = re.compile(r"\b(?:ascending or descending|descending or ascending|(?:the )?top or (?:the )?bottom|"
+                        r"(?:the )?bottom or (?:the )?top|up or down|down or up|high or low|low or high)\b")
+#: a question, not a request or a suggestion: "what does footprint mean?", "is the red box heavy?"
+_QUESTION = re.compile(r"(?:^|[.!;]\s+)(?:(?:so|ok|okay|hey|hmm|and|but)[, ]+)?(?:what(?! about)|which|how(?! about)|why|"
+                       r"who|whose|where|is(?! it (?:possible|ok|okay|alright|fine))|are|does|do(?! you mind)|did|was|were|"
+                       r"has|have|should i|can i|could i|shall i|am i)\b[^.!;]*\?\s*$")
+#: a question without its question mark: "whats the biggest box" (with no place in the stack)
+_WH_START = re.compile(r"^(?:(?:so|ok|okay|hey|hmm)[, ]+)?(?:what|whats|what's|which|how|why|who|where)\b")
+#: a request for something other than an order: "hand me the smallest box"
+_OTHER_REQUEST = re.compile(r"^(?:(?:please|pls|robot|hey|ok|okay)[, ]+)*(?:(?:hand|give|bring|pass|show|tell|fetch|get) me|"
+                            r"(?:pick up|grab|fetch|unstack|remove) the)\b")
+#: words that can say which way an order goes, or ask for one by a key ("sort by weight")
+_WAY_WORDS = re.compile(r"\b(?:ascending|descending|asc|desc|increas\w*|decreas\w*|grow\w*|shrink\w*|ris(?:e|es|ing)|"
+                        r"fall\w*|drop\w*|revers\w*|invert\w*|upside|more|less|most|least|fewer|fewest|first|last|"
+                        r"start\w*|begin\w*|end|ends|finish\w*|then|to|from|pyramid|cake|by|sort\w*|order\w*|rank\w*|"
+                        r"key|primary|primarily|secondary|secondarily|before|after)\b|->|\u2192|[<>]")
+
+
+def _opposite_pair(low: str) -> tuple[str, str] | None:
+    """(words, key) of two ends of one key offered as alternatives or both asked for ("the widest
+    or the narrowest", "both the heaviest and the lightest"); None when there are none."""
+    from .preference_parser import ADJECTIVES
+
+    for m in re.finditer(r"\b(?:(both) (?:the |a )?)?([a-z-]+) (or|and) (?:the |a )?([a-z-]+)\b", low):
+        both, a, joint, b = m.groups()
+        if joint == "and" and not both:
+            continue
+        if a in ADJECTIVES and b in ADJECTIVES and ADJECTIVES[a][0] == ADJECTIVES[b][0] \
+                and ADJECTIVES[a][1] == -ADJECTIVES[b][1]:
+            return m.group(0), ADJECTIVES[a][0]
+    return None
+
+
+def _no_order(low: str, keys: list[str]) -> str | None:
+    """Why ``low`` asks for no order that a reading of ``keys`` could be: a question, a request for
+    something else, both directions of one of the keys offered, the direction left open, or no word
+    that could give a direction or ask for an order; None when it may ask for one."""
+    from .preference_parser import ADJECTIVES, _TIE_WORDS
+
+    if _QUESTION.search(low) or (_WH_START.search(low) and not _PLACED.search(low)):
+        return "it asks a question"
+    if (m := _OTHER_REQUEST.search(low)) is not None and not _PLACED.search(low):
+        return f"it asks for something else ({m.group(0)!r})"
+    if (m := _BOTH_WAYS.search(low)) is not None:
+        return f"it offers both directions ({m.group(0)!r})"
+    if (pair := _opposite_pair(low)) is not None and pair[1] in keys:
+        return f"it offers both directions ({pair[0]!r})"
+    m = _OPEN_WAY.search(low)
+    if m is not None and not set(re.findall(r"[a-z]+", low[:m.start()])) & _TIE_WORDS:
+        return f"it leaves the direction open ({m.group(0).strip(' .,!?')!r})"
+    words = set(re.findall(r"[a-z][a-z'-]*", low))
+    if not (_PLACED.search(low) or _WAY_WORDS.search(low) or words & set(ADJECTIVES)
+            or any(w.endswith(("est", "ier")) for w in words)):
+        return "it says no direction and asks for no order"
+    return None
 
 
 def _world_condition(low: str) -> str | None:
@@ -177,6 +241,8 @@ def check_reading(text: str, name: str) -> tuple[str | None, bool]:
         return f"its rule holds only under a condition ({cond!r})", False
     parts = name.split(" & ")
     keys = [p.split()[0] for p in parts]
+    if (why := _no_order(low, keys)) is not None:
+        return why, False
     named = keys_named(text)
     if named and not set(keys) <= named:
         extra = ", ".join(k for k in keys if k not in named)

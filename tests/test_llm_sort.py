@@ -95,7 +95,7 @@ def test_plan_is_the_solvers_plan_for_the_reading(planner):
 
 
 def test_below_min_p_it_refuses(random_model, planner):
-    text = "stack them nicely"
+    text = "stack them nicely from the bottom up"  # no key, no clause the parser reads: min_p decides
     _, p = planner.read_text(text)
     strict = LLMSortPlanner(loaded=(planner.model, planner.tokenizer, "cpu"), model=random_model,
                             min_p=min(1.0, p + 1e-3))

@@ -54,6 +54,21 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
     # a condition about the world, not about the boxes
     ("if it rains, biggest at the bottom", "size", "condition"),
     ("When the floor is wet, heavy boxes low.", "weight", "condition"),
+    # no order asked for: a question, another request, both directions, the direction left open,
+    # no direction at all
+    ("what's the volume of the biggest box?", "size", "question"),
+    ("hey whats the biggest box in the pile", "size", "question"),
+    ("hand me the smallest box", "size ascending", "something else"),
+    ("arrange by footprint, ascending or descending, doesn't matter", "footprint ascending", "both directions"),
+    ("put the widest or the narrowest base at the bottom", "footprint", "both directions"),
+    ("I want the bottom box to be both the heaviest and the lightest", "weight", "both directions"),
+    ("order them by volume, I don't care which end is which", "size", "direction open"),
+    ("most stable at the bottom, I can't decide", "stability", "direction open"),
+    ("consider stability", "stability", "no direction"),
+    ("think about volume when you stack", "size", "no direction"),
+    # two clauses that contradict each other, cut at 'but' / 'except'
+    ("smallest volume at the bottom but also biggest volume at the bottom", "size ascending", "reads as 'size'"),
+    ("heaviest at the bottom, except the heaviest should be at the top", "weight", "weight ascending"),
 ])
 def test_contradictions_are_named(text, reading, why):
     got = disagreement(text, reading)
@@ -78,6 +93,14 @@ def test_contradictions_are_named(text, reading, why):
     ("if a box weighs more than another, it goes under it", "weight"),
     ("if you can, put the sturdy ones at the bottom", "stability"),
     ("when stacking, the heaviest box goes at the bottom", "weight"),
+    # a suggestion or a polite question is a request; a tie left open is still a rule; a key said
+    # to be regardless of is not offered both ways; "sort by" asks for an order
+    ("how about heaviest at the bottom?", "weight"),
+    ("Is it possible to have the tiniest box as the base and the largest one at the top?", "size ascending"),
+    ("heaviest at the bottom; if two weigh the same, either way", "weight"),
+    ("big or small, heaviest at the bottom", "weight"),
+    ("whichever box is heaviest should sit lowest", "weight"),
+    ("sort by weight, for ties use size", "weight & size"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
