@@ -647,21 +647,46 @@ def _oriented_order(text: str) -> str:
     return _ORIENTED_ORDER.sub(sub, text)
 
 
+#: an orientation said before "by <key> <direction>": "sort bottom to top by base area ascending"
+_ORIENT_BEFORE_BY = re.compile(
+    r"\b(?:(?:from )?(?:the )?(bottom|floor|ground)(?: to (?:the )?top| up(?:wards?)?)"
+    r"|(?:from )?(?:the )?(top)(?: to (?:the )?(?:bottom|floor)| down(?:wards?)?)),?\s+"
+    rf"by {_ORDER_NOUN},? (?:in )?{_ORDER_DIR}(?: order)?\b(?!\s*,?\s*(?:from|at|toward|towards|going|read|listed|counted|starting)\b)")
+
+
 def _sort_order(text: str) -> str:
     """Rewrite "mass in descending order from the bottom", "ascending weight from bottom to top",
     "weight, increasing toward the top" into the key's canonical name.  Ascending means the
     smallest value first at the end the order starts from: the bottom unless "from the top" (or
     "toward the bottom") says otherwise; "increasing" and "decreasing" must say where they start
-    or end."""
+    or end.  An orientation before "by <key> <direction>" is where the order starts ("sort bottom
+    to top by base area ascending").  Each key of a list may have its own direction ("by weight
+    ascending, then by size descending"); one direction after several keys, or a key without one
+    next to a key with one, refuses."""
+    text = _ORIENT_BEFORE_BY.sub(lambda m: f"by {m.group(3)} {m.group(4)} from the {'top' if m.group(2) else 'bottom'}",
+                                 text)
+
     def sub(m):
         g = m.groups()
         direction, noun, frm, end, toward, t_end = (g[0], g[1], *g[2:6]) if g[0] else (g[7], g[6], *g[8:12])
         # "weight and size in ascending order", "ascending weight, then size": one direction for
         # several keys, or for one of them; which is not said
         before, after = m.string[:m.start()], m.string[m.end():]
+        nxt = re.match(r"\s*(?:,|and|&|then|,\s*then|and then)\s*(?:by\s+)?" + _ORDER_NOUN
+                       + r"(,? (?:in |by )?" + _ORDER_DIR + r")?", after)
+        # a key after this one with its own direction ("weight ascending, then size descending")
+        # is a list, when this one's direction follows its noun too
+        own = nxt is not None and nxt.group(2) is not None and g[0] is None
         if re.search(_ORDER_NOUN + r"\s*(?:,|and|&|then|,\s*then|and then)?\s*(?:by\s+)?$", before) or \
-                re.match(r"\s*(?:,|and|&|then|,\s*then|and then)\s*(?:by\s+)?" + _ORDER_NOUN, after):
+                (nxt is not None and not own):
             raise _Refuse(f"one direction for several keys in {m.group(0).strip()!r}")
+        listed = own or re.search(_ORDER_NOUN + r",? (?:in |by )?" + _ORDER_DIR + r"(?: order)?"
+                                  r"\s*(?:,|and|&|then|,\s*then|and then)\s*(?:by\s+)?$", before)
+        if listed and (re.search(r"\b(?:from|at) (?:the )?top\b|\btop[ -]?(?:down|first|to[ -](?:the )?bottom)\b"
+                                 r"|\btowards? the bottom\b|\bdownwards?\b", m.group(0) + after)):
+            # "by weight ascending, then by size ascending, from the top down": for each key, or the last?
+            raise _Refuse(f"a list of keys, each with a direction, and an orientation from the top after "
+                          f"{m.group(0).strip()!r}: does it count for every key?")
         if (frm is not None or toward is not None) and re.search(
                 r"\b(?:bottom|top)[ -]?(?:to[ -](?:the )?(?:top|bottom)|up|down)\b",
                 re.split(r"[;.]|\bthen\b", before)[-1]):

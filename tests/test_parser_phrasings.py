@@ -962,6 +962,26 @@ PLAIN_16 = [
 ]
 
 
+#: session 17: a list of sort keys, each with its own direction, and an orientation said before
+#: "by <key> <direction>"; an orientation from the top after such a list may be for every key
+SORT_LISTS_17 = [
+    ("sort by weight ascending, then by size ascending", "weight ascending & size ascending"),
+    ("sort bottom->top by base area ascending, then by weight ascending", "footprint ascending & weight ascending"),
+    ("Sort by volume descending, then base area ascending, bottom first!", "size & footprint ascending"),
+    ("sort by weight ascending and size descending", "weight ascending & size"),
+    ("sort by mass descending, then stability ascending, then volume descending, all from the floor up",
+     "weight & stability ascending & size"),
+    ("sort bottom to top by base area ascending", "footprint ascending"),
+    ("sort top to bottom by base area ascending", "footprint"),  # the smallest base first, at the top
+    ("by weight ascending, then by size ascending, from the top down", None),  # for both keys, or the last?
+    ("sort by weight ascending, then size descending from the top", None),
+    ("sort by weight ascending, then size descending, all counted from the top", None),
+    ("sort top to bottom by base area ascending, then by weight ascending", None),
+    ("sort by weight ascending, then by size", None),  # the second key's direction is not said
+    ("sort by weight and size ascending", None),       # one direction for two keys
+]
+
+
 def test_no_word_is_both_an_adjective_and_a_noun_of_the_lexicon():
     # _keys_named is the set of _named_in_order, which looks a word up as an adjective first
     from hiddenprops.preference_parser import ADJECTIVES, NOUNS
@@ -972,7 +992,7 @@ def test_no_word_is_both_an_adjective_and_a_noun_of_the_lexicon():
 #: groups read exactly as given (a reading, or None: refused), not only never misread
 EXACT = {"session 14 guards": GUARDED_14, "session 15 forms": READ_15,
          "session 15 footprint comparatives": READ_15B, "session 15 declared order": DECLARED_15,
-         "session 16 plain forms": PLAIN_16}
+         "session 16 plain forms": PLAIN_16, "session 17 sort lists": SORT_LISTS_17}
 EXACT_CASES = [(group, text, want) for group, cases in EXACT.items() for text, want in cases]
 
 
