@@ -7,18 +7,24 @@ reads the whole text; :func:`disagreement` says where its reading contradicts th
 that the planner refuses instead of acting on it.  The check only ever turns a reading into a
 refusal, never one reading into another.
 
-Four checks, each one the grammar can make for sure:
+The checks, each one the grammar can make for sure:
 
 - the text takes its rule back or leaves it open ("heaviest at the bottom - no wait", "order by
   base area, I'll decide the direction tomorrow", "perhaps by weight"), or makes it hold only under
   a condition that is not a tie ("if it rains, biggest at the bottom"): no reading is the user's;
-
+- the text asks for no order: a question ("what does footprint mean?"), a request for something
+  else ("hand me the smallest box"), both directions of a key the reading uses ("the widest or the
+  narrowest base at the bottom", "ascending or descending"), the direction left open ("I don't care
+  which end is which"), or no word that could give a direction or ask for an order ("consider
+  stability");
 - the reading uses a key the text never names, although the text names keys ("big ones at the
   bottom, weight breaks ties" read with a stability key as well);
 - the text speaks of ties or of a second rule ("same", "equal", "tie", "then") and the reading has
   one key only;
 - a clause the parser reads on its own as one key in one direction ("wide ones on top") is
-  contradicted: the reading has that key the other way, or not at all.
+  contradicted: the reading has that key the other way, or not at all (clauses are cut at
+  punctuation, "then", "and", "but" and "except", so that "smallest at the bottom but also biggest
+  at the bottom" contradicts every reading of size).
 """
 
 from __future__ import annotations
