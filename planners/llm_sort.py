@@ -111,7 +111,7 @@ class LLMSortPlanner(Planner):
 
     name = "llm-sort"
     description = "an LLM reads the preference (only valid readings), the exact rule-based solver plans"
-    requires = ("torch", "transformers", "peft")
+    requires = ("torch", "transformers", "peft", "spellchecker")
     extra = "llm"
     reads_text = True
 
