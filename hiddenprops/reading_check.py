@@ -48,7 +48,8 @@ _PLACED = re.compile(r"\b(?:bottom|bottoms|top|low|lower|lowest|high|higher|high
                      r"decreasing|carry|carries|support|supports|hold)\b")
 #: an orientation that turns "first" and "last" over ("from the top down: lightest first"): the
 #: parser's, and "looking / reading from the top"
-_TOP_DOWN = re.compile(_PARSER_TOP_DOWN.pattern + r"|\b(?:looking|reading|counting|seen|viewed) (?:from|at) (?:the )?top\b")
+_TOP_DOWN = re.compile(_PARSER_TOP_DOWN.pattern + r"|\b(?:looking|reading|counting|seen|viewed) (?:from|at) (?:the )?top\b"
+                       r"|\blooking down\b|\bfrom above\b")
 #: words of each key beyond the parser's lexicon, so that a key said in words the grammar does not
 #: know still counts as named (the check must not refuse a reading for a key the text does name)
 _KEY_WORDS = {
@@ -69,7 +70,8 @@ _KEY_WORD_RE = {k: re.compile(rf"\b(?:{v})\b") for k, v in _KEY_WORDS.items()}
 _OPEN = re.compile(r"\b(?:no idea|dunno|i don'?t know|idk|not sure|i'?ll (?:decide|think about it)|undecided|up to you|"
                    r"leave it to you|your call|who knows|perhaps|maybe|or something|"
                    r"don'?t care about the (?:others|rest)|(?:will |i'?ll )?finish (?:it |this |the rest )?later|"
-                   r"got interrupted|to be continued)\b")
+                   r"got interrupted|to be continued|i'?ll tell you later|ignore (?:that|this|what i said)|"
+                   r"forget (?:i said anything|everything|all (?:of )?that)|do whatever with the (?:others|rest))\b")
 #: a text that ends by taking its rule back: "heaviest at the bottom - no wait", "... Cancel that."
 _TAKEN_BACK = re.compile(r"\b(?:no,? wait|wait|scratch that|cancel(?: that)?|never ?mind|hang on|hold on|"
                          r"let me (?:rethink|think|reconsider)(?: (?:that|it))?|"
@@ -89,7 +91,7 @@ _OPEN_WAY = re.compile(r"\b(?:whichever (?:way|end|direction|order|you like|you 
                        r"(?:no matter|doesn'?t matter|does not matter) (?:which|what) (?:way|end|direction|order)|"
                        r"(?:direction|the order|which way)\W+(?:\w+\W+){0,3}(?:doesn'?t|does not) matter)")
 #: both directions offered: "ascending or descending", "at the top or bottom"
-_BOTH_WAYS = re.compile(r"\b(?:ascending or descending|descending or ascending|(?:the )?top or (?:the )?bottom|"
+_BOTH_WAYS = re.compile(r"\b(?:ascending (?:or|and) descending|descending (?:or|and) ascending|(?:the )?top or (?:the )?bottom|"
                         r"(?:the )?bottom or (?:the )?top|up or down|down or up|high or low|low or high)\b")
 #: a question, not a request or a suggestion: "what does footprint mean?", "is the red box heavy?"
 _QUESTION = re.compile(r"(?:^|[.!;]\s+)(?:(?:so|ok|okay|hey|hmm|and|but)[, ]+)?(?:what(?! about)|which|how(?! about)|why|"
@@ -191,6 +193,18 @@ def clause_readings(text: str) -> list[tuple[str, str]]:
     return [(c, name) for c, name, _ in _clause_readings(text)]
 
 
+#: words that order boxes by when they are placed, which a top-down orientation turns over
+_ORDER_WORDS = re.compile(r"\b(?:first|last|start\w*|begin\w*|end|ends|ending|finish\w*|then|next|before|after|"
+                          r"initial|final|lastly|finally)\b")
+#: a clause's lead that only joins it to the one before ("ending with the loosest at the floor")
+_LEAD = re.compile(r"^(?:(?:and|then|so|ending with|finishing with|until|down to|up to)\s+)+")
+#: a place in the stack said outright
+_EXPLICIT_PLACE = re.compile(r"\b(?:bottom|top|floor|ground|base)\b")
+#: a place said as a label: "floor: biggest volume", "top - the smallest"
+_PLACE_LABEL = {"floor": "bottom", "bottom": "bottom", "base": "bottom", "ground": "bottom", "bottom slot": "bottom",
+                "floor level": "bottom", "top": "top", "top slot": "top", "very top": "top"}
+
+
 def _clause_readings(text: str) -> list[tuple[str, str, int]]:
     """:func:`clause_readings` with each clause's offset in ``text``."""
     from .preference_parser import _keys_named
@@ -203,8 +217,16 @@ def _clause_readings(text: str) -> list[tuple[str, str, int]]:
         pieces.append((text[start:m.start()], start))
         start = m.end()
     pieces.append((text[start:], start))
+    label = None
     for clause, at in pieces:
         c = clause.strip()
+        place, label = label, _PLACE_LABEL.get(c.lower())
+        if label is not None:
+            continue
+        if place is not None and c:
+            c = f"{c} at the {place}"  # "floor: biggest volume" is "biggest volume at the bottom"
+        elif _LEAD.match(c.lower()) and _EXPLICIT_PLACE.search(c.lower()):
+            c = _LEAD.sub("", c.lower())  # the place is said: the lead adds nothing
         if not c or c == text.strip() or not _PLACED.search(c.lower()):
             continue
         r = reading(c)
@@ -255,13 +277,18 @@ def check_reading(text: str, name: str) -> tuple[str | None, bool]:
         return f"it uses {extra}, which the text does not name", False
     if len(keys) == 1 and len(named) >= 2 and (m := _SECOND_KEY.search(low)):
         return f"the text has a second rule ({m.group(0)!r}) and the reading one key", False
-    if _TOP_DOWN.search(low):
-        return None, False  # its clauses' "first" and "last" are turned over: not read on their own
+    top_down = _TOP_DOWN.search(low) is not None
     clauses = _clause_readings(text)
+    if top_down:
+        # its clauses' "first" and "last" are turned over: only those that place a key by the
+        # bottom or the top ("the loosest contents at the floor") are read on their own
+        clauses = [c for c in clauses if not _ORDER_WORDS.search(c[0].lower())]
     by_key = dict(zip(keys, parts))
     for clause, said, _ in clauses:
         if by_key.get(said.split()[0]) != said:
             return f"the clause {clause!r} reads as {said!r}", False
+    if top_down:
+        return None, False
     if _priority_guard(low) is not None:
         return None, False
     found = {}

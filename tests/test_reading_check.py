@@ -69,6 +69,15 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
     # two clauses that contradict each other, cut at 'but' / 'except'
     ("smallest volume at the bottom but also biggest volume at the bottom", "size ascending", "reads as 'size'"),
     ("heaviest at the bottom, except the heaviest should be at the top", "weight", "weight ascending"),
+    # read from the top, a clause that places a key by the floor or the top still counts; a place
+    # said as a label is the place of what follows it
+    ("reading the tower downward: most stable box first, then less and less stable, ending with the "
+     "loosest contents at the floor", "stability", "stability ascending"),
+    ("floor: biggest volume. top: smallest volume. same volume -> heavier one lower", "size ascending & weight",
+     "'biggest volume at the bottom' reads as 'size'"),
+    ("smallest footprint on the bottom - hmm, no, forget I said anything", "footprint ascending", "forget"),
+    ("Sort by volume, biggest first. Sorry, ignore that, I'll tell you later.", "size", "ignore that"),
+    ("sort by weight ascending and descending at the same time", "weight ascending", "both directions"),
 ])
 def test_contradictions_are_named(text, reading, why):
     got = disagreement(text, reading)
@@ -101,6 +110,7 @@ def test_contradictions_are_named(text, reading, why):
     ("big or small, heaviest at the bottom", "weight"),
     ("whichever box is heaviest should sit lowest", "weight"),
     ("sort by weight, for ties use size", "weight & size"),
+    ("floor: biggest volume. top: smallest volume. same volume -> heavier one lower", "size & weight"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
