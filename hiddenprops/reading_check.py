@@ -200,6 +200,9 @@ _ORDER_WORDS = re.compile(r"\b(?:first|last|start\w*|begin\w*|end|ends|ending|fi
 _LEAD = re.compile(r"^(?:(?:and|then|so|ending with|finishing with|until|down to|up to)\s+)+")
 #: a place in the stack said outright
 _EXPLICIT_PLACE = re.compile(r"\b(?:bottom|top|floor|ground|base)\b")
+#: "until / down to / all the way to the floor": toward that end
+_UNTIL = re.compile(r"\b(?:until|till|down to|all the way (?:down |up )?to|right up to|up to)\s+(?:the )?"
+                    r"(floor|bottom|ground|base|top)\b", re.I)
 #: a place said as a label: "floor: biggest volume", "top - the smallest"
 _PLACE_LABEL = {"floor": "bottom", "bottom": "bottom", "base": "bottom", "ground": "bottom", "bottom slot": "bottom",
                 "floor level": "bottom", "top": "top", "top slot": "top", "very top": "top"}
@@ -227,6 +230,8 @@ def _clause_readings(text: str) -> list[tuple[str, str, int]]:
             c = f"{c} at the {place}"  # "floor: biggest volume" is "biggest volume at the bottom"
         elif _LEAD.match(c.lower()) and _EXPLICIT_PLACE.search(c.lower()):
             c = _LEAD.sub("", c.lower())  # the place is said: the lead adds nothing
+        # "lighter and lighter until the floor" goes toward the floor
+        c = _UNTIL.sub(r"toward the \1", c)
         if not c or c == text.strip() or not _PLACED.search(c.lower()):
             continue
         r = reading(c)

@@ -75,6 +75,8 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
      "loosest contents at the floor", "stability", "stability ascending"),
     ("floor: biggest volume. top: smallest volume. same volume -> heavier one lower", "size ascending & weight",
      "'biggest volume at the bottom' reads as 'size'"),
+    ("looking down from above: heaviest box first, then lighter and lighter until the floor", "weight",
+     "reads as 'weight ascending'"),
     ("smallest footprint on the bottom - hmm, no, forget I said anything", "footprint ascending", "forget"),
     ("Sort by volume, biggest first. Sorry, ignore that, I'll tell you later.", "size", "ignore that"),
     ("sort by weight ascending and descending at the same time", "weight ascending", "both directions"),

@@ -145,7 +145,7 @@ def test_a_misspelt_text_is_planned_when_the_mended_text_reads_alike_to_both(tmp
 
 
 @pytest.mark.parametrize("labelled, traps, least_right, most_wrong, most_acted", [
-    # measured in session 17 with the final code: 98 / 0 / 1 and 91 / 1 / 11 (6 of those 11 are
+    # measured in session 17 with the final code: 98 / 0 / 1 and 91 / 0 / 11 (6 of those 11 are
     # "sort by weight" and the like, which the parser reads by its default direction)
     ("fresh_phrasings_14.json", "blind_traps_17.json", 95, 1, 3),
     ("fresh_phrasings_15.json", "blind_traps_18.json", 88, 1, 13),
