@@ -128,7 +128,8 @@ def _no_order(low: str, keys: list[str]) -> str | None:
     """Why ``low`` asks for no order that a reading of ``keys`` could be: a question, a request for
     something else, both directions of one of the keys offered, the direction left open, or no word
     that could give a direction or ask for an order; None when it may ask for one."""
-    from .preference_parser import ADJECTIVES, _TIE_WORDS
+    from .preference_parser import _TIE_WORDS as TIE_WORDS  # the parser's set, not this module's pattern
+    from .preference_parser import ADJECTIVES
 
     if _QUESTION.search(low) or (_WH_START.search(low) and not _PLACED.search(low)):
         return "it asks a question"
@@ -139,7 +140,7 @@ def _no_order(low: str, keys: list[str]) -> str | None:
     if (pair := _opposite_pair(low)) is not None and pair[1] in keys:
         return f"it offers both directions ({pair[0]!r})"
     m = _OPEN_WAY.search(low)
-    if m is not None and not set(re.findall(r"[a-z]+", low[:m.start()])) & _TIE_WORDS:
+    if m is not None and not set(re.findall(r"[a-z]+", low[:m.start()])) & TIE_WORDS:
         return f"it leaves the direction open ({m.group(0).strip(' .,!?')!r})"
     words = set(re.findall(r"[a-z][a-z'-]*", low))
     if not (_PLACED.search(low) or _WAY_WORDS.search(low) or words & set(ADJECTIVES)
@@ -224,15 +225,15 @@ def _clause_readings(text: str) -> list[tuple[str, str, int]]:
     for clause, at in pieces:
         c = clause.strip()
         place, label = label, _PLACE_LABEL.get(c.lower())
-        if label is not None:
-            continue
+        if label is not None or c == text.strip():
+            continue  # a place label, or the whole text (it is not a clause of itself)
         if place is not None and c:
             c = f"{c} at the {place}"  # "floor: biggest volume" is "biggest volume at the bottom"
         elif _LEAD.match(c.lower()) and _EXPLICIT_PLACE.search(c.lower()):
             c = _LEAD.sub("", c.lower())  # the place is said: the lead adds nothing
         # "lighter and lighter until the floor" goes toward the floor
         c = _UNTIL.sub(r"toward the \1", c)
-        if not c or c == text.strip() or not _PLACED.search(c.lower()):
+        if not c or not _PLACED.search(c.lower()):
             continue
         r = reading(c)
         if r is None or len(r.parts) != 1:
