@@ -936,6 +936,13 @@ def _restated(t: str, text: str) -> str:
 _TOP_DOWN = re.compile(r"\btop[ -]?(?:to[ -]bottom|down)\b|\bfrom (?:the )?top\b|\bdownwards?\b|\bgoing down\b")
 
 
+#: a leading orientation from the top said on its own, before a colon
+_LEADING_TOP = re.compile(
+    r"^(?:(?:going|counting|reading|read|listed|looking|working|moving|starting)\s+)?(?:down\s+)?"
+    r"(?:from\s+(?:the\s+)?(?:very\s+)?top(?:\s+of\s+(?:the\s+)?(?:stack|tower|pile))?(?:\s+down(?:wards?)?)?"
+    r"|from\s+above|(?:the\s+)?(?:tower|stack|pile)\s+(?:downwards?|from\s+(?:the\s+)?top(?:\s+down(?:wards?)?)?))\s*:")
+
+
 def _after_degree(m: re.Match) -> bool:
     """Whether the match starts right after a degree word ("least heavy"): the adjective's end
     is then the other one, and the rewrites that pair two adjectives leave the text alone."""
@@ -2001,6 +2008,75 @@ def _pyramid(text: str, m: re.Match) -> list[Reading]:
     return got
 
 
+#: "no box may sit on a lighter one", "never put a box under a bigger one", "a box may only rest
+#: on heavier boxes": a rule on every box and the one next to it, said as the whole text
+_NEIGHBOUR_RULE = re.compile(
+    r"(?P<lead>no box|never (?:put|place|set|stack|rest|lay) (?:a|any) box|(?:each|every|a|any) box)\s+"
+    r"(?P<modal>(?:(?:may|can|could|should|must|shall|will|is allowed to|is to|ever|ever be allowed to|be allowed to)\s+)*)"
+    r"(?P<only>only\s+)?"
+    r"(?:(?:sit|sits|go|goes|rest|rests|stand|stands|be put|be placed|be stacked|be set|go)\s+)?"
+    r"(?P<rel>on top of|onto|on|above|over|under|underneath|below|beneath)\s+"
+    r"(?:(?:a|an|any|one|the)\s+)?"
+    r"(?:(?:box|boxes|one|ones)\s+(?:(?:that is|that's|which is|that are|which are)\s+)?)?"
+    r"(?P<cmp>(?:(?:more|less)\s+)?[a-z]+)"
+    r"(?:\s+(?P<noun>base area|base|footprint|bottom face|volume|mass|weight|stability))?"
+    r"(?:\s+(?:one|ones|box|boxes))?"
+    r"(?:\s+than\s+(?:itself|its own|it|it is|it does|the box on top|the one on top))?")
+_NEIGHBOUR_WITH = re.compile(r"\b(?:box|boxes|one|ones) (?:with|that has|having) (?:a |an )?")
+
+
+def _neighbour_rule(text: str) -> list[Reading] | None:
+    """The one key of a neighbour rule said as the whole text, None when the text is not one.
+    "no box on a lighter one": the box below is never the lighter, so the heaviest goes at the
+    bottom; "under" turns it round; "only" asks for what "no" forbids."""
+    t = " ".join(text.lower().replace("\u2019", "'").split()).strip().rstrip(".!")
+    t = _NEIGHBOUR_WITH.sub("box ", t)
+    t = re.sub(r"\bbox (?:box|one)\b", "box", t)
+    m = _NEIGHBOUR_RULE.fullmatch(t)
+    if m is None:
+        return None
+    negated = m.group("lead").startswith(("no ", "never "))
+    if not negated and not m.group("only") and re.search(r"\b(?:may|can|could|allowed)\b", m.group("modal")):
+        return None  # "every box may sit on a lighter one" allows, it does not ask
+    if negated == bool(m.group("only")):
+        # "no box may only sit on ...", "each box on a lighter one": not a rule this reads
+        if negated or m.group("lead").startswith(("a ", "any ")):
+            return None
+    words = m.group("cmp").split()
+    degree = words[0] if len(words) == 2 else None
+    adj = words[-1]
+    noun = m.group("noun")
+    noun_key = _REL_NOUNS.get(noun) if noun else None
+    if noun and noun_key is None:
+        noun_key = {"bottom face": "footprint"}.get(noun)
+    if degree:
+        if adj in ADJECTIVES and noun is None:
+            key, sign = ADJECTIVES[adj]
+            sign *= DEGREE[degree]
+        elif adj in _REL_NOUNS and noun is None:
+            key, sign = _REL_NOUNS[adj], DEGREE[degree]
+        else:
+            return None
+    else:
+        if not adj.endswith("er") or adj not in ADJECTIVES:
+            return None
+        key, sign = ADJECTIVES[adj]
+        if noun_key is not None and noun_key != key:
+            if adj in _REL_GENERIC:
+                key, sign = noun_key, _REL_GENERIC[adj]
+            else:
+                return None
+        elif noun_key is None and key == "footprint" and adj in _REL_GENERIC:
+            return None
+    below = m.group("rel") in ("on top of", "onto", "on", "above", "over")
+    # the neighbour (the compared box) is below the box for "on"; it has the compared property
+    # when the rule asks for it, and the opposite when the rule forbids it
+    lower_more = (sign > 0) == below
+    if negated:
+        lower_more = not lower_more
+    return [Reading(key, lower_more)]
+
+
 def _negation_restated(text: str) -> list[Reading] | None:
     """"Don't put heavy boxes on top; heaviest at the bottom": a negated rule, then the same rule
     said positively, as two sentences.  Each is read on its own; when both read as the same one
@@ -2635,6 +2711,9 @@ def _read_preference(text: str) -> list[Reading]:
     pyramid = _PYRAMID.search(text.lower())
     if pyramid:
         return _pyramid(text, pyramid)
+    neighbour = _neighbour_rule(text)
+    if neighbour is not None:
+        return neighbour
     restated = _negation_restated(text)
     if restated is not None:
         return restated
@@ -2643,6 +2722,13 @@ def _read_preference(text: str) -> list[Reading]:
         return composed
     t = text.lower().replace("\u2019", "'").replace("\u2018", "'").replace("\u2014", ", ").replace("\u2013", ", ")
     t = t.strip().rstrip(".!")
+    # "from the top: lightest first, ...", "looking down from above: ...", "reading the tower
+    # downward: ...": an orientation said alone before a colon counts the boxes from the top
+    t = _LEADING_TOP.sub("top to bottom:", t)
+    # "floor first", "floor to top", "top to the ground": the floor is the bottom
+    t = re.sub(r"(?<!the )(?<!a )\b(?:floor|ground)(?:[- ]level)?[- ]first\b", "bottom first", t)
+    t = re.sub(r"\b(?:floor|ground)(?:[- ]level)?(?=\s*(?:to|->|\u2192)\s*(?:the\s+)?top\b)", "bottom", t)
+    t = re.sub(r"\b(top\s*(?:to|->|\u2192)\s*(?:the\s+)?)(?:floor|ground)\b", r"\1bottom", t)
     if re.search(r"\b(?:for|among) (?:all )?(?:the )?(?:others|rest|remaining(?: boxes| ones)?|other boxes|other ones)\b"
                  r"|\bfor everything else\b", t):
         # "heaviest at the bottom; for the others, widest lower": a rule for some boxes only
@@ -2708,6 +2794,11 @@ def _read_preference(text: str) -> list[Reading]:
             placed = placed and not re.match(r"(?:and )?(?:then|after that|next|followed by|finally)\b", p)
             out.append(f"{p} at the {m.group(2)}" if placed else p)
         return m.group(1) + ", ".join(out)
+    # "floor: the heaviest" is a bottom label; "middle: medium" between two labels says nothing more
+    t = re.sub(r"(^|[;,]\s*)(?:the )?(?:floor|ground)(?: layer| level)?\s*:", r"\1bottom:", t)
+    t = re.sub(r"(?:^|[;,])\s*(?:the )?(?:middle|mid|centre|center|halfway(?: up)?)(?: layer| level| row| tier| section)?\s*:\s*"
+               r"(?:the )?(?:medium|mid|middling|average|moderate|in between|in-between)(?:[ -](?:size|sized|weight|weights|"
+               r"weighted|ones|boxes|base|bases|volume|footprint|footprints))*\s*(?=[;,])", "", t)
     t = re.sub(r"(^|[;,]\s*)(?:(?:on|at) )?(?:the )?(bottom|top)(?:-?most| most)?(?: layer| level| row| tier)?\s*:\s*([^;:]+?)"
                r"(?=;|$|,\s*(?:(?:on|at) )?(?:the )?(?:bottom|top)\b[^,;]*:)", label, t)
     t = re.sub(r":", ",", t)

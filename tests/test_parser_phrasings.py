@@ -990,9 +990,48 @@ def test_no_word_is_both_an_adjective_and_a_noun_of_the_lexicon():
 
 
 #: groups read exactly as given (a reading, or None: refused), not only never misread
+# session 18: a leading "from the top:", labels with "floor:" and a "middle: medium" between them,
+# "floor first" / "floor to top", and a rule on every box and its neighbour said as the whole text
+FORMS_18 = [
+    ("from the top: lightest first, heaviest last", "weight"),
+    ("looking down from above: smallest first, biggest last", "size"),
+    ("counting from the top of the tower: the narrowest base first, the widest base last", "footprint"),
+    ("from the top: heaviest on the bottom", None),  # counted from the top, yet placed from the floor
+    ("top: lightest, bottom: heaviest", "weight"),  # a label, not an orientation
+    ("bottom: the largest boxes, middle: medium, top: the little ones", "size"),
+    ("floor: heaviest. top: lightest", "weight"),
+    ("top: largest capacity; middle: medium; bottom: smallest capacity", "size ascending"),
+    ("bottom: heaviest, middle: lightest, top: medium", None),  # the middle label says something else
+    ("bottom: heaviest; middle: the lightest; top: medium", None),
+    ("volume ascending, floor first", "size ascending"),
+    ("footprint ASC, floor-first", "footprint ascending"),
+    ("weight descending, floor to top", "weight"),
+    ("lightest first, top to floor", "weight"),
+    ("the box who is heavy put on the floor first", "weight"),  # "the floor first" stays a place
+    ("no box may sit on a lighter one", "weight"),
+    ("Never put a box on a lighter one.", "weight"),
+    ("no box can sit on a heavier one", "weight ascending"),
+    ("never place a box under a lighter one", "weight ascending"),
+    ("each box should go under a lighter one", "weight"),
+    ("a box may only sit on heavier boxes", "weight"),
+    ("every box should rest on a bigger one", "size"),
+    ("no box may sit on a box with less volume than itself", "size"),
+    ("no box should sit on a box with a wider base than its own", "footprint ascending"),
+    ("no box may sit on a box with a smaller base", "footprint"),
+    ("never put a box on top of a less stable one", "stability"),
+    ("never put a box on a box that is shakier", "stability"),
+    ("every box may sit on a lighter one", None),  # allows, does not ask
+    ("no box may sit on a heavy one", None),  # not a comparison
+    ("no box may sit on a lighter or bigger one", None),
+    ("no box may only sit on heavier boxes", None),
+    ("no box may sit on a narrower one", "footprint"),
+]
+
+
 EXACT = {"session 14 guards": GUARDED_14, "session 15 forms": READ_15,
          "session 15 footprint comparatives": READ_15B, "session 15 declared order": DECLARED_15,
-         "session 16 plain forms": PLAIN_16, "session 17 sort lists": SORT_LISTS_17}
+         "session 16 plain forms": PLAIN_16, "session 17 sort lists": SORT_LISTS_17,
+         "session 18 forms": FORMS_18}
 EXACT_CASES = [(group, text, want) for group, cases in EXACT.items() for text, want in cases]
 
 
