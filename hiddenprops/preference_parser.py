@@ -2725,6 +2725,13 @@ def _read_preference(text: str) -> list[Reading]:
     # "from the top: lightest first, ...", "looking down from above: ...", "reading the tower
     # downward: ...": an orientation said alone before a colon counts the boxes from the top
     t = _LEADING_TOP.sub("top to bottom:", t)
+    # "index 0 = floor", "position 1 is the floor", "floor = first": the list starts at the bottom
+    t = re.sub(r"\b(?:(?:index|position|slot|element|item|entry) (?:0|1|zero|one)|first (?:entry|element|item|position))"
+               r"\s*(?:=|==|is)\s*(?:the\s+)?(?:floor|bottom|ground)\b"
+               r"|\b(?:the\s+)?(?:floor|bottom|ground)\s*(?:=|==|is)\s*(?:(?:index|position|slot|element|item|entry) (?:0|1|zero|one)|first)\b",
+               "bottom first", t)
+    # "top = heaviest box, bottom = lightest": "=" after a place is a label
+    t = re.sub(r"(^|[;,.]\s*)((?:the\s+)?(?:bottom|top|floor|ground)(?: box| layer| level| row| tier)?)\s*=\s*", r"\1\2: ", t)
     # "floor first", "floor to top", "top to the ground": the floor is the bottom
     t = re.sub(r"(?<!the )(?<!a )\b(?:floor|ground)(?:[- ]level)?[- ]first\b", "bottom first", t)
     t = re.sub(r"\b(?:floor|ground)(?:[- ]level)?(?=\s*(?:to|->|\u2192)\s*(?:the\s+)?top\b)", "bottom", t)

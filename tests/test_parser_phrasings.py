@@ -1025,6 +1025,12 @@ FORMS_18 = [
     ("no box may sit on a lighter or bigger one", None),
     ("no box may only sit on heavier boxes", None),
     ("no box may sit on a narrower one", "footprint"),
+    ("ORDER BY mass DESC, position 1 = floor.", "weight"),
+    ("stability: ascending. index 0 = floor.", "stability ascending"),
+    ("sort by weight, index 0 is the floor", "weight"),
+    ("sort by size, index 1 = top", None),  # numbers are read only as the floor's index
+    ("top = heaviest box, bottom = lightest box", "weight ascending"),
+    ("bottom = heaviest, top = lightest", "weight"),
 ]
 
 
