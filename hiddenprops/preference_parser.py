@@ -819,6 +819,10 @@ def _comparative(text: str) -> tuple[str, list[Reading]]:
         elif a in ADJECTIVES or a in _GENERIC_CMP:
             key, sign = ADJECTIVES.get(a, (None, 0))
             named = {NOUNS[w] for w in words if w in NOUNS}
+            if words and words[-1] in ("base", "bases") and set(words) <= {"the", "its", "a", "box's", "base", "bases"}:
+                # "the wider the base, ...", "the smaller its base, ...": the footprint
+                named.add("footprint")
+                words = [w for w in words if w not in ("base", "bases")]
             if named and named != {key}:
                 # "the bigger the footprint": a generic comparative of a named key
                 if len(named) != 1 or a not in _GENERIC_CMP:

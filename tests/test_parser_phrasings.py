@@ -1031,6 +1031,11 @@ FORMS_18 = [
     ("sort by size, index 1 = top", None),  # numbers are read only as the floor's index
     ("top = heaviest box, bottom = lightest box", "weight ascending"),
     ("bottom = heaviest, top = lightest", "weight"),
+    ("the wider the base, the closer to the floor", "footprint"),
+    ("the smaller the base, the lower it goes", "footprint ascending"),
+    ("the bigger its base, the higher it goes", "footprint ascending"),
+    ("the heavier the base, the lower", None),  # a weight comparative of the base
+    ("the wider the base of the stack, the lower", None),
 ]
 
 
