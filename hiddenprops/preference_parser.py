@@ -839,7 +839,7 @@ def _comparative(text: str) -> tuple[str, list[Reading]]:
         # "the more floor space a box occupies", "the less space it takes up", "the steadier the
         # contents", "the more the contents slide around": verbs of having and the contents
         mid_ok = {"is", "box", "a", "the", "gets", "occupies", "occupy", "covers", "cover", "uses", "use",
-                  "fills", "fill", "contents", "content", "inside", "its", "it"}
+                  "fills", "fill", "contents", "content", "inside", "insides", "its", "it"}
         load = {"take", "takes", "taking", "gets", "get", "carries", "bears"}
         if key != "weight" and re.search(r"\btakes? up\b", mid):
             mid_ok |= {"takes", "take", "up"}
@@ -856,7 +856,7 @@ def _comparative(text: str) -> tuple[str, list[Reading]]:
         if set(words) & {"others", "other", "rest", "everything", "else", "all", "near", "nearer", "close",
                          "closer", "around", "about", "next", "beside", "with", "from", "neighbours",
                          "neighbors", "surrounding"} - mid_ok or \
-                (set(words) & {"contents", "content", "inside"} and key != "stability"):
+                (set(words) & {"contents", "content", "inside", "insides"} and key != "stability"):
             raise ReadError(f"cannot tell what {m.group(0)!r} compares")
         unknown = [w for w in rest if w not in NEUTRAL and w not in mid_ok]
         if unknown or any(w in NEGATION for w in words):
@@ -2035,6 +2035,9 @@ def _neighbour_rule(text: str) -> list[Reading] | None:
     bottom; "under" turns it round; "only" asks for what "no" forbids."""
     t = " ".join(text.lower().replace("\u2019", "'").split()).strip().rstrip(".!")
     t = _NEIGHBOUR_WITH.sub("box ", t)
+    # "one that weighs less than it does": the lighter one
+    t = re.sub(r"\b(?:one|box|a box) (?:that|which) weighs (less|more)\b",
+               lambda m: "lighter one" if m.group(1) == "less" else "heavier one", t)
     t = re.sub(r"\bbox (?:box|one)\b", "box", t)
     m = _NEIGHBOUR_RULE.fullmatch(t)
     if m is None:
@@ -2729,6 +2732,9 @@ def _read_preference(text: str) -> list[Reading]:
     # "from the top: lightest first, ...", "looking down from above: ...", "reading the tower
     # downward: ...": an orientation said alone before a colon counts the boxes from the top
     t = _LEADING_TOP.sub("top to bottom:", t)
+    # "sort key = volume, desc", "key: weight": what to sort by
+    t = re.sub(r"^(?:(?:the )?sort(?:ing)? )?key\s*(?:=|:)\s*(?=[a-z])", "sort by ", t)
+    t = re.sub(r"(?<=[,;:(]\s)(asc|desc)\b(?=\s*(?:[,;:)]|$))", lambda m: m.group(1) + "ending", t)
     # "index 0 = floor", "position 1 is the floor", "floor = first": the list starts at the bottom
     t = re.sub(r"\b(?:(?:index|position|slot|element|item|entry) (?:0|1|zero|one)|first (?:entry|element|item|position))"
                r"\s*(?:=|==|is)\s*(?:the\s+)?(?:floor|bottom|ground)\b"

@@ -1036,6 +1036,13 @@ FORMS_18 = [
     ("the bigger its base, the higher it goes", "footprint ascending"),
     ("the heavier the base, the lower", None),  # a weight comparative of the base
     ("the wider the base of the stack, the lower", None),
+    ("Never place a box on top of one that weighs less than it does.", "weight"),
+    ("never put a box under one that weighs less than it does", "weight ascending"),
+    ("the more its insides slosh around, the lower it should sit", "stability ascending"),
+    ("the heavier its insides, the lower", None),  # the contents' weight is not the box's
+    ("sort key = volume, desc, bottom→top", "size"),
+    ("key: base area, descending from ground", "footprint"),
+    ("sort by weight, asc", "weight ascending"),
 ]
 
 
