@@ -2029,15 +2029,34 @@ _NEIGHBOUR_RULE = re.compile(
 _NEIGHBOUR_WITH = re.compile(r"\b(?:box|boxes|one|ones) (?:with|that has|having) (?:a |an )?")
 
 
+#: "no heavier than it" is the lighter (or an equal) one
+_NO_MORE = {"heavier": "lighter", "lighter": "heavier", "bigger": "smaller", "larger": "smaller", "smaller": "bigger",
+            "wider": "narrower", "narrower": "wider", "stabler": "shakier", "steadier": "shakier"}
+
+
 def _neighbour_rule(text: str) -> list[Reading] | None:
     """The one key of a neighbour rule said as the whole text, None when the text is not one.
     "no box on a lighter one": the box below is never the lighter, so the heaviest goes at the
     bottom; "under" turns it round; "only" asks for what "no" forbids."""
     t = " ".join(text.lower().replace("\u2019", "'").split()).strip().rstrip(".!")
+    # "one that weighs less than it does": the lighter one; "at least as much as it does" and "no
+    # heavier than it" say the same with equal boxes allowed
+    own = r"(?:\s+(?:than|as)\s+(?:itself|its own(?: do| does)?|it(?: does| is| has| do)?))?"
+    t = re.sub(r"\b(?:one|box|a box) (?:that|which) weighs (less|more|at least as much|at most as much|no more|no less)" + own + r"$",
+               lambda m: "lighter one" if m.group(1) in ("less", "at most as much", "no more") else "heavier one", t)
+    t = re.sub(r"\b(?:one|box|a box) (?:that|which) is no ([a-z]+er)" + own + r"$",
+               lambda m: f"{_NO_MORE.get(m.group(1), '?')} one", t)
+    t = re.sub(r"\b(?:one|box|a box) (?:that has|with) (?:at least as much|no less) (volume|mass|weight)" + own + r"$",
+               r"box with more \1", t)
+    t = re.sub(r"\b(?:one|box|a box) (?:that has|with) (?:at most as much|no more) (volume|mass|weight)" + own + r"$",
+               r"box with less \1", t)
+    # "a box whose contents move no more than its own": the steadier one
+    t = re.sub(r"\b(?:one|box|a box) whose contents (?:move|shift|slide|rattle) (less|no more|more|no less)" + own + r"$",
+               lambda m: "steadier one" if m.group(1) in ("less", "no more") else "shakier one", t)
+    # "a box whose base area is smaller than its own": the one with a smaller base
+    t = re.sub(r"\b(?:one|box|a box) whose (?:base area|base|bottom face|footprint) is ([a-z]+er)" + own + r"$",
+               r"box with a \1 base", t)
     t = _NEIGHBOUR_WITH.sub("box ", t)
-    # "one that weighs less than it does": the lighter one
-    t = re.sub(r"\b(?:one|box|a box) (?:that|which) weighs (less|more)\b",
-               lambda m: "lighter one" if m.group(1) == "less" else "heavier one", t)
     t = re.sub(r"\bbox (?:box|one)\b", "box", t)
     m = _NEIGHBOUR_RULE.fullmatch(t)
     if m is None:

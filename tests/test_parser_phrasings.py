@@ -1043,6 +1043,14 @@ FORMS_18 = [
     ("sort key = volume, desc, bottom→top", "size"),
     ("key: base area, descending from ground", "footprint"),
     ("sort by weight, asc", "weight ascending"),
+    ("A box may only rest on a box that weighs at least as much as it does.", "weight"),
+    ("A box may only be placed on a box that is no heavier than it.", "weight ascending"),
+    ("never put a box on a box that is no heavier than it", "weight"),
+    ("A box may only rest on a box whose contents move no more than its own.", "stability"),
+    ("A box may only sit on a box whose contents move more than its own do.", "stability ascending"),
+    ("A box may only rest on a box that has at least as much volume as it.", "size"),
+    ("A box may only sit on a box whose base area is smaller than its own.", "footprint ascending"),
+    ("a box may only sit on a box that weighs at least as much as the floor", None),
 ]
 
 
