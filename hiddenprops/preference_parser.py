@@ -449,6 +449,7 @@ _PHRASES = [
     (r"^(.+? to .+?)\s*[,;]?\s*(?:going up(?:wards?)?|upwards?|as you go up)\s*$", r"\1"),
     (r"^(.+? to .+?)\s*[,;]?\s*(?:going down(?:wards?)?|downwards?|as you go down)\s*$", r"top to bottom, \1"),
     (r"\s*[,;]?\s*(?:listed |read |going )?(?:from )?(?:the )?bottom (?:first|up)\s*$", ""),
+    (r"\s*[,;]\s*(?:starting|beginning) (?:at|from|on) (?:the )?(?:very )?(?:floor|bottom|ground)\s*$", ""),
     # "from least to most stable": the degree goes with each end
     (r"\b(least|most) to (least|most) ([a-z-]+)\b", r"\1 \3 to \2 \3"),
     # "X-feeling", "small-footprint", "wide-based"

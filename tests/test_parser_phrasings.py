@@ -1051,6 +1051,9 @@ FORMS_18 = [
     ("A box may only rest on a box that has at least as much volume as it.", "size"),
     ("A box may only sit on a box whose base area is smaller than its own.", "footprint ascending"),
     ("a box may only sit on a box that weighs at least as much as the floor", None),
+    ("Stack from most stable to least stable, starting at the floor.", "stability"),
+    ("lightest first, starting from the bottom", "weight ascending"),
+    ("heaviest to lightest, starting at the top", None),
 ]
 
 
