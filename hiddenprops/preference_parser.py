@@ -2021,11 +2021,11 @@ _NEIGHBOUR_RULE = re.compile(
     r"(?P<only>only\s+)?"
     r"(?:(?:sit|sits|go|goes|rest|rests|stand|stands|be put|be placed|be stacked|be set|go)\s+)?"
     r"(?P<rel>on top of|onto|on|above|over|under|underneath|below|beneath)\s+"
-    r"(?:(?:a|an|any|one|the)\s+)?"
-    r"(?:(?:box|boxes|one|ones)\s+(?:(?:that is|that's|which is|that are|which are)\s+)?)?"
+    r"(?P<det>(?:a|an|any|one|the)\s+)?"
+    r"(?P<head>(?:box|boxes|one|ones)\s+(?:(?:that is|that's|which is|that are|which are)\s+)?)?"
     r"(?P<cmp>(?:(?:more|less)\s+)?[a-z]+)"
     r"(?:\s+(?P<noun>base area|base|footprint|bottom face|volume|mass|weight|stability))?"
-    r"(?:\s+(?:one|ones|box|boxes))?"
+    r"(?:\s+(?P<what>one|ones|box|boxes))?"
     r"(?:\s+than\s+(?:itself|its own|it|it is|it does|the box on top|the one on top))?")
 _NEIGHBOUR_WITH = re.compile(r"\b(?:box|boxes|one|ones) (?:with|that has|having) (?:a |an )?")
 
@@ -2060,8 +2060,8 @@ def _neighbour_rule(text: str) -> list[Reading] | None:
     t = _NEIGHBOUR_WITH.sub("box ", t)
     t = re.sub(r"\bbox (?:box|one)\b", "box", t)
     m = _NEIGHBOUR_RULE.fullmatch(t)
-    if m is None:
-        return None
+    if m is None or not (m.group("det") or m.group("head") or m.group("what") or m.group("noun")):
+        return None  # "each box above lighter": the comparison is of the box, not of its neighbour
     negated = m.group("lead").startswith(("no ", "never "))
     if not negated and not m.group("only") and re.search(r"\b(?:may|can|could|allowed)\b", m.group("modal")):
         return None  # "every box may sit on a lighter one" allows, it does not ask

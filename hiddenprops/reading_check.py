@@ -109,6 +109,63 @@ _WAY_WORDS = re.compile(r"\b(?:ascending|descending|asc|desc|increas\w*|decreas\
                         r"key|primary|primarily|secondary|secondarily|before|after)\b|->|\u2192|[<>]")
 
 
+#: a request not to order by something: "I don't want it sorted by base area", "don't sort by weight"
+_NOT_SORTED = re.compile(r"\b(?:don'?t|do not|doesn'?t|does not|never|no need to)\s+(?:(?:want|need|like|wish)\s+)?"
+                         r"(?:(?:it|them|these|those|the boxes|anything|everything)\s+)?(?:to be\s+)?"
+                         r"(?:sorted|ordered|arranged|ranked|stacked|sort|order|arrange|rank|stack|go)\s+"
+                         r"(?:(?:it|them|these|those|the boxes|everything)\s+)?(?:by|according to)\b([^,.;:!?]*)")
+#: a report of what was or is done, not a request: "we used to do it by weight", "most people put ..."
+_REPORT = re.compile(r"\bused to\b|\b(?:most|many|some|other|lots of) (?:people|folks|warehouses|companies)\b|"
+                     r"\bpeople (?:usually|often|normally|always|tend to)\b|\binteresting\W*$")
+#: a time the rule waits for: "when I get back from lunch", "once we're done"
+_LATER = re.compile(r"(?:^|[.;,:!?]\s*)(?:when|once|after)\s+(?:i|we|you)(?:'re|'m)?\s+(?:get back|come back|return|"
+                    r"finish|am done|are done|done|am back|are back|back)\b")
+
+
+def _opposite_clauses(text: str) -> str | None:
+    """The key that two clauses of ``text``, each read on its own, read in both directions ("light
+    to heavy, heavy to light"); None when there is none."""
+    from .preferences import reading
+
+    from .preference_parser import ADJECTIVES
+
+    from .preference_parser import _keys_named
+
+    adjectives = set(ADJECTIVES)
+    low = text.lower()
+    footprint = "footprint" in _keys_named(low) or _KEY_WORD_RE["footprint"].search(low)
+    top_down = _TOP_DOWN.search(low) is not None
+    seen: dict[str, str] = {}
+    start = 0
+    pieces = []
+    for m in _CLAUSES.finditer(text):
+        pieces.append(text[start:m.start()])
+        start = m.end()
+    pieces.append(text[start:])
+    for piece in pieces:
+        c = piece.strip()
+        if not c or c == text.strip():
+            continue
+        if top_down and _ORDER_WORDS.search(c.lower()):
+            continue  # its "first" and "last" count from the top
+        if not set(re.findall(r"[a-z][a-z'-]*", c.lower())) & adjectives or re.match(r"(?:sort(?:ed)? )?by how\b", c.lower()):
+            continue  # a key named bare ("then by size", "by how heavy they are") gives no direction
+        if footprint and not re.search(r"\b(?:volum\w*|bulk\w*|siz\w*|roomy|chunk\w*)\b", c.lower()):
+            sizeless = True
+        else:
+            sizeless = False
+        r = reading(c)
+        if r is None or len(r.parts) != 1:
+            continue
+        key, name = r.parts[0].key, r.name
+        if key == "size" and sizeless:
+            continue  # "smallest at the base" of a text about footprints: whose end it names is open
+        if seen.get(key, name) != name:
+            return key
+        seen[key] = name
+    return None
+
+
 def _opposite_pair(low: str) -> tuple[str, str] | None:
     """(words, key) of two ends of one key offered as alternatives or both asked for ("the widest
     or the narrowest", "both the heaviest and the lightest"); None when there are none."""
@@ -137,6 +194,13 @@ def _no_order(low: str, keys: list[str]) -> str | None:
         return f"it asks for something else ({m.group(0)!r})"
     if (m := _BOTH_WAYS.search(low)) is not None:
         return f"it offers both directions ({m.group(0)!r})"
+    for m in _NOT_SORTED.finditer(low):
+        if keys_named(m.group(1)) & set(keys):
+            return f"it asks not to order by that ({m.group(0).strip()!r})"
+    if (m := _REPORT.search(low)) is not None:
+        return f"it reports, it does not ask ({m.group(0).strip(' .,!?')!r})"
+    if (m := _LATER.search(low)) is not None:
+        return f"its rule waits for a later time ({m.group(0).strip(' .,;:!?')!r})"
     if (pair := _opposite_pair(low)) is not None and pair[1] in keys:
         return f"it offers both directions ({pair[0]!r})"
     m = _OPEN_WAY.search(low)
@@ -277,6 +341,8 @@ def check_reading(text: str, name: str) -> tuple[str | None, bool]:
     keys = [p.split()[0] for p in parts]
     if (why := _no_order(low, keys)) is not None:
         return why, False
+    if (key := _opposite_clauses(text)) is not None:
+        return f"two of its parts read {key} in both directions", False
     named = keys_named(text)
     if named and not set(keys) <= named:
         extra = ", ".join(k for k in keys if k not in named)

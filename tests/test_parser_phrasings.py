@@ -1054,6 +1054,9 @@ FORMS_18 = [
     ("Stack from most stable to least stable, starting at the floor.", "stability"),
     ("lightest first, starting from the bottom", "weight ascending"),
     ("heaviest to lightest, starting at the top", None),
+    ("each box above lighter", None),  # the box above is the lighter: a neighbour needs a noun
+    ("No box should sit on one that's lighter than itself.", "weight"),
+    ("a box may only rest on boxes with less volume than it", "size ascending"),
 ]
 
 

@@ -67,8 +67,8 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
     ("consider stability", "stability", "no direction"),
     ("think about volume when you stack", "size", "no direction"),
     # two clauses that contradict each other, cut at 'but' / 'except'
-    ("smallest volume at the bottom but also biggest volume at the bottom", "size ascending", "reads as 'size'"),
-    ("heaviest at the bottom, except the heaviest should be at the top", "weight", "weight ascending"),
+    ("smallest volume at the bottom but also biggest volume at the bottom", "size ascending", "size in both directions"),
+    ("heaviest at the bottom, except the heaviest should be at the top", "weight", "weight in both directions"),
     # read from the top, a clause that places a key by the floor or the top still counts; a place
     # said as a label is the place of what follows it
     ("reading the tower downward: most stable box first, then less and less stable, ending with the "
@@ -80,6 +80,17 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
     ("smallest footprint on the bottom - hmm, no, forget I said anything", "footprint ascending", "forget"),
     ("Sort by volume, biggest first. Sorry, ignore that, I'll tell you later.", "size", "ignore that"),
     ("sort by weight ascending and descending at the same time", "weight ascending", "both directions"),
+    # session 18: two parts that read one key both ways, a request not to order by the key, a
+    # report of what is or was done, a rule that waits for later
+    ("light to heavy, heavy to light", "weight", "weight in both directions"),
+    ("smallest at the bottom. biggest at the bottom.", "size", "size in both directions"),
+    ("I don't want it sorted by base area", "footprint", "not to order by"),
+    ("please don't order them by how heavy they are", "weight ascending", "not to order by"),
+    ("We used to do it by weight before the new policy came in.", "weight", "reports"),
+    ("Most people put the big boxes at the bottom.", "size", "reports"),
+    ("Wow, the biggest box is actually at the top. Interesting.", "size ascending", "reports"),
+    ("when I get back from lunch we'll do lightest on top", "weight", "later time"),
+    ("once we're done here, heaviest at the bottom", "weight", "later time"),
 ])
 def test_contradictions_are_named(text, reading, why):
     got = disagreement(text, reading)
@@ -113,6 +124,15 @@ def test_contradictions_are_named(text, reading, why):
     ("whichever box is heaviest should sit lowest", "weight"),
     ("sort by weight, for ties use size", "weight & size"),
     ("floor: biggest volume. top: smallest volume. same volume -> heavier one lower", "size & weight"),
+    # a key said bare, or "by how heavy", gives no direction to contradict the one said next; a size
+    # word in a text about footprints names no end; read from the top, first/last are turned over
+    ("sort by weight, lightest first", "weight ascending"),
+    ("sort by how heavy they are, lightest first", "weight ascending"),
+    ("Priority 1: volume, largest at base. Priority 2: mass, heaviest at base. Priority 3: footprint, "
+     "smallest at base.", "size & weight & footprint ascending"),
+    ("from the top: heaviest first, lightest at the floor", "weight ascending"),
+    # a key named in a "don't sort by" that the reading does not use
+    ("don't sort by weight, sort by size", "size"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
