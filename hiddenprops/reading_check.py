@@ -63,7 +63,11 @@ _KEY_WORDS = {
     "footprint": r"footprints?|base areas?|bases|(?<!at the )(?<!on the )(?<!to the )(?<!the )base|bottom (?:face|surface|area)s?|"
                  r"bottoms|wide\w*|wid(?:er|est|ths?)|depths?|broad\w*|narrow\w*|slender\w*|skinn\w*|tiers?|"
                  r"(?:floor|table|ground|desk|contact|surface) (?:space|area)|\w+-(?:based|bottomed|footed)|"
-                 r"cover(?:s|ing)? (?:the )?(?:most|least|more|less)",
+                 r"cover(?:s|ing)? (?:the )?(?:most|least|more|less)|ground surface|underside\w*|"
+                 r"(?:bigger|smaller|larger|wider|biggest|smallest|largest|littlest|tiniest|more|less|most|least) "
+                 r"(?:ground |floor |contact )?"
+                 r"(?:surface|bottom|underside)|area (?:in|of|on) the (?:base|bottom)|"
+                 r"covers? (?:any|much|little|a lot|most|more|less) of the (?:floor|table|counter|ground)",
 }
 _KEY_WORD_RE = {k: re.compile(rf"\b(?:{v})\b") for k, v in _KEY_WORDS.items()}
 #: a text that leaves its rule open: "direction? dunno", "perhaps by weight", "up to you"
@@ -71,7 +75,9 @@ _OPEN = re.compile(r"\b(?:no idea|dunno|i don'?t know|idk|not sure|i'?ll (?:deci
                    r"leave it to you|your call|who knows|perhaps|maybe|or something|"
                    r"don'?t care about the (?:others|rest)|(?:will |i'?ll )?finish (?:it |this |the rest )?later|"
                    r"got interrupted|to be continued|i'?ll tell you later|ignore (?:that|this|what i said)|"
-                   r"forget (?:i said anything|everything|all (?:of )?that)|do whatever with the (?:others|rest))\b")
+                   r"forget (?:i said anything|everything|all (?:of )?that)|do whatever with the (?:others|rest)|"
+                   r"jk|just kidding|kidding|don'?t do anything|do nothing|hold off|not yet|"
+                   r"i'?ll (?:sort|stack|do|arrange) (?:them|it|this|that|everything)(?: myself| later)?)\b")
 #: a text that ends by taking its rule back: "heaviest at the bottom - no wait", "... Cancel that."
 _TAKEN_BACK = re.compile(r"\b(?:no,? wait|wait|scratch that|cancel(?: that)?|never ?mind|hang on|hold on|"
                          r"let me (?:rethink|think|reconsider)(?: (?:that|it))?|"
@@ -82,6 +88,7 @@ _CONDITION = re.compile(r"(?:^|[.;,:!?]\s*|\b(?:but|and|only)\s+)(?:if|when|unle
 #: a condition that is a tie, a key, or courtesy ("if two weigh the same", "if a box is heavy",
 #: "if you can", "when stacking"), not one about the world
 _NOT_WORLD = re.compile(r"\b(?:same|equal\w*|tie\w*|identic\w*|match\w*|similar\w*|alike|level|draw|"
+                        r"two (?:boxes|of them|ones)|touch\w*|adjacent|neighbou?r\w*|done|finished|built|complete\w*|"
                         r"you can|possible|trouble|doubt|stack\w*|load\w*|plac\w*|build\w*|you|i|we)\b")
 
 
@@ -97,6 +104,12 @@ _BOTH_WAYS = re.compile(r"\b(?:ascending (?:or|and) descending|descending (?:or|
 _QUESTION = re.compile(r"(?:^|[.!;]\s+)(?:(?:so|ok|okay|hey|hmm|and|but)[, ]+)?(?:what(?! about)|which|how(?! about)|why|"
                        r"who|whose|where|is(?! it (?:possible|ok|okay|alright|fine))|are|does|do(?! you mind)|did|was|were|"
                        r"has|have|should i|can i|could i|shall i|am i)\b[^.!;]*\?\s*$")
+#: a question about the stack, not a request: "Would placing the heaviest at the base help?"
+_ASKS_ABOUT = re.compile(r"(?:^|[.!;]\s+)(?:would|will|does|do|is|could|can|should)\s+(?:placing|putting|stacking|having|"
+                         r"sorting|ordering)\b[^.!;?]*\?|\bi'?m curious\b|\bwhat (?:do )?you think\b")
+#: one box at both ends, or the same box twice: "the heaviest at the bottom and also at the top"
+_TWICE = re.compile(r"\b(?:bottom|floor|base) and (?:also )?(?:at |on )?(?:the )?(?:very )?top\b(?! of)|"
+                    r"\btop and (?:also )?(?:at |on )?(?:the )?(?:very )?(?:bottom|floor|base)\b|\bthen (?:the )?[a-z]+(?: one| box)? (?:again|once more)\W*$")
 #: a question without its question mark: "whats the biggest box" (with no place in the stack)
 _WH_START = re.compile(r"^(?:(?:so|ok|okay|hey|hmm)[, ]+)?(?:what|whats|what's|which|how|why|who|where)\b")
 #: a request for something other than an order: "hand me the smallest box"
@@ -115,7 +128,8 @@ _NOT_SORTED = re.compile(r"\b(?:don'?t|do not|doesn'?t|does not|never|no need to
                          r"(?:sorted|ordered|arranged|ranked|stacked|sort|order|arrange|rank|stack|go)\s+"
                          r"(?:(?:it|them|these|those|the boxes|everything)\s+)?(?:by|according to)\b([^,.;:!?]*)")
 #: a report of what was or is done, not a request: "we used to do it by weight", "most people put ..."
-_REPORT = re.compile(r"\bused to\b|\b(?:most|many|some|other|lots of) (?:people|folks|warehouses|companies)\b|"
+_REPORT = re.compile(r"\bused to\b|\b(?:yesterday|last (?:time|week|night)),? (?:my \w+|we|they|he|she|someone|somebody) "
+                     r"(?:put|stacked|placed|did)\b|\b(?:most|many|some|other|lots of) (?:people|folks|warehouses|companies)\b|"
                      r"\bpeople (?:usually|often|normally|always|tend to)\b|\binteresting\W*$")
 #: a time the rule waits for: "when I get back from lunch", "once we're done"
 _LATER = re.compile(r"(?:^|[.;,:!?]\s*)(?:when|once|after)\s+(?:i|we|you)(?:'re|'m)?\s+(?:get back|come back|return|"
@@ -136,15 +150,9 @@ def _opposite_clauses(text: str) -> str | None:
     footprint = "footprint" in _keys_named(low) or _KEY_WORD_RE["footprint"].search(low)
     top_down = _TOP_DOWN.search(low) is not None
     seen: dict[str, str] = {}
-    start = 0
-    pieces = []
-    for m in _CLAUSES.finditer(text):
-        pieces.append(text[start:m.start()])
-        start = m.end()
-    pieces.append(text[start:])
-    for piece in pieces:
+    for piece, _, negated in _pieces(text):
         c = piece.strip()
-        if not c or c == text.strip():
+        if not c or c == text.strip() or negated:
             continue
         if top_down and _ORDER_WORDS.search(c.lower()):
             continue  # its "first" and "last" count from the top
@@ -190,6 +198,10 @@ def _no_order(low: str, keys: list[str]) -> str | None:
 
     if _QUESTION.search(low) or (_WH_START.search(low) and not _PLACED.search(low)):
         return "it asks a question"
+    if _ASKS_ABOUT.search(low):
+        return "it asks about the stack, it does not ask for an order"
+    if (m := _TWICE.search(low)) is not None:
+        return f"it puts one box in two places ({m.group(0).strip(' .,!?')!r})"
     if (m := _OTHER_REQUEST.search(low)) is not None and not _PLACED.search(low):
         return f"it asks for something else ({m.group(0)!r})"
     if (m := _BOTH_WAYS.search(low)) is not None:
@@ -273,24 +285,71 @@ _PLACE_LABEL = {"floor": "bottom", "bottom": "bottom", "base": "bottom", "ground
                 "floor level": "bottom", "top": "top", "top slot": "top", "very top": "top"}
 
 
+_BOX_WORDS = {"box", "boxes", "one", "ones", "anything", "stuff", "thing", "things", "crate", "crates", "package",
+              "packages", "parcel", "parcels", "carton", "cartons"}
+
+
+_VOLUME_WORDS = r"\b(?:volum\w*|bulk\w*|siz\w*|roomy|chunk\w*|capacity|holds?)\b"
+
+
+def _DEGREE_SIZE(low: str) -> set[str]:
+    """{"size"} when the text's only size word is a degree ("a little less loose", "a bit"), else {}."""
+    rest = re.sub(r"\ba (?:little|tiny|small) (?:bit )?(?=(?:more|less|lighter|heavier|\w+er)\b)", " ", low)
+    return set() if _KEY_WORD_RE["size"].search(rest) else {"size"}
+
+
+#: a negation that does not reach the next piece: a purpose ("to avoid crushing anything"), a bare
+#: "no", courtesy ("if it's not too much trouble", "don't worry about the labels")
+_ASIDE = re.compile(r"^\s*(?:to|so|in order to)\b|^\W*(?:\w+\W+)?(?:no|nope|not really)\W*$|not too much trouble|"
+                    r"don'?t (?:worry|rush|mind|forget|panic)")
+
+
+def _named_bare(text: str) -> bool:
+    """Whether ``text`` names a key by a noun or a key word ("not by size"), spelt right."""
+    from .preference_parser import NOUNS
+
+    low = text.lower()
+    return bool(set(re.findall(r"[a-z][a-z'-]*", low)) & set(NOUNS)) or any(r.search(low) for r in _KEY_WORD_RE.values())
+
+
+def _pieces(text: str) -> list[tuple[str, int, bool]]:
+    """(piece, offset, after an unread negation) for each piece of ``text`` cut at :data:`_CLAUSES`;
+    the flag is set when an earlier piece of the same sentence has a negation that it does not
+    read itself ("I don't want any box with tight, settled contents under loose ones": the second
+    piece is under the first one's "don't")."""
+    from .preference_parser import NEGATION
+    from .preferences import reading
+
+    out, start, negated = [], 0, False
+    cuts = list(_CLAUSES.finditer(text)) + [None]
+    for m in cuts:
+        end = m.start() if m is not None else len(text)
+        piece = text[start:end]
+        out.append((piece, start, negated))
+        words = set(re.findall(r"[a-z][a-z'-]*", piece.lower()))
+        if m is not None and m.group(0) == "," and words & NEGATION \
+                and not _named_bare(piece) and not _ASIDE.search(piece.lower()) \
+                and reading(piece.strip()) is None:
+            negated = True  # "I don't want any box with tight, ...": the sentence goes on under it
+        elif m is None or m.group(0) != ",":
+            negated = False
+        start = m.end() if m is not None else len(text)
+    return out
+
+
 def _clause_readings(text: str) -> list[tuple[str, str, int]]:
     """:func:`clause_readings` with each clause's offset in ``text``."""
     from .preference_parser import _keys_named
     from .preferences import reading
 
     footprint = "footprint" in _keys_named(text.lower()) or _KEY_WORD_RE["footprint"].search(text.lower())
-    out, start = [], 0
-    pieces = []
-    for m in _CLAUSES.finditer(text):
-        pieces.append((text[start:m.start()], start))
-        start = m.end()
-    pieces.append((text[start:], start))
+    out = []
     label = None
-    for clause, at in pieces:
+    for clause, at, negated in _pieces(text):
         c = clause.strip()
         place, label = label, _PLACE_LABEL.get(c.lower())
-        if label is not None or c == text.strip():
-            continue  # a place label, or the whole text (it is not a clause of itself)
+        if label is not None or c == text.strip() or negated:
+            continue  # a place label, the whole text (it is not a clause of itself), or under a negation
         if place is not None and c:
             c = f"{c} at the {place}"  # "floor: biggest volume" is "biggest volume at the bottom"
         elif _LEAD.match(c.lower()) and _EXPLICIT_PLACE.search(c.lower()):
@@ -344,10 +403,18 @@ def check_reading(text: str, name: str) -> tuple[str | None, bool]:
     if (key := _opposite_clauses(text)) is not None:
         return f"two of its parts read {key} in both directions", False
     named = keys_named(text)
+    if "size" in keys and "size" in named and "footprint" in named:
+        # "then smaller bottoms going up": a size word of the base names the footprint, not the size
+        of_base = re.sub(rf"\b(?:{_KEY_WORDS['size']})\s+(?:bottoms?|bases?|footprints?|faces?|surfaces?|undersides?)\b",
+                         " ", low)
+        if not keys_named(of_base) & {"size"}:
+            named = named - {"size"}
     if named and not set(keys) <= named:
         extra = ", ".join(k for k in keys if k not in named)
         return f"it uses {extra}, which the text does not name", False
-    if len(keys) == 1 and len(named) >= 2 and (m := _SECOND_KEY.search(low)):
+    if keys == ["footprint"] and "size" in named and not re.search(_VOLUME_WORDS, low):
+        named = named - {"size"}  # "the box with the littlest bottom": a size word of the base
+    if len(keys) == 1 and len(named - _DEGREE_SIZE(low)) >= 2 and (m := _SECOND_KEY.search(low)):
         return f"the text has a second rule ({m.group(0)!r}) and the reading one key", False
     top_down = _TOP_DOWN.search(low) is not None
     clauses = _clause_readings(text)

@@ -91,6 +91,19 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
     ("Wow, the biggest box is actually at the top. Interesting.", "size ascending", "reports"),
     ("when I get back from lunch we'll do lightest on top", "weight", "later time"),
     ("once we're done here, heaviest at the bottom", "weight", "later time"),
+    # taken back in chat words, a question about the stack, a report of the past, one box twice
+    ("put the heavy one on the bottom... jk jk dont do anything yet", "weight", "jk"),
+    ("Put the sloshy ones at the bottom... actually no, hold off, I'll sort them myself after dinner.",
+     "stability ascending", "hold off"),
+    ("Would placing the most massive box at the base minimise the overturning moment? I'm curious what you think.",
+     "weight", "asks about the stack"),
+    ("Yesterday my brother put the boxes with the big base on the floor, and it stayed up.", "footprint", "reports"),
+    ("From the side, the heaviest box should be at the bottom and also at the top.", "weight", "two places"),
+    ("First place the lightest box, after that the heaviest, then the lightest again.", "weight ascending",
+     "two places"),
+    # a size word of the base names the footprint
+    ("put the one with the widest bottom on the floor, then smaller bottoms going up", "footprint & size",
+     "size, which the text does not name"),
 ])
 def test_contradictions_are_named(text, reading, why):
     got = disagreement(text, reading)
@@ -133,6 +146,17 @@ def test_contradictions_are_named(text, reading, why):
     ("from the top: heaviest first, lightest at the floor", "weight ascending"),
     # a key named in a "don't sort by" that the reading does not use
     ("don't sort by weight, sort by size", "size"),
+    # conditions on the finished tower or on two boxes that touch are rules; footprint words outside
+    # the lexicon still name it; "a little" is a degree, not a size
+    ("When it's done, the boxes should get lighter and lighter as your eye moves up.", "weight"),
+    ("Whenever two boxes touch, the one underneath has to have more volume than the one above it.", "size"),
+    ("When two boxes have the same weight, the one with the bigger ground surface comes under; heaviest at the "
+     "bottom.", "weight & footprint"),
+    ("First put down the box whose contents slosh the most. Then the one that's a little less loose.",
+     "stability ascending"),
+    ("the box with the littlest bottom, the one that hardly covers any of the floor, goes down first, then the "
+     "one with a bit more", "footprint ascending"),
+    ("to avoid crushing anything, heaviest at the bottom", "weight"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
@@ -151,6 +175,9 @@ def test_agreeing_readings_pass(text, reading):
     # a priority word puts the later key first
     ("heaviest at the bottom, though size matters most: biggest lower", "weight & size", False),
     ("Footprint first - narrow ones on top. Then weight: light ones on top.", "footprint & weight", True),
+    # a piece after an unread negation in its sentence is not read on its own: it confirms nothing
+    ("I don't want any box with tight, settled contents sitting under one with loose contents.", "stability", False),
+    ("no, anything that weighs a lot goes on top", "weight ascending", True),  # a bare "no" is an aside
 ])
 def test_confirmed_readings(text, reading, want):
     from hiddenprops.reading_check import confirmed
