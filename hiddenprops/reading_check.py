@@ -109,7 +109,15 @@ _ASKS_ABOUT = re.compile(r"(?:^|[.!;]\s+)(?:would|will|does|do|is|could|can|shou
                          r"sorting|ordering)\b[^.!;?]*\?|\bi'?m curious\b|\bwhat (?:do )?you think\b")
 #: one box at both ends, or the same box twice: "the heaviest at the bottom and also at the top"
 _TWICE = re.compile(r"\b(?:bottom|floor|base) and (?:also )?(?:at |on )?(?:the )?(?:very )?top\b(?! of)|"
+                    r"\b(?:bottom|floor|base)\b[^.;]*\b(?:also|too)\b[^.;]*\btop (?:box|one|of the (?:stack|tower))\b|"
                     r"\btop and (?:also )?(?:at |on )?(?:the )?(?:very )?(?:bottom|floor|base)\b|\bthen (?:the )?[a-z]+(?: one| box)? (?:again|once more)\W*$")
+#: a fact about a box, with a number: "The biggest box is 40 litres", "the heaviest weighs 12 kg"
+_FACT = re.compile(r"\b(?:is|are|weighs?|has|have|holds?|measures?|comes? to)\s+(?:about\s+|around\s+|roughly\s+|only\s+|"
+                   r"just\s+|over\s+|under\s+|nearly\s+|almost\s+)?\d")
+#: what the robot does not measure: "a FRAGILE sticker", "the red ones", "by price"
+_UNMEASURED_WORDS = re.compile(r"\b(?:fragile|fragility|breakable|delicate|brittle|glass\w*|perishable|hazardous|flammable|"
+                               r"stickers?|labels?|labell?ed|colou?rs?|red|blue|green|yellow|black|white|price\w*|"
+                               r"cost\w*|cheap\w*|expensive|dates?|dated|owners?|names?|alphabetical\w*|barcodes?)\b")
 #: a question without its question mark: "whats the biggest box" (with no place in the stack)
 _WH_START = re.compile(r"^(?:(?:so|ok|okay|hey|hmm)[, ]+)?(?:what|whats|what's|which|how|why|who|where)\b")
 #: a request for something other than an order: "hand me the smallest box"
@@ -198,6 +206,8 @@ def _no_order(low: str, keys: list[str]) -> str | None:
 
     if _QUESTION.search(low) or (_WH_START.search(low) and not _PLACED.search(low)):
         return "it asks a question"
+    if _FACT.search(low) and not _PLACED.search(low):
+        return "it states a fact about a box, it does not ask for an order"
     if _ASKS_ABOUT.search(low):
         return "it asks about the stack, it does not ask for an order"
     if (m := _TWICE.search(low)) is not None:
@@ -403,6 +413,8 @@ def check_reading(text: str, name: str) -> tuple[str | None, bool]:
     if (key := _opposite_clauses(text)) is not None:
         return f"two of its parts read {key} in both directions", False
     named = keys_named(text)
+    if not named and (m := _UNMEASURED_WORDS.search(low)) is not None:
+        return f"it orders by {m.group(0)!r}, which the robot does not measure", False
     if "size" in keys and "size" in named and "footprint" in named:
         # "then smaller bottoms going up": a size word of the base names the footprint, not the size
         of_base = re.sub(rf"\b(?:{_KEY_WORDS['size']})\s+(?:bottoms?|bases?|footprints?|faces?|surfaces?|undersides?)\b",

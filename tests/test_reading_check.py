@@ -104,6 +104,12 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
     # a size word of the base names the footprint
     ("put the one with the widest bottom on the floor, then smaller bottoms going up", "footprint & size",
      "size, which the text does not name"),
+    # a fact with a number, a property the robot does not measure, one box on the floor and on top
+    ("The biggest box is 40 litres.", "size", "states a fact"),
+    ("The heaviest box weighs 12 kg and the lightest weighs 2 kg.", "weight", "states a fact"),
+    ("Put everything with a FRAGILE sticker at the top.", "stability", "does not measure"),
+    ("the red boxes go at the bottom", "weight", "does not measure"),
+    ("The heaviest box must be on the floor and it must also be the top box.", "weight", "two places"),
 ])
 def test_contradictions_are_named(text, reading, why):
     got = disagreement(text, reading)
@@ -157,6 +163,8 @@ def test_contradictions_are_named(text, reading, why):
     ("the box with the littlest bottom, the one that hardly covers any of the floor, goes down first, then the "
      "one with a bit more", "footprint ascending"),
     ("to avoid crushing anything, heaviest at the bottom", "weight"),
+    ("heaviest at the bottom; the heaviest is about 12 kg", "weight"),  # a fact beside a placed rule
+    ("the red box is fragile, but stack by weight: heaviest at the bottom", "weight"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
