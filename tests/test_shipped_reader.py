@@ -145,18 +145,23 @@ def test_a_misspelt_text_is_planned_when_the_mended_text_reads_alike_to_both(tmp
 
 
 @pytest.mark.parametrize("labelled, traps, least_right, most_wrong, most_acted", [
-    # measured in session 17 with the final code: 98 / 0 / 1 and 91 / 0 / 11 (6 of those 11 are
-    # "sort by weight" and the like, which the parser reads by its default direction)
-    ("fresh_phrasings_14.json", "blind_traps_17.json", 95, 1, 3),
-    ("fresh_phrasings_15.json", "blind_traps_18.json", 88, 1, 13),
+    # measured with session 18's final code: 108 / 0 / 1 and 99 / 0 / 11 (6 of those 11 are "sort by
+    # weight" and the like, which the parser reads by its default direction)
+    ("fresh_phrasings_14.json", "blind_traps_17.json", 104, 1, 3),
+    ("fresh_phrasings_15.json", "blind_traps_18.json", 95, 1, 13),
+    # session 18, final code: set 14 108 / 0 / 1, set 15 99 / 0 / 11; set 16 (measured blind once:
+    # 94 right, 1 wrong, 7 traps; 3 after the checks it then chose) and set 17 (a dev set from the
+    # start, in twelve voices): 94 / 1 / 3 and 64 / 1 / 1
+    ("fresh_phrasings_16.json", "blind_traps_19.json", 91, 1, 5),
+    ("fresh_phrasings_17.json", "blind_traps_20.json", 61, 1, 3),
 ])
-def test_llm_sort_on_the_session_17_blind_sets_and_their_traps(reader, labelled, traps, least_right, most_wrong,
-                                                                most_acted):
-    """Sets 14 and 15 (150 labelled texts each) and their 100 trap texts each, written by helpers
+def test_llm_sort_on_the_later_blind_sets_and_their_traps(reader, labelled, traps, least_right, most_wrong,
+                                                          most_acted):
+    """Sets 14 to 17 (150 labelled texts each) and their 100 trap texts each, written by helpers
     that read nothing of the project.  Set 14 was measured once after the reader was chosen (93
-    right, 1 wrong, 12 traps), set 15 once at the session's end (91, 3, 15); both then chose some
-    of the reading checks, so these are the levels after that, kept so that a worse reader or
-    check fails."""
+    right, 1 wrong, 12 traps), set 15 once at the session's end (91, 3, 15), set 16 once in session
+    18 (94, 1, 7); each then chose some of the reading checks, so these are the levels after that,
+    kept so that a worse reader or check fails."""
     data = Path(__file__).parent / "data"
     right = wrong = 0
     for c in json.loads((data / labelled).read_text()):
