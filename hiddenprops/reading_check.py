@@ -110,7 +110,8 @@ _ASKS_ABOUT = re.compile(r"(?:^|[.!;]\s+)(?:would|will|does|do|is|could|can|shou
 #: one box at both ends, or the same box twice: "the heaviest at the bottom and also at the top"
 _TWICE = re.compile(r"\b(?:bottom|floor|base) and (?:also )?(?:at |on )?(?:the )?(?:very )?top\b(?! of)|"
                     r"\b(?:bottom|floor|base)\b[^.;]*\b(?:also|too)\b[^.;]*\btop (?:box|one|of the (?:stack|tower))\b|"
-                    r"\btop and (?:also )?(?:at |on )?(?:the )?(?:very )?(?:bottom|floor|base)\b|\bthen (?:the )?[a-z]+(?: one| box)? (?:again|once more)\W*$")
+                    r"\btop and (?:also )?(?:at |on )?(?:the )?(?:very )?(?:bottom|floor|base)\b|"
+                    r"\bthen (?:the )?[a-z]+(?: one| box)? (?:again|once more)\W*$")
 #: a fact about a box, with a number: "The biggest box is 40 litres", "the heaviest weighs 12 kg"
 _FACT = re.compile(r"\b(?:is|are|weighs?|has|have|holds?|measures?|comes? to)\s+(?:about\s+|around\s+|roughly\s+|only\s+|"
                    r"just\s+|over\s+|under\s+|nearly\s+|almost\s+)?\d")
@@ -302,7 +303,7 @@ _BOX_WORDS = {"box", "boxes", "one", "ones", "anything", "stuff", "thing", "thin
 _VOLUME_WORDS = r"\b(?:volum\w*|bulk\w*|siz\w*|roomy|chunk\w*|capacity|holds?)\b"
 
 
-def _DEGREE_SIZE(low: str) -> set[str]:
+def _degree_size(low: str) -> set[str]:
     """{"size"} when the text's only size word is a degree ("a little less loose", "a bit"), else {}."""
     rest = re.sub(r"\ba (?:little|tiny|small) (?:bit )?(?=(?:more|less|lighter|heavier|\w+er)\b)", " ", low)
     return set() if _KEY_WORD_RE["size"].search(rest) else {"size"}
@@ -426,7 +427,7 @@ def check_reading(text: str, name: str) -> tuple[str | None, bool]:
         return f"it uses {extra}, which the text does not name", False
     if keys == ["footprint"] and "size" in named and not re.search(_VOLUME_WORDS, low):
         named = named - {"size"}  # "the box with the littlest bottom": a size word of the base
-    if len(keys) == 1 and len(named - _DEGREE_SIZE(low)) >= 2 and (m := _SECOND_KEY.search(low)):
+    if len(keys) == 1 and len(named - _degree_size(low)) >= 2 and (m := _SECOND_KEY.search(low)):
         return f"the text has a second rule ({m.group(0)!r}) and the reading one key", False
     top_down = _TOP_DOWN.search(low) is not None
     clauses = _clause_readings(text)
