@@ -1214,14 +1214,33 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
     return [(k, s) for k, s, _ in adjs], pos, "ordinal" if ordinal else "position"
 
 
+def one_line(text: str) -> str:
+    """``text`` with its line breaks read as a writer means them (an e-mail, a list): a bullet at the
+    start of a line is dropped, a break after punctuation is a space, any other break ends a
+    sentence ("; ").  Text on one line is returned as it is."""
+    if "\n" not in text and "\r" not in text:
+        return text
+    lines = [re.sub(r"^\s*(?:[-*\u2022]+\s+)", "", ln).strip() for ln in re.split(r"\r\n|\r|\n", text)]
+    out = ""
+    for ln in (x for x in lines if x):
+        if not out:
+            out = ln
+        elif re.search(r"[.,;:!?]$", out):
+            out += " " + ln
+        else:
+            out += "; " + ln
+    return out
+
+
 def check_text(text) -> str:
     """``text`` if it can be a preference at all: not empty, at most 500 characters, printable
-    plain English characters (no control bytes, no other scripts).  ReadError otherwise."""
+    plain English characters (no control bytes, no other scripts; line breaks are allowed).
+    ReadError otherwise."""
     if not isinstance(text, str) or not text.strip():
         raise ReadError("empty preference")
     if len(text) > 500:
         raise ReadError(f"preference is {len(text)} characters long (at most 500)")
-    if re.search(r"[^\x20-\x7e\u2019\u2018\u2013\u2014\u2192\u27f6\u21d2\t]", text):  # arrows are read
+    if re.search(r"[^\x20-\x7e\u2019\u2018\u2013\u2014\u2192\u27f6\u21d2\t\n\r]", text):  # arrows are read
         raise ReadError(f"cannot read preference {text[:40]!r}: it has characters other than plain "
                         f"English text (try {EXAMPLES})")
     return text
@@ -2456,6 +2475,8 @@ def read_preference(text: str) -> list[Reading]:
     """The keys and directions ``text`` asks for, in order; :class:`ReadError` otherwise.
     Tie-break clauses ("...; if two weigh the same, the sturdier one lower") and a dismissed key
     ("ignore the weight; ...") are read part by part (:func:`_composed`)."""
+    check_text(text)
+    text = one_line(text)
     said = text
     declared = _declared_order(text)
     if declared is not None:  # "Weight trumps size. Heaviest at the bottom, then bigger lower."

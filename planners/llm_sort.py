@@ -233,7 +233,10 @@ class LLMSortPlanner(Planner):
         return name, p, source
 
     def _read(self, text: str) -> tuple[str, float, str, str | None, bool]:
-        """(reading, probability, source, disagreement, confirmed) of ``text``, uncached."""
+        """(reading, probability, source, disagreement, confirmed) of ``text``, uncached.  The model
+        reads the text as written; the parser and the check read a text on several lines as one
+        (:func:`hiddenprops.preference_parser.one_line`)."""
+        from hiddenprops.preference_parser import one_line
         from hiddenprops.preferences import reading
 
         if self.parser_first:
@@ -259,7 +262,7 @@ class LLMSortPlanner(Planner):
         if self.check and name != UNCLEAR:
             from hiddenprops.reading_check import check_reading
 
-            why, confirmed = check_reading(read, name)
+            why, confirmed = check_reading(one_line(read), name)
         return name, p, "model", why, confirmed
 
     def plan(self, request: PlanRequest) -> Plan:

@@ -645,6 +645,20 @@ def test_unusable_preference_text_for_every_planner(tmp_path, text, problem, pla
     assert_clean_error(r, [], problem, tmp_path)
 
 
+def test_a_refused_text_on_several_lines_is_refused_in_one_line(tmp_path):
+    """Line breaks are text (an e-mail, a list), not bad input; a refusal of such a text is still
+    one line naming the words, with the breaks read as sentence breaks."""
+    r = run_cli("plan", _obs(tmp_path), "-p", "Dear team,\nboxes that clink when shaken go near the top\nThanks")
+    line = assert_clean_error(r, "clink", "cannot read preference", tmp_path)
+    assert "\n" not in line.rstrip("\n")
+
+
+def test_a_text_on_several_lines_is_planned(tmp_path):
+    r = run_cli("plan", _obs(tmp_path), "-p", "Hello,\n- heaviest at the bottom\n- lightest on top\nThanks", "--json")
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["preference"] == "weight"
+
+
 def test_missing_values_for_a_free_text_name_the_file(tmp_path):
     """A text the parser cannot read needs every key: a box without a size is refused offline."""
     obs = _obs(tmp_path)

@@ -1057,6 +1057,11 @@ FORMS_18 = [
     ("each box above lighter", None),  # the box above is the lighter: a neighbour needs a noun
     ("No box should sit on one that's lighter than itself.", "weight"),
     ("a box may only rest on boxes with less volume than it", "size ascending"),
+    # line breaks: after punctuation a space, otherwise a sentence break; bullets dropped
+    ("Hi,\nheaviest at the bottom please\nThanks", "weight"),
+    ("- heaviest at the bottom\n- if two weigh the same, the wider one lower", "weight & footprint"),
+    ("heaviest at the bottom\nlightest at the bottom", None),  # two sentences that disagree
+    ("heaviest at the\nbottom", None),  # a break inside a clause ends it: 'heaviest at the' places nothing
 ]
 
 
