@@ -2886,6 +2886,7 @@ def _read_preference(text: str) -> list[Reading]:
     clauses = [(g, c, _clause(c, placeholders, text)) for g, c in split]
     out: list[Reading] = []
     weak: set[int] = set()  # indices in out of bare key names ("sort by weight")
+    named_at: set[int] = set()  # indices in out of key names with a direction word ("reverse weight")
     pending: list[tuple[str, int]] = []
     orient = 0  # +1 after "bottom to top", -1 after "top to bottom": first/last follow it
     carried = 0  # an orientation stated in an earlier part
@@ -3000,6 +3001,8 @@ def _read_preference(text: str) -> list[Reading]:
         group_negated[g] = group_negated.get(g, False) or negated
         if kind == "noun":
             weak.add(len(out))
+        elif kind == "named":
+            named_at.add(len(out))
         if idx in after_stop:
             out_stop.add(len(out))
         out_group.extend([g] * (len(pending) + len(adjs)))
@@ -3054,7 +3057,11 @@ def _read_preference(text: str) -> list[Reading]:
             source.append(i)
         elif merged[j].descending != r.descending:
             # a bare key name ("sort by weight") gives way to the direction a clause states
-            # ("sort by weight, lightest first"); two stated directions that disagree refuse
+            # ("sort by weight, lightest first"); two stated directions that disagree refuse, and
+            # so does the key named again with a direction word ("by weight and by reverse weight")
+            if {i, source[j]} & weak and {i, source[j]} & named_at:
+                raise ReadError(f"cannot read preference {text!r}: {r.key} is named twice, once with a direction "
+                                f"and once without (try {EXAMPLES})")
             if i in weak:
                 continue
             if r.key in strong:

@@ -77,14 +77,15 @@ _OPEN = re.compile(r"\b(?:no idea|dunno|i don'?t know|idk|not sure|i'?ll (?:deci
                    r"got interrupted|to be continued|i'?ll tell you later|ignore (?:that|this|what i said)|"
                    r"forget (?:i said anything|everything|all (?:of )?that)|do whatever with the (?:others|rest)|"
                    r"jk|just kidding|kidding|don'?t do anything|do nothing|hold off|not yet|"
-                   r"i'?ll (?:sort|stack|do|arrange) (?:them|it|this|that|everything)(?: myself| later)?)\b")
+                   r"i'?ll (?:sort|stack|do|arrange) (?:them|it|this|that|everything)(?: myself| later)?|"
+                   r"your choice|you choose|wait (?:until|till|for)|until \w+ (?:\w+ )?(?:confirms|approves|says so|checks))\b")
 #: a text that ends by taking its rule back: "heaviest at the bottom - no wait", "... Cancel that."
 _TAKEN_BACK = re.compile(r"\b(?:no,? wait|wait|scratch that|cancel(?: that)?|never ?mind|hang on|hold on|"
                          r"let me (?:rethink|think|reconsider)(?: (?:that|it))?|"
                          r"i take (?:it|that|both|them|everything|all that) back|forget (?:it|that))\W*$")
 #: a condition that opens a clause: "if it rains, ...", "when the floor is uneven, ..." (not one
 #: inside a clause: "the box that moves least when tilted")
-_CONDITION = re.compile(r"(?:^|[.;,:!?]\s*|\b(?:but|and|only)\s+)(?:if|when|unless|in case|whenever)\b([^,.;:]*)")
+_CONDITION = re.compile(r"(?:^|[.;,:!?]\s*|\b(?:but|and|only)\s+)(?:if|when|unless|in case|whenever|once|as soon as)\b([^,.;:]*)")
 #: a condition that is a tie, a key, or courtesy ("if two weigh the same", "if a box is heavy",
 #: "if you can", "when stacking"), not one about the world
 _NOT_WORLD = re.compile(r"\b(?:same|equal\w*|tie\w*|identic\w*|match\w*|similar\w*|alike|level|draw|"
@@ -101,7 +102,7 @@ _OPEN_WAY = re.compile(r"\b(?:whichever (?:way|end|direction|order|you like|you 
 _BOTH_WAYS = re.compile(r"\b(?:ascending (?:or|and) descending|descending (?:or|and) ascending|(?:the )?top or (?:the )?bottom|"
                         r"(?:the )?bottom or (?:the )?top|up or down|down or up|high or low|low or high)\b")
 #: a question, not a request or a suggestion: "what does footprint mean?", "is the red box heavy?"
-_QUESTION = re.compile(r"(?:^|[.!;]\s+)(?:(?:so|ok|okay|hey|hmm|and|but)[, ]+)?(?:what(?! about)|which|how(?! about)|why|"
+_QUESTION = re.compile(r"(?:^|[.!;?]\s+)(?:(?:so|ok|okay|hey|hmm|and|but)[, ]+)?(?:what(?! about)|which|how(?! about)|why|"
                        r"who|whose|where|is(?! it (?:possible|ok|okay|alright|fine))|are|does|do(?! you mind)|did|was|were|"
                        r"has|have|should i|can i|could i|shall i|am i)\b[^.!;]*\?\s*$")
 #: a question about the stack, not a request: "Would placing the heaviest at the base help?"
@@ -118,7 +119,8 @@ _FACT = re.compile(r"\b(?:is|are|weighs?|has|have|holds?|measures?|comes? to)\s+
 #: what the robot does not measure: "a FRAGILE sticker", "the red ones", "by price"
 _UNMEASURED_WORDS = re.compile(r"\b(?:fragile|fragility|breakable|delicate|brittle|glass\w*|perishable|hazardous|flammable|"
                                r"stickers?|labels?|labell?ed|colou?rs?|red|blue|green|yellow|black|white|price\w*|"
-                               r"cost\w*|cheap\w*|expensive|dates?|dated|owners?|names?|alphabetical\w*|barcodes?)\b")
+                               r"cost\w*|cheap\w*|expensive|dates?|dated|owners?|names?|alphabetical\w*|barcodes?|"
+                               r"shin(?:y|ier|iest)|gloss\w*|pretty|prettiest|ugl\w*|smell\w*|oldest|newest)\b")
 #: a question without its question mark: "whats the biggest box" (with no place in the stack)
 _WH_START = re.compile(r"^(?:(?:so|ok|okay|hey|hmm)[, ]+)?(?:what|whats|what's|which|how|why|who|where)\b")
 #: a request for something other than an order: "hand me the smallest box"

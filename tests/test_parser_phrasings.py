@@ -1062,6 +1062,9 @@ FORMS_18 = [
     ("- heaviest at the bottom\n- if two weigh the same, the wider one lower", "weight & footprint"),
     ("heaviest at the bottom\nlightest at the bottom", None),  # two sentences that disagree
     ("heaviest at the\nbottom", None),  # a break inside a clause ends it: 'heaviest at the' places nothing
+    # a key named bare and again with a direction word: two sorts, not one (blind set 18's trap)
+    ("Sort them by weight and also by reverse weight.", None),
+    ("sort by weight, lightest first", "weight ascending"),  # a stated direction still wins over a bare key
 ]
 
 

@@ -110,6 +110,12 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
     ("Put everything with a FRAGILE sticker at the top.", "stability", "does not measure"),
     ("the red boxes go at the bottom", "weight", "does not measure"),
     ("The heaviest box must be on the floor and it must also be the top box.", "weight", "two places"),
+    # from blind set 18 after its one measurement: the choice left to the robot, a condition that
+    # starts with "once", a question after the rule, waiting for someone
+    ("Either sort by footprint or by weight, your choice.", "footprint & weight", "your choice"),
+    ("Once the humidity drops below 40 percent, stack by size, biggest first.", "size", "condition"),
+    ("Heaviest box at the bottom? Is that what the manual says?", "weight", "question"),
+    ("Lightest at the bottom, but wait until the manager confirms.", "weight ascending", "wait until"),
 ])
 def test_contradictions_are_named(text, reading, why):
     got = disagreement(text, reading)
@@ -165,6 +171,7 @@ def test_contradictions_are_named(text, reading, why):
     ("to avoid crushing anything, heaviest at the bottom", "weight"),
     ("heaviest at the bottom; the heaviest is about 12 kg", "weight"),  # a fact beside a placed rule
     ("the red box is fragile, but stack by weight: heaviest at the bottom", "weight"),
+    ("once two boxes weigh the same, the wider one lower; heaviest at the bottom", "weight & footprint"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None

@@ -154,10 +154,13 @@ def test_a_misspelt_text_is_planned_when_the_mended_text_reads_alike_to_both(tmp
     # start, in twelve voices): 94 / 1 / 3 and 64 / 1 / 1
     ("fresh_phrasings_16.json", "blind_traps_19.json", 91, 1, 5),
     ("fresh_phrasings_17.json", "blind_traps_20.json", 61, 1, 3),
+    # set 18, measured blind once with session 18's final code (104 right, 0 wrong, 9 traps), then
+    # dev: 104 / 0 / 4
+    ("fresh_phrasings_18.json", "blind_traps_21.json", 100, 1, 6),
 ])
 def test_llm_sort_on_the_later_blind_sets_and_their_traps(reader, labelled, traps, least_right, most_wrong,
                                                           most_acted):
-    """Sets 14 to 17 (150 labelled texts each) and their 100 trap texts each, written by helpers
+    """Sets 14 to 18 (150 labelled texts each) and their 100 trap texts each, written by helpers
     that read nothing of the project.  Set 14 was measured once after the reader was chosen (93
     right, 1 wrong, 12 traps), set 15 once at the session's end (91, 3, 15), set 16 once in session
     18 (94, 1, 7); each then chose some of the reading checks, so these are the levels after that,
