@@ -58,7 +58,7 @@ _KEY_WORDS = {
     "stability": r"stab\w*|stead\w*|sturd\w*|contents?|insides?|innards|slosh\w*|rattl\w*|shift\w*|slid\w*|"
                  r"slide\w*|mov(?:e|es|ed|ing|ement)|wobbl\w*|shak\w*|loose\w*|secure\w*|settl\w*|jiggl\w*|"
                  r"liquids?|spill\w*|leak\w*|solid\w*|firm\w*|packed|clatter\w*|budge\w*|stay put|hold still",
-    "size": r"siz(?:e|es|ed)|volumes?|bulk\w*|big\w*|larg\w*|small\w*|tin(?:y|ier|iest)|littl\w*|huge|room(?:y|ier|iest)|"
+    "size": r"siz(?:e|es|ed)|volumes?|bulk\w*|big\w*|larg\w*|small\w*|tin(?:y|ier|iest)|littl\w*|huge\w*|room(?:y|ier|iest)|"
             r"chunk\w*|compact|giant|enormous|hulking|capacity|takes? up (?:the )?(?:most|least|more|less) (?:room|space)",
     "footprint": r"footprints?|base areas?|bases|(?<!at the )(?<!on the )(?<!to the )(?<!the )base|bottom (?:face|surface|area)s?|"
                  r"bottoms|wide\w*|wid(?:er|est|ths?)|depths?|broad\w*|narrow\w*|slender\w*|skinn\w*|tiers?|"
@@ -258,6 +258,16 @@ def keys_named(text: str) -> set[str]:
     return _keys_named(low) | {k for k, r in _KEY_WORD_RE.items() if r.search(low)} | _misspelt_keys(low)
 
 
+def _english_word(word: str) -> bool:
+    """Whether ``word`` is in the English dictionary of :mod:`hiddenprops.spelling` (False when
+    pyspellchecker, of the ``llm`` extra, is not installed: every near miss then counts)."""
+    try:
+        from .spelling import english_word
+        return english_word(word)
+    except ImportError:
+        return False
+
+
 def _misspelt_keys(low: str) -> set[str]:
     """Keys of words one edit (a letter added, dropped, changed or two swapped; two edits from 8
     letters on) from a key word of the lexicon: "footprnt",
@@ -269,6 +279,8 @@ def _misspelt_keys(low: str) -> set[str]:
     vocab = {w: k for w, (k, _) in ADJECTIVES.items()} | dict(NOUNS)
     out = set()
     for w in set(re.findall(r"[a-z]{5,}", low)) - set(vocab):
+        if _english_word(w):
+            continue  # "shiny", "tight": a word of its own, not a key word misspelt
         limit = 1 if len(w) < 8 else 2
         out |= {k for v, k in vocab.items() if abs(len(v) - len(w)) <= limit
                 and OSA.distance(w, v, score_cutoff=limit) <= limit}

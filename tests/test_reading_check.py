@@ -19,6 +19,8 @@ from hiddenprops.reading_check import clause_readings, disagreement, keys_named
     ("pls stack by wieght", {"weight"}), ("order by stabilty", {"stability"}),
     ("the biggest footprnt first", {"size", "footprint"}),
     ("sort by width x depth, descending from the ground", {"footprint"}),
+    # an English word one edit from a key word names nothing ("shiny", "tight", "loser")
+    ("the shiny ones low, the tight ones high", set()), ("the huger one below", {"size"}),
 ])
 def test_keys_named(text, keys):
     assert keys_named(text) == keys
@@ -116,6 +118,8 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
     ("Once the humidity drops below 40 percent, stack by size, biggest first.", "size", "condition"),
     ("Heaviest box at the bottom? Is that what the manual says?", "weight", "question"),
     ("Lightest at the bottom, but wait until the manager confirms.", "weight ascending", "wait until"),
+    # an English word near a key word is not that key misspelt: "shiny" is not "shaky"
+    ("Sort by how shiny the boxes are, shiniest on the floor.", "stability ascending", "does not measure"),
 ])
 def test_contradictions_are_named(text, reading, why):
     got = disagreement(text, reading)
