@@ -147,21 +147,18 @@ _LATER = re.compile(r"(?:^|[.;,:!?]\s*)(?:when|once|after)\s+(?:i|we|you)(?:'re|
                     r"finish|am done|are done|done|am back|are back|back)\b")
 
 
-def _opposite_clauses(text: str) -> str | None:
-    """The key that two clauses of ``text``, each read on its own, read in both directions ("light
-    to heavy, heavy to light"); None when there is none."""
-    from .preferences import reading
-
+def _opposite_clauses(text: str, pieces: list[tuple[str, int, bool]]) -> str | None:
+    """The key that two clauses of ``text`` (its :func:`_pieces`), each read on its own, read in
+    both directions ("light to heavy, heavy to light"); None when there is none."""
     from .preference_parser import ADJECTIVES
-
-    from .preference_parser import _keys_named
+    from .preferences import reading
 
     adjectives = set(ADJECTIVES)
     low = text.lower()
-    footprint = "footprint" in _keys_named(low) or _KEY_WORD_RE["footprint"].search(low)
+    footprint = _about_footprint(low)
     top_down = _TOP_DOWN.search(low) is not None
     seen: dict[str, str] = {}
-    for piece, _, negated in _pieces(text):
+    for piece, _, negated in pieces:
         c = piece.strip()
         if not c or c == text.strip() or negated:
             continue
@@ -169,15 +166,11 @@ def _opposite_clauses(text: str) -> str | None:
             continue  # its "first" and "last" count from the top
         if not set(re.findall(r"[a-z][a-z'-]*", c.lower())) & adjectives or re.match(r"(?:sort(?:ed)? )?by how\b", c.lower()):
             continue  # a key named bare ("then by size", "by how heavy they are") gives no direction
-        if footprint and not re.search(r"\b(?:volum\w*|bulk\w*|siz\w*|roomy|chunk\w*)\b", c.lower()):
-            sizeless = True
-        else:
-            sizeless = False
         r = reading(c)
         if r is None or len(r.parts) != 1:
             continue
         key, name = r.parts[0].key, r.name
-        if key == "size" and sizeless:
+        if key == "size" and footprint and not _SIZE_SAID.search(c.lower()):
             continue  # "smallest at the base" of a text about footprints: whose end it names is open
         if seen.get(key, name) != name:
             return key
@@ -310,8 +303,16 @@ _PLACE_LABEL = {"floor": "bottom", "bottom": "bottom", "base": "bottom", "ground
                 "floor level": "bottom", "top": "top", "top slot": "top", "very top": "top"}
 
 
-_BOX_WORDS = {"box", "boxes", "one", "ones", "anything", "stuff", "thing", "things", "crate", "crates", "package",
-              "packages", "parcel", "parcels", "carton", "cartons"}
+#: a word that can only be of the size (volume), not of the base: a size word of a clause in a text
+#: about footprints counts only with one of these
+_SIZE_SAID = re.compile(r"\b(?:volum\w*|bulk\w*|siz\w*|roomy|chunk\w*)\b")
+
+
+def _about_footprint(low: str) -> bool:
+    """Whether the lower-case text speaks of the footprint (by the lexicon or a footprint word)."""
+    from .preference_parser import _keys_named
+
+    return "footprint" in _keys_named(low) or _KEY_WORD_RE["footprint"].search(low) is not None
 
 
 _VOLUME_WORDS = r"\b(?:volum\w*|bulk\w*|siz\w*|roomy|chunk\w*|capacity|holds?)\b"
@@ -362,15 +363,15 @@ def _pieces(text: str) -> list[tuple[str, int, bool]]:
     return out
 
 
-def _clause_readings(text: str) -> list[tuple[str, str, int]]:
-    """:func:`clause_readings` with each clause's offset in ``text``."""
-    from .preference_parser import _keys_named
+def _clause_readings(text: str, pieces: list[tuple[str, int, bool]] | None = None) -> list[tuple[str, str, int]]:
+    """:func:`clause_readings` with each clause's offset in ``text``; ``pieces`` are its
+    :func:`_pieces` when the caller has them already."""
     from .preferences import reading
 
-    footprint = "footprint" in _keys_named(text.lower()) or _KEY_WORD_RE["footprint"].search(text.lower())
+    footprint = _about_footprint(text.lower())
     out = []
     label = None
-    for clause, at, negated in _pieces(text):
+    for clause, at, negated in pieces if pieces is not None else _pieces(text):
         c = clause.strip()
         place, label = label, _PLACE_LABEL.get(c.lower())
         if label is not None or c == text.strip() or negated:
@@ -386,8 +387,7 @@ def _clause_readings(text: str) -> list[tuple[str, str, int]]:
         r = reading(c)
         if r is None or len(r.parts) != 1:
             continue
-        if r.parts[0].key == "size" and footprint and not re.search(r"\b(?:volum\w*|bulk\w*|siz\w*|roomy|chunk\w*)\b",
-                                                                    c.lower()):
+        if r.parts[0].key == "size" and footprint and not _SIZE_SAID.search(c.lower()):
             continue
         out.append((c, r.name, at))
     return out
@@ -425,7 +425,8 @@ def check_reading(text: str, name: str) -> tuple[str | None, bool]:
     keys = [p.split()[0] for p in parts]
     if (why := _no_order(low, keys)) is not None:
         return why, False
-    if (key := _opposite_clauses(text)) is not None:
+    pieces = _pieces(text)
+    if (key := _opposite_clauses(text, pieces)) is not None:
         return f"two of its parts read {key} in both directions", False
     named = keys_named(text)
     if not named and (m := _UNMEASURED_WORDS.search(low)) is not None:
@@ -444,7 +445,7 @@ def check_reading(text: str, name: str) -> tuple[str | None, bool]:
     if len(keys) == 1 and len(named - _degree_size(low)) >= 2 and (m := _SECOND_KEY.search(low)):
         return f"the text has a second rule ({m.group(0)!r}) and the reading one key", False
     top_down = _TOP_DOWN.search(low) is not None
-    clauses = _clause_readings(text)
+    clauses = _clause_readings(text, pieces)
     if top_down:
         # its clauses' "first" and "last" are turned over: only those that place a key by the
         # bottom or the top ("the loosest contents at the floor") are read on their own
