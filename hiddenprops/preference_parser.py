@@ -724,13 +724,14 @@ def _trend(text: str) -> str:
 #: it sits on": a comparison of each box with its neighbour, which orders the whole stack by one key
 _REL_SUBJECT = r"(?:each|every) (?:box|one|crate|carton|parcel|package|item)(?: in the (?:stack|pile|tower))?"
 _REL_NEIGHBOUR = (r"(?:the (?:one|box|crate|carton|parcel|package|item)|whatever(?: box)? is) "
-                  r"(?:(below|beneath|under|underneath|above|over|on top of)(?: it)?|(?:that )?it (?:sits|rests|stands|is|lies) on"
-                  r"|(?:directly )?(?:below|beneath|under|underneath)|(?:directly )?above)")
+                  r"(?:(?:(?:directly|right|immediately) )?(below|beneath|under|underneath|above|over|on top of)(?: it)?"
+                  r"|(?:that )?it (?:sits|rests|stands|is|lies) on"
+                  r"|(?:that )?it(?:'s| is) (?:sitting|standing|resting|lying|placed|stacked|set) on)")
 _RELATIONAL = re.compile(
     rf"\b{_REL_SUBJECT}\s+(?:(?:should|must|has to|needs to|shall|will|is to|ought to|to) )?"
     r"(?:(be|is|are|has|have|weighs?|weigh|takes? up|covers?|occupies|occupy) )?(?:a |an )?"
-    r"(?:(more|less) (?:([a-z]+(?: area| space)?) )?|([a-z-]+er) (?:([a-z]+(?: area| space)?) )?)"
-    r"(?:(?:in|by) ([a-z]+(?: area| space)?) )?"
+    r"(?:(more|less) (?:([a-z]+(?: area| space| face)?) )?|([a-z-]+er) (?:([a-z]+(?: area| space| face)?) )?)"
+    r"(?:(?:in|by) ([a-z]+(?: area| space| face)?) )?"
     rf"than {_REL_NEIGHBOUR}\b(?!\s+(?:which|that|where|whom|what|the)\b)")
 #: words that place or orient a neighbour comparison's sentence (refused next to it)
 _NEIGHBOUR_FRAME = re.compile(r"\b(?:from|at|toward|towards|top|bottom|upwards?|downwards?|starting|"
@@ -739,8 +740,33 @@ _NEIGHBOUR_FRAME = re.compile(r"\b(?:from|at|toward|towards|top|bottom|upwards?|
 _REL_NOUNS = {"weight": "weight", "mass": "weight", "volume": "size", "size": "size", "bulk": "size",
               "space": "size", "room": "size", "base": "footprint", "footprint": "footprint",
               "base area": "footprint", "floor space": "footprint", "floor area": "footprint",
-              "bottom": "footprint", "stability": "stability"}
+              "bottom": "footprint", "bottom face": "footprint", "base face": "footprint", "stability": "stability"}
 _REL_GENERIC = {"bigger": 1, "larger": 1, "greater": 1, "smaller": -1, "lesser": -1}
+
+
+#: "whenever two boxes touch, the one underneath has to have more volume than the one above it",
+#: "for any two stacked neighbours, the lower box must have a larger base area than the upper box":
+#: a pair of neighbours compared, said as "each box ... than the one above / below it"
+_PAIR_FRAME = (r"(?:(?:whenever|wherever|when|where) (?:two|any two) (?:boxes|neighbours|neighbors) (?:touch|meet|"
+               r"are stacked(?: on each other)?|sit on each other)"
+               r"|(?:for|in|of|with) (?:any|every|each|all) (?:two|pair of|pairs of) (?:stacked |touching |neighbouring |"
+               r"neighboring |adjacent )?(?:neighbours|neighbors|boxes)(?: that touch| on top of each other| stacked on each other)?)")
+_PAIR_LOW = r"(?:lower|bottom) (?:one|box)|(?:one|box) (?:underneath|below|beneath|under)"
+_PAIR_HIGH = r"(?:upper|higher|top) (?:one|box)|(?:one|box) (?:on top|above)"
+_PAIR = re.compile(rf"(?P<lead>^|[;.]\s*)(?:{_PAIR_FRAME}\s*,?\s*)?the (?:(?P<xlow>{_PAIR_LOW})|(?P<xhigh>{_PAIR_HIGH}))"
+                   r"\s+(?P<mid>(?:(?:should|must|has to|needs to|shall|will|is to|ought to|to) )?(?:(?:be|is|has|have|weighs?) )?"
+                   r"(?:a |an )?(?:more|less|[a-z-]+er)\b[^;,.]*?) than "
+                   rf"the (?:(?P<ylow>{_PAIR_LOW})|(?P<yhigh>{_PAIR_HIGH}))(?: it)?\b")
+
+
+def _pair_as_each(text: str) -> str:
+    """Rewrite a comparison of the lower and the upper box of a pair (:data:`_PAIR`) as one of
+    each box and its neighbour, for :func:`_relational`; the two must be the two ends of a pair."""
+    def sub(m):
+        if bool(m.group("xlow")) == bool(m.group("ylow")):
+            raise _Refuse(f"{m.group(0).strip()!r} compares a box with one on the same side")
+        return f"{m.group('lead')}each box {m.group('mid')} than the one {'above' if m.group('xlow') else 'below'} it"
+    return _PAIR.sub(sub, text)
 
 
 def _relational(text: str) -> str:
@@ -2477,6 +2503,16 @@ def read_preference(text: str) -> list[Reading]:
     ("ignore the weight; ...") are read part by part (:func:`_composed`)."""
     check_text(text)
     text = one_line(text)
+    from .code_forms import read_code
+
+    coded = read_code(text)
+    if coded is not None:  # "sorted(boxes, key=lambda b: b.volume)  # [0] = floor", "ORDER BY mass DESC"
+        return coded
+    from .top_down import read_top_down
+
+    listed = read_top_down(text)
+    if listed is not None:  # "from the top down: lightest first, then heavier, the heaviest on the floor"
+        return listed
     said = text
     declared = _declared_order(text)
     if declared is not None:  # "Weight trumps size. Heaviest at the bottom, then bigger lower."
@@ -2863,7 +2899,7 @@ def _read_preference(text: str) -> list[Reading]:
     t = re.sub(r"\s+", " ", t)
     try:
         t = _trend(t)
-        t = _relational(t)
+        t = _relational(_pair_as_each(t))
         t = _oriented_order(t)
         t = _sort_order(t)
         for pat, rep in _PHRASES:

@@ -1068,10 +1068,114 @@ FORMS_18 = [
 ]
 
 
+#: session 19: preferences written as code (hiddenprops/code_forms.py), lists said from the top
+#: down (hiddenprops/top_down.py) and the two boxes of a pair compared
+FORMS_19 = [
+    # Python sorts ascending: with index 0 on the floor the smallest value is at the bottom
+    ("tower = sorted(boxes, key=lambda b: b.weight_kg, reverse=True)  # tower[0] sits on the floor", "weight"),
+    ("sorted(boxes, key=lambda b: b.stability)  # first = floor", "stability ascending"),
+    ("sorted(boxes, key=lambda b: b.weight)  # [0] = top", "weight"),
+    ("sorted(boxes, key=lambda b: -b.weight)  # [0] = floor", "weight"),
+    ("sorted(boxes, key=lambda b: b.sloshiness)  # [0] = floor", "stability"),  # least slosh at the floor
+    ("boxes.sort(key=lambda b: (-b.volume, b.base_area))  # first element goes on the floor", "size & footprint ascending"),
+    ("key=lambda b: (b.weight, -b.volume, b.base_area)  # sorted ascending by this key, element 0 = floor",
+     "weight ascending & size & footprint ascending"),
+    ("sort(boxes, key=mass)  # ascending, index 0 is the floor", "weight ascending"),
+    ("order_by(\"weight_kg\", ascending=True)  # first item = top of the tower", "weight"),
+    ("sort_values(['weight', 'volume'], ascending=[False, True])  # row 0 = floor", "weight & size ascending"),
+    ("sorted(boxes, key=lambda b: b.weight)", None),  # which end is index 0?
+    ("sorted(boxes, key=lambda b: b.weight)  # not [0] = floor", None),
+    ("sorted(boxes, key=lambda b: b.weight, reverse=True)  # ascending, [0] = floor", None),  # the comment disagrees
+    ("sorted(boxes, key=lambda b: b.price)  # [0] = floor", None),  # not measured
+    ("sorted(boxes, key=lambda b: (b.weight, b.weight_kg))  # [0] = floor", None),  # one key twice
+    ("sorted(boxes, key=lambda b: b.weight)[::-1]  # [0] = floor", None),
+    ("reversed(sorted(boxes, key=lambda b: b.weight))  # [0] = floor", None),
+    ("sorted(boxes, key=lambda b: b.weight)  # [0] = floor, but only on Mondays", None),
+    ("sorted(boxes, key=lambda b: b.weight)  # [-1] = floor", None),
+    ("stack = sorted(boxes, key=lambda b: b.weight)  # TODO: decide reverse=True or False", None),
+    ("sort_values(['weight', 'volume'], ascending=[False])  # row 0 = floor", None),  # one flag for two columns
+    # SQL: ascending unless DESC
+    ("ORDER BY volume ASC, stability DESC  -- first row goes on the floor", "size ascending & stability"),
+    ("SELECT * FROM boxes ORDER BY base_area DESC; -- row 1 = floor level", "footprint"),
+    ("ORDER BY weight DESC -- first row = top", "weight ascending"),
+    ("ORDER BY weight DESC, volume ASC, with the first row at the bottom.", "weight & size ascending"),
+    ("ORDER BY weight DESC LIMIT 3  -- first row = floor", None),
+    ("ORDER BY weight DESC -- last row = floor", None),
+    ("ORDER BY price_eur DESC  -- row 1 = floor", None),
+    # JSON and key=value specs
+    ('{"sort_by": "base_area", "floor": "largest", "top": "smallest"}', "footprint"),
+    ('{"sort": [{"key": "footprint", "order": "desc"}, {"key": "volume", "order": "asc"}], "first": "floor"}',
+     "footprint & size ascending"),
+    ('{"tower": {"order_by": "stability", "direction": "asc", "index_0": "floor"}}', "stability ascending"),
+    ("key=stability; floor=max; top=min", "stability"),
+    ("primary: {key: weight, floor: lightest}\nsecondary: {key: stability, floor: least stable}",
+     "weight ascending & stability ascending"),
+    ('{"sort_by": "weight", "order": "desc"}', None),  # which end is first?
+    ('{"sort_by": "volume", "floor": "heaviest"}', None),  # an end of another key
+    ('{"sort_by": "weight", "floor": "max", "top": "max"}', None),
+    ('{"sort_by": "weight", "heaviest_at": "floor", "lightest_at": "floor"}', None),
+    ('{"sort_by": "colour", "order": "desc"}', None),
+    ("key=weight; floor=max; top=max", None),
+    # plain lists of sort keys
+    ("sort keys in priority order: stability asc, footprint asc, size desc (floor = first)",
+     "stability ascending & footprint ascending & size"),
+    ("primary key: stability ASC; secondary: volume DESC; tertiary: weight ASC (floor = first element)",
+     "stability ascending & size & weight ascending"),
+    ("sort keys: weight desc, volume asc (top = first)", "weight ascending & size"),
+    ("sort keys: weight desc, volume asc", None),  # no end said
+    ("secondary: weight desc; primary: volume asc; floor first", None),
+    # lists from the top down: the first item is the top, the last the floor
+    ("From the top down: lightest box first, then heavier and heavier, and the heaviest one last, sitting on the floor.",
+     "weight"),
+    ("From the top: heaviest box first, then lighter ones, and the lightest one down at the bottom.", "weight ascending"),
+    ("from the top: lightest first, getting heavier as you go down", "weight"),
+    ("From the top down: widest base first, then narrower, ending with the box that has the smallest base on the floor.",
+     "footprint ascending"),
+    ("From the top: smallest box first, biggest box at the floor. If two are the same size, the one whose contents "
+     "slosh more is the higher one.", "size & stability"),
+    ("From the top: heaviest first, then heavier", None),  # the values must grow toward the floor
+    ("From the top: lightest first, then lighter, the heaviest on the floor", None),
+    ("From the top: lightest first, the lightest on the floor", None),
+    ("From the top: lightest first, then bigger, the heaviest on the floor", None),  # another key between
+    ("From the top: lightest first, heaviest on the floor. Same weight: the smaller one first.", None),  # 'first' after it
+    # found by a review of the top-down reader: an item's own first / last must be its place in the list
+    ("From the top: heaviest last, lightest first", "weight"),  # read by the grammar, not as a list
+    ("From the top: lightest box first, heaviest box placed first", None),
+    ("From the top: never the lightest first, never the heaviest last", None),
+    ("From the top: the biggest box first, then the box with the smallest base", None),  # two keys
+    ("From the top: smallest first, then bigger bases, biggest last", None),
+    ("From the top: lightest first, heaviest last. Ties by size, smallest to largest.", None),  # a range after it
+    ("Top down: smallest box first, working down to the biggest box", "size"),
+    ("Reading from the top: most stable box first, then less stable ones, least stable box last", "stability ascending"),
+    # found by a review of the code reader
+    ("sorted(boxes, key=lambda b: b.weight)  # descending, [0] = floor", None),  # Python sorts ascending
+    ('df.sort_values("weight", ascending=False)  # descending, first row = floor', "weight"),
+    ('{"key": "weight", "floor": "max", "floor": "min"}', None),  # a field twice
+    ('{"key": "sloshiness", "floor": "most stable"}', "stability"),  # a word of the key itself
+    ('{"key": "sloshiness", "floor": "max"}', "stability ascending"),  # the most sloshing at the floor
+    ('{"key": "weight", "floor": "desc"}', None),
+    ('df.sort_values(["-weight", "volume"])  # first row = floor', None),
+    ("sorted(boxes, key=lambda b: b.weight, b.volume)  # [0] = floor", None),  # not a tuple
+    ("sorted(boxes, key=lambda b: b.capacity_kg, reverse=True)  # [0] = floor", None),  # a weight unit
+    ("tower = sorted(boxes, key=lambda b: b.weight)  # boxes[0] = floor", None),  # another list
+    ("sorted(boxes, key=lambda b: b.weight, reverse=True)  # item 1 = floor", None),  # Python counts from 0
+    ("sorted(boxes, key=lambda b: b.weight, reverse=True)  # first placed = top", None),
+    ("key=volume; order=desc; first=floor", "size"),
+    # a pair of neighbours compared
+    ("Whenever two boxes touch, the one underneath has to have more volume than the one above it.", "size"),
+    ("For any two stacked neighbours, the lower box must have a larger base area than the upper box.", "footprint"),
+    ("the upper box must be heavier than the lower one", "weight ascending"),
+    ("the lower box must be heavier than the bottom one", None),  # both boxes on one side
+    ("the lower box must not be heavier than the upper box", None),
+    ("Each box should have a bigger bottom face than the box it's sitting on.", "footprint ascending"),
+    ("Every box should have more volume than the box it's standing on.", "size ascending"),
+]
+
+
 EXACT = {"session 14 guards": GUARDED_14, "session 15 forms": READ_15,
          "session 15 footprint comparatives": READ_15B, "session 15 declared order": DECLARED_15,
          "session 16 plain forms": PLAIN_16, "session 17 sort lists": SORT_LISTS_17,
-         "session 18 forms": FORMS_18}
+         "session 18 forms": FORMS_18, "session 19 forms": FORMS_19}
 EXACT_CASES = [(group, text, want) for group, cases in EXACT.items() for text, want in cases]
 
 

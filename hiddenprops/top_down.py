@@ -1,0 +1,168 @@
+"""Reading an order listed from the top of the tower down.
+
+"From the top down: lightest box first, then heavier and heavier, and the heaviest one last,
+sitting on the floor" lists the boxes top first.  The grammar reads positions ("at the bottom") and
+first/last (first = the floor) but refuses to mix them with a top-down lead.  This module reads
+such a list item by item, with the grammar:
+
+- the first item, said of the top ("lightest box" -> "lightest box at the top");
+- the last item, said of the floor ("the heaviest one ... on the floor" -> "... at the bottom");
+- the items between: comparatives ("then heavier and heavier", "a little bigger each step down",
+  "getting lighter toward the floor") or "less and less" / "more and more".
+
+Every item must be read, the first and last items must read the same key in the same direction,
+every comparative must agree with them, and at least two of the three kinds of evidence must be
+there.  Otherwise :func:`read_top_down` returns None and the grammar reads (or refuses) the text
+as before.  Sentences after the list ("If two weigh the same, the smaller one goes lower") are read
+by the grammar as tie-breaks, after the list is said again bottom first; they may not use
+first/last or another orientation, which the lead would have turned over.
+"""
+
+from __future__ import annotations
+
+import re
+
+__all__ = ["read_top_down"]
+
+_LEAD = re.compile(r"^\s*(?:(?:reading|counting|going|looking|listed|listing|starting|working|seen|viewed)\s+)?"
+                   r"(?:(?:down\s+)?from\s+(?:the\s+)?top(?:\s+(?:down|downwards?))?|top\s*-?\s*down|"
+                   r"(?:looking\s+)?down\s+from\s+(?:the\s+)?(?:top|above)|from\s+above)\s*[:,\-\u2013\u2014]+\s*", re.I)
+#: joins between the items of the list
+_JOIN = re.compile(r"\s*,\s*(?:and\s+)?(?:then\s+)?|\s+then\s+|\s*\.\.\.\s*|\s+and\s+then\s+|"
+                   r"(?<!working)(?<!way)(?<!right)(?<!way down)\s*,?\s+(?=(?:down to|ending with|ending up with|finishing with|until|till|working down to|"
+                   r"all the way (?:down )?to|right down to|and finally|and last(?:ly)?|and the)\b)", re.I)
+#: what an item's own lead word adds nothing to
+_ITEM_LEAD = re.compile(r"^(?:and\s+)?(?:then\s+)?(?:down to|ending with|ending up with|finishing with|until|till|"
+                        r"working down to|all the way (?:down )?to|right down to|finally|last(?:ly)?|and finally)\s+", re.I)
+#: the first item's "first" ("lightest box first", "the box where nothing moves comes first")
+_FIRST = re.compile(r"\s+(?:comes?|goes|is|sits)?\s*first$|\s+on\s+top$|\s+at\s+the\s+(?:very\s+)?top$", re.I)
+#: the last item's place ("the heaviest one last, sitting on the floor", "... at the floor")
+_LAST = re.compile(r"(?:\s+(?:is\s+|goes\s+|comes\s+)?last)?(?:\s*,?\s*(?:(?:sitting|standing|resting|lying|down|"
+                   r"ends up|end up|that sits|which sits|goes|is)\s+)?(?:on|at)\s+(?:the\s+)?(?:very\s+)?"
+                   r"(?:floor|ground|bottom|base|deck)|\s*,?\s*touching\s+the\s+(?:floor|ground))?$", re.I)
+_FLOOR_SAID = re.compile(r"\b(?:floor|ground|bottom|base|deck)$", re.I)
+#: a comparative between the ends ("heavier and heavier", "a little bigger each step down")
+_STEP = re.compile(r"^(?:(?:a little|a bit|slightly|ever|even)\s+)?(?:getting\s+|growing\s+)?"
+                   r"(?:(?P<deg>more and more|less and less|more|less)\s+(?P<adj>[a-z-]+)|(?P<cmp>[a-z-]+er)(?:\s+and\s+(?P=cmp))?)"
+                   r"(?:\s+(?P<noun>ones?|boxes|bases|footprints|contents|volumes?))?"
+                   r"(?:\s+(?:each|every)\s+(?:step|level|box)(?:\s+down)?|\s+as\s+you\s+go\s+down|\s+going\s+down|"
+                   r"\s+(?:toward|towards)\s+the\s+(?:floor|bottom|ground))?$", re.I)
+_FILLER_STEP = re.compile(r"^(?:then\s+)?(?:less and less|more and more|and so on|and so forth|etc\.?|the rest in order|"
+                          r"the others in between)$", re.I)
+#: words that order by placing, or a range or a direction, which the lead turns over: not allowed
+#: after the list ("Ties by size, smallest to largest" would be read bottom first)
+_ORDER_WORDS = re.compile(r"\b(?:first|last|start\w*|begin\w*|ending|finish\w*|top\s*-?\s*down|from the top|"
+                          r"downward\w*|from above|to|asc\w*|desc\w*|up|upwards?|bottom\s*-?\s*up|increas\w*|decreas\w*|"
+                          r"grow\w*|shrink\w*|ris(?:e|es|ing)|fall\w*|revers\w*|order)\b", re.I)
+#: a place-in-time word inside an item: only the first item may say "first" and the last "last"
+_PLACING = re.compile(r"\b(?:first|last|start\w*|begin\w*|end|ends|ending|finish\w*|placed|put|laid|lay|goes in|"
+                      r"initial\w*|final\w*|lastly|top|bottom|floor|ground|base of the|peak)\b", re.I)
+_NEGATION = re.compile(r"\b(?:not|never|no|don'?t|doesn'?t|nor|without|neither|avoid\w*|except|but|unless|if|"
+                       r"or|opposite|reverse\w*|back)\b|n't\b", re.I)
+
+
+def _one_key(text: str):
+    """The grammar's single-key reading of ``text``, or None."""
+    from .preference_parser import ReadError, read_preference
+
+    try:
+        r = read_preference(text)
+    except ReadError:
+        return None
+    return r[0] if len(r) == 1 else None
+
+
+def _list_reading(items: list[str]):
+    """The one reading (key, descending) of a list of items said top first, or None."""
+    from .preference_parser import ADJECTIVES
+
+    if len(items) > 2 and (m := _LAST.search(items[-1])) is not None and m.start() == 0 and _FLOOR_SAID.search(items[-1]):
+        items = items[:-2] + [f"{items[-2]} on the floor"]  # "..., the heaviest one last, sitting on the floor"
+    if len(items) < 2 or any(_NEGATION.search(x) for x in items):
+        return None
+    first, last, steps = items[0], items[-1], items[1:-1]
+    top = _FIRST.sub("", first).strip()
+    if _PLACING.search(top) or any(_PLACING.search(_ITEM_LEAD.sub("", x)) for x in steps):
+        return None  # "heaviest last, lightest first": the item says another place than its own
+    readings = []
+    if top:
+        r = _one_key(f"{top} at the top")
+        if r is None:
+            return None
+        readings.append(r)
+    last_m = _LAST.search(last)
+    if _STEP.match(last) or _FILLER_STEP.match(last):
+        steps = steps + [last]
+    else:
+        bottom = _ITEM_LEAD.sub("", last[:last_m.start()] if last_m else last).strip()
+        if _PLACING.search(bottom):
+            return None
+        r = _one_key(f"{bottom} at the bottom") if bottom else None
+        if r is None:
+            return None
+        readings.append(r)
+    if len({(r.key, r.descending) for r in readings}) != 1:
+        return None
+    key, descending = readings[0].key, readings[0].descending
+    evidence = len(readings)
+    for step in steps:
+        s = _ITEM_LEAD.sub("", step).strip()
+        if _FILLER_STEP.match(s):
+            continue
+        m = _STEP.match(s)
+        if m is None:
+            return None
+        if m.group("cmp"):
+            k, sign = ADJECTIVES.get(m.group("cmp").lower(), (None, 0))
+        else:
+            k, sign = ADJECTIVES.get(m.group("adj").lower(), (None, 0))
+            sign *= 1 if m.group("deg").startswith("more") else -1
+        if k is None:
+            return None
+        noun = (m.group("noun") or "").lower()
+        generic = k == "size" and re.search(r"\b(?:bigger|smaller|larger|tinier)\b", s)
+        if noun in ("bases", "footprints"):
+            k = "footprint" if generic or k == "footprint" else None
+        elif noun.startswith("volume"):
+            k = "size" if k == "size" else None
+        elif k == "size" and key == "footprint" and generic:
+            k = "footprint"  # "widest base first, then smaller, ...": the list is of bases
+        if k != key:
+            return None
+        if (sign > 0) != descending:
+            return None  # "heaviest first, then heavier": the values must grow toward the floor
+        evidence += 1
+    return (key, descending) if evidence >= 2 else None
+
+
+def read_top_down(text: str):
+    """The readings of a text that lists the boxes from the top down, or None (the grammar then
+    reads the text as it is).  ``text`` is on one line."""
+    from .preference_parser import Reading, ReadError, read_preference
+    from .preferences import _END_WORDS
+
+    m = _LEAD.match(text)
+    if m is None:
+        return None
+    rest = text[m.end():]
+    parts = re.split(r"\.\s+|;\s*|\?\s+|!\s+", rest, maxsplit=1)
+    sentence, after = parts[0].strip().rstrip(".!"), parts[1] if len(parts) > 1 else ""
+    items = [x.strip() for x in _JOIN.split(sentence) if x and x.strip()]
+    got = _list_reading(items)
+    if got is None:
+        return None
+    key, descending = got
+    if not after.strip():
+        return [Reading(key, descending)]
+    if _ORDER_WORDS.search(after):
+        return None
+    said = f"{_END_WORDS[key][0 if descending else 1]} at the bottom"
+    if key == "stability":
+        said = f"{'most' if descending else 'least'} stable boxes at the bottom"
+    try:
+        readings = read_preference(f"{said}. {after.strip()}")
+    except ReadError:
+        return None
+    if not readings or readings[0] != Reading(key, descending):
+        return None
+    return readings
