@@ -24,7 +24,7 @@ import re
 
 from .preference_parser import Reading
 
-__all__ = ["read_code", "attribute_key"]
+__all__ = ["read_code", "code_problem", "attribute_key"]
 
 #: attribute name (lower case, units and a "contents" prefix taken off) -> (key, sign): sign -1
 #: for a name whose large values are the small values of the key ("sloshiness": less stable)
@@ -591,4 +591,29 @@ def read_code(text: str) -> list[Reading] | None:
                 return None
             obj = {**obj, "position_0": end}
         return _spec(obj)
+    return None
+
+
+def code_problem(text: str) -> str | None:
+    """Why a text written as a sort in code cannot be read, in a few words, or None when it is
+    not such a sort: an attribute the robot does not measure, or no word on which end of the
+    sorted list is the floor.  For the refusal's message only: it never reads anything."""
+    if not _LOOKS_LIKE_CODE.search(text):
+        return None
+    code, comment = _split_comment(" ".join(text.split()))
+    one = " ".join((code or comment or "").split())
+    for reader in (_python, _pandas, _sql):
+        sort = reader(one)
+        if sort is None:
+            continue
+        unknown = [a for a, _ in sort.terms if attribute_key(a) is None]
+        if unknown:
+            return (f"{unknown[0]!r} is not something the robot measures (it sorts by weight, volume, base_area "
+                    f"or stability)")
+        said = _first_end(comment) if comment is not None else (None,)
+        if said is None:
+            return f"the comment {comment!r} is not one it can read (say '# [0] = floor' or '# [0] = top')"
+        if said[0] is None:
+            return "the code does not say which end of the sorted list is the floor (add '# [0] = floor')"
+        return "the comment does not fit the code (say '# [0] = floor' or '# [0] = top', and one direction)"
     return None

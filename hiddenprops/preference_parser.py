@@ -2503,7 +2503,7 @@ def read_preference(text: str) -> list[Reading]:
     ("ignore the weight; ...") are read part by part (:func:`_composed`)."""
     check_text(text)
     text = one_line(text)
-    from .code_forms import read_code
+    from .code_forms import code_problem, read_code
 
     coded = read_code(text)
     if coded is not None:  # "sorted(boxes, key=lambda b: b.volume)  # [0] = floor", "ORDER BY mass DESC"
@@ -2513,6 +2513,16 @@ def read_preference(text: str) -> list[Reading]:
     listed = read_top_down(text)
     if listed is not None:  # "from the top down: lightest first, then heavier, the heaviest on the floor"
         return listed
+    try:
+        return _read_whole(text)
+    except ReadError:
+        if (why := code_problem(text)) is not None:  # a sort in code: say what it lacks
+            raise ReadError(f"cannot read preference {text!r}: {why}") from None
+        raise
+
+
+def _read_whole(text: str) -> list[Reading]:
+    """:func:`read_preference` of a text on one line that is neither code nor a top-down list."""
     said = text
     declared = _declared_order(text)
     if declared is not None:  # "Weight trumps size. Heaviest at the bottom, then bigger lower."

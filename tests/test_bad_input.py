@@ -659,6 +659,25 @@ def test_a_text_on_several_lines_is_planned(tmp_path):
     assert json.loads(r.stdout)["preference"] == "weight"
 
 
+@pytest.mark.parametrize("text,words", [
+    ("sorted(boxes, key=lambda b: b.weight_kg)", "which end of the sorted list is the floor"),
+    ("ORDER BY price DESC -- first row = floor", "'price' is not something the robot measures"),
+    ("sorted(boxes, key=lambda b: b.weight)  # [0] = floor, maybe", "the comment '[0] = floor, maybe'"),
+    ("sorted(boxes, key=lambda b: b.weight, reverse=True)  # ascending, [0] = floor", "does not fit the code"),
+])
+def test_a_sort_in_code_that_cannot_be_read_says_what_it_lacks(tmp_path, text, words):
+    """A preference written as code is read exactly or refused with what it lacks, in one line."""
+    r = run_cli("plan", _obs(tmp_path), "-p", text)
+    assert_clean_error(r, words, "cannot read preference", tmp_path)
+
+
+def test_a_sort_in_code_is_planned(tmp_path):
+    r = run_cli("plan", _obs(tmp_path), "-p", "sorted(boxes, key=lambda b: b.weight_kg, reverse=True)  # [0] = floor",
+                "--json")
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["preference"] == "weight"
+
+
 def test_missing_values_for_a_free_text_name_the_file(tmp_path):
     """A text the parser cannot read needs every key: a box without a size is refused offline."""
     obs = _obs(tmp_path)
