@@ -732,7 +732,9 @@ _RELATIONAL = re.compile(
     r"(?:(be|is|are|has|have|weighs?|weigh|takes? up|covers?|occupies|occupy) )?(?:a |an )?"
     r"(?:(more|less) (?:([a-z]+(?: area| space| face)?) )?|([a-z-]+er) (?:([a-z]+(?: area| space| face)?) )?)"
     r"(?:(?:in|by) ([a-z]+(?: area| space| face)?) )?"
-    rf"than {_REL_NEIGHBOUR}\b(?!\s+(?:which|that|where|whom|what|the)\b)")
+    rf"than {_REL_NEIGHBOUR}(?:\s+in the (?:stack|pile|tower))?"
+    r"(?=\s*(?:$|[;,.!?]|then\b|and then\b|if\b|when\b|unless\b|but\b|so\b|because\b|and (?:each|every) (?:box|one)\b|"
+    r"(?:please|pls|thanks|thank you|now)\s*(?:$|[;,.!?])))")
 #: words that place or orient a neighbour comparison's sentence (refused next to it)
 _NEIGHBOUR_FRAME = re.compile(r"\b(?:from|at|toward|towards|top|bottom|upwards?|downwards?|starting|"
                               r"counted|counting|read|reading|listed|going|first|last|floor|ground|base)\b")
@@ -751,12 +753,19 @@ _PAIR_FRAME = (r"(?:(?:whenever|wherever|when|where) (?:two|any two) (?:boxes|ne
                r"are stacked(?: on each other)?|sit on each other)"
                r"|(?:for|in|of|with) (?:any|every|each|all) (?:two|pair of|pairs of) (?:stacked |touching |neighbouring |"
                r"neighboring |adjacent )?(?:neighbours|neighbors|boxes)(?: that touch| on top of each other| stacked on each other)?)")
-_PAIR_LOW = r"(?:lower|bottom) (?:one|box)|(?:one|box) (?:underneath|below|beneath|under)"
-_PAIR_HIGH = r"(?:upper|higher|top) (?:one|box)|(?:one|box) (?:on top|above)"
-_PAIR = re.compile(rf"(?P<lead>^|[;.]\s*)(?:{_PAIR_FRAME}\s*,?\s*)?the (?:(?P<xlow>{_PAIR_LOW})|(?P<xhigh>{_PAIR_HIGH}))"
-                   r"\s+(?P<mid>(?:(?:should|must|has to|needs to|shall|will|is to|ought to|to) )?(?:(?:be|is|has|have|weighs?) )?"
-                   r"(?:a |an )?(?:more|less|[a-z-]+er)\b[^;,.]*?) than "
-                   rf"the (?:(?P<ylow>{_PAIR_LOW})|(?P<yhigh>{_PAIR_HIGH}))(?: it)?\b")
+#: the two boxes of a pair: "the lower box", "the upper one"; with a frame ("whenever two boxes
+#: touch, ...") also "the one underneath" / "the one on top" ("the top box", "the bottom one"
+#: are the ends of the whole stack, not of a pair)
+_PAIR_LOW = r"lower (?:one|box)"
+_PAIR_HIGH = r"(?:upper|higher) (?:one|box)"
+_PAIR_LOW_FRAMED = r"(?:one|box) (?:underneath|below|beneath|under)"
+_PAIR_HIGH_FRAMED = r"(?:one|box) (?:on top|above)"
+_PAIR_MID = (r"\s+(?P<mid>(?:(?:should|must|has to|needs to|shall|will|is to|ought to|to) )?(?:(?:be|is|has|have|weighs?) )?"
+             r"(?:a |an )?(?:more|less|[a-z-]+er)\b[^;,.]*?) than ")
+_PAIR = re.compile(rf"(?P<lead>^|[;.]\s*)(?:(?P<frame>{_PAIR_FRAME})\s*,?\s*)?the (?:(?P<xlow>{_PAIR_LOW}|{_PAIR_LOW_FRAMED})|"
+                   rf"(?P<xhigh>{_PAIR_HIGH}|{_PAIR_HIGH_FRAMED})){_PAIR_MID}"
+                   rf"the (?:(?P<ylow>{_PAIR_LOW}|{_PAIR_LOW_FRAMED})|(?P<yhigh>{_PAIR_HIGH}|{_PAIR_HIGH_FRAMED}))(?: it)?"
+                   r"(?=\s*(?:$|[;,.!?]))")
 
 
 def _pair_as_each(text: str) -> str:
@@ -765,6 +774,8 @@ def _pair_as_each(text: str) -> str:
     def sub(m):
         if bool(m.group("xlow")) == bool(m.group("ylow")):
             raise _Refuse(f"{m.group(0).strip()!r} compares a box with one on the same side")
+        if not m.group("frame") and not re.fullmatch(rf"{_PAIR_LOW}|{_PAIR_HIGH}", m.group("xlow") or m.group("xhigh")):
+            raise _Refuse(f"{m.group(0).strip()!r} may be about the top and the bottom box of the stack")
         return f"{m.group('lead')}each box {m.group('mid')} than the one {'above' if m.group('xlow') else 'below'} it"
     return _PAIR.sub(sub, text)
 
@@ -783,12 +794,19 @@ def _relational(text: str) -> str:
         after = re.split(r"[;.]|\bthen\b", m.string[m.end():])[0]
         if _NEIGHBOUR_FRAME.search(before) or _NEIGHBOUR_FRAME.search(after):
             raise _Refuse(f"an orientation or a position next to {m.group(0)!r}")
+        # "..., then smaller": smaller than the neighbour (the opposite end) or smaller at the bottom?
+        tail = re.split(r"[;.]", m.string[m.end():])[0]
+        bare = re.match(r"\s*,?\s*(?:and\s+)?then\s+(?:the\s+)?(?:(?:more|less)\s+)?([a-z-]+)(?:\s+(?:ones?|box|boxes))?\s*(?:$|,)", tail)
+        if bare and (bare.group(1) in ADJECTIVES or bare.group(1) in _REL_GENERIC):
+            raise _Refuse(f"{bare.group(0).strip(' ,')!r} after {m.group(0)!r} may compare with the neighbour too")
         # "more stable than ..." has an adjective where "more volume than ..." has a noun
         adj_after_degree = bool(degree and noun_a in ADJECTIVES)
         nouns = [n for i, n in enumerate((noun_a, noun_b, noun_c)) if n and not (i == 0 and adj_after_degree)]
         if len(nouns) > 1 or any(n not in _REL_NOUNS for n in nouns):
             raise _Refuse(f"cannot tell what {m.group(0)!r} compares")
         noun_key = _REL_NOUNS[nouns[0]] if nouns else None
+        if verb in ("covers", "cover", "occupies", "occupy") and nouns and nouns[0] in ("space", "room"):
+            raise _Refuse(f"cannot tell whether {m.group(0)!r} compares volume or base area")
         if verb in ("weigh", "weighs"):
             if noun_key not in (None, "weight"):
                 raise _Refuse(f"cannot tell what {m.group(0)!r} compares")

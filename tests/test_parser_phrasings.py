@@ -1169,6 +1169,20 @@ FORMS_19 = [
     ("the lower box must not be heavier than the upper box", None),
     ("Each box should have a bigger bottom face than the box it's sitting on.", "footprint ascending"),
     ("Every box should have more volume than the box it's standing on.", "size ascending"),
+    # found by a review of the neighbour comparisons
+    ("the top box must be lighter than the bottom box", None),  # the ends of the stack, not a pair
+    ("the bottom box must be heavier than the box above it", None),
+    ("the one on top must be lighter than the one underneath", None),  # a pair only with a frame
+    ("whenever two boxes touch, the one on top must be lighter than the one underneath", "weight"),
+    ("the lower box must be heavier than the box above this one", None),
+    ("each box should be lighter than the one below this one", None),  # the neighbour is not 'it'
+    ("each box should be lighter than the one below it wants", None),
+    ("each box should be lighter than the one below it and all the others", None),
+    ("each box should be lighter than the one below it, then smaller", None),  # smaller than it, or lower?
+    ("each box should be lighter than the one below it; then by size", "weight & size"),
+    ("each box should cover more space than the one below it", None),  # volume or base area?
+    ("each box is lighter than the one below it in the stack", "weight"),
+    ("each box is lighter than the one below it and each box is heavier than the one above it", "weight"),
 ]
 
 
