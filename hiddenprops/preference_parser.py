@@ -726,7 +726,9 @@ _REL_SUBJECT = r"(?:each|every) (?:box|one|crate|carton|parcel|package|item)(?: 
 _REL_NEIGHBOUR = (r"(?:the (?:one|box|crate|carton|parcel|package|item)|whatever(?: box)? is) "
                   r"(?:(?:(?:directly|right|immediately) )?(below|beneath|under|underneath|above|over|on top of)(?: it)?"
                   r"|(?:that )?it (?:sits|rests|stands|is|lies) on"
-                  r"|(?:that )?it(?:'s| is) (?:sitting|standing|resting|lying|placed|stacked|set) on)")
+                  r"|(?:that )?it(?:'s| is) (?:sitting|standing|resting|lying|placed|stacked|set) on"
+                  # "the box sitting on it": the one above
+                  r"|(?:(?:that|which) )?(?:is )?(?:sits|rests|stands|sitting|resting|standing|lying|lies|placed|stacked) on (?:top of )?it)")
 _RELATIONAL = re.compile(
     rf"\b{_REL_SUBJECT}\s+(?:(?:should|must|has to|needs to|shall|will|is to|ought to|to) )?"
     r"(?:(be|is|are|has|have|weighs?|weigh|takes? up|covers?|occupies|occupy) )?(?:a |an )?"
@@ -832,7 +834,8 @@ def _relational(text: str) -> str:
         if key == "footprint" and adj in _REL_GENERIC and noun_key is None:
             raise _Refuse(f"cannot tell what {m.group(0)!r} compares")
         neighbour = m.group(0)[m.group(0).rindex(" than ") + 6:]
-        below = not re.search(r"\b(?:above|over|on top of)\b", neighbour)
+        below = not re.search(r"\b(?:above|over|on top of)\b|\b(?:sits|rests|stands|sitting|resting|standing|lying|lies|placed|"
+                              r"stacked) on (?:top of )?it\b", neighbour)
         # more of the key than the box below it: the key grows going up, smallest at the bottom
         ascending = (sign > 0) == below
         return f"{key} ascending" if ascending else f"{key} descending"
@@ -2717,6 +2720,9 @@ def _pronoun_place(low: str) -> re.Match | None:
         if re.search(r"(?:\b(?:the|a|each|every)\s+(?:one|box|crate|carton|parcel|package|item)|\bwhat(?:ever|soever)?(?:\s+box)?\s+is)"
                      r"(?:\s+(?:right|directly|just|immediately))?\s*$", low[:m.start()]):
             continue
+        if re.search(r"\bthan\s+the\s+(?:one|box|crate|carton|parcel|package|item)\s+(?:(?:that|which)\s+)?(?:is\s+)?"
+                     r"(?:sits|rests|stands|sitting|resting|standing|lying|lies|placed|stacked)\s*$", low[:m.start()]):
+            continue  # "than the box sitting on it": the neighbour above, compared (read elsewhere)
         if m.group(0) == "on top of that" and re.search(r"(?:^|[,;.]|\band)\s*$", low[:m.start()]):
             continue  # "heaviest at the bottom, on top of that the sturdiest lower": "moreover"
         cuts = [c.end() for c in _CLAUSE_BREAK.finditer(low, 0, m.start())]

@@ -1183,6 +1183,12 @@ FORMS_19 = [
     ("each box should cover more space than the one below it", None),  # volume or base area?
     ("each box is lighter than the one below it in the stack", "weight"),
     ("each box is lighter than the one below it and each box is heavier than the one above it", "weight"),
+    # "the box sitting on it" is the one above, "the box it sits on" the one below
+    ("Each box should weigh more than the box sitting on it.", "weight"),
+    ("Each box should weigh less than the box that sits on top of it.", "weight ascending"),
+    ("each box must be bigger than the one resting on it", "size"),
+    ("each box must be bigger than the one it is resting on", "size ascending"),
+    ("heaviest at the bottom, the box sitting on it lighter", None),  # 'it' is no neighbour compared
 ]
 
 
