@@ -147,6 +147,14 @@ _LATER = re.compile(r"(?:^|[.;,:!?]\s*)(?:when|once|after)\s+(?:i|we|you)(?:'re|
                     r"finish|am done|are done|done|am back|are back|back)\b")
 
 
+#: a trend up and a trend down toward the same end ("increasing upwards and also decreasing
+#: upwards"): with one key named, both cannot hold
+_RISE = r"(?:increas\w*|grow\w*|ris(?:e|es|ing)|climb\w*)"
+_FALL = r"(?:decreas\w*|shrink\w*|fall\w*|drop\w*|diminish\w*|reduc\w*|declin\w*)"
+_WAY_TO = r"(upwards?|downwards?|going up|going down|toward the top|towards the top|with height)"
+_BOTH_TRENDS = re.compile(rf"\b{_RISE}\s+{_WAY_TO}\b.*\b{_FALL}\s+\1\b|\b{_FALL}\s+{_WAY_TO}\b.*\b{_RISE}\s+\2\b")
+
+
 def _opposite_clauses(text: str, pieces: list[tuple[str, int, bool]]) -> str | None:
     """The key that two clauses of ``text`` (its :func:`_pieces`), each read on its own, read in
     both directions ("light to heavy, heavy to light"); None when there is none."""
@@ -428,6 +436,9 @@ def check_reading(text: str, name: str) -> tuple[str | None, bool]:
     pieces = _pieces(text)
     if (key := _opposite_clauses(text, pieces)) is not None:
         return f"two of its parts read {key} in both directions", False
+    if len(keys) == 1 and len(keys_named(text)) <= 1 and (m := _BOTH_TRENDS.search(low)) is not None:
+        # "I want volume increasing upwards and also decreasing upwards"
+        return f"it has {keys[0]} both rise and fall the same way ({m.group(0)!r})", False
     named = keys_named(text)
     if not named and (m := _UNMEASURED_WORDS.search(low)) is not None:
         return f"it orders by {m.group(0)!r}, which the robot does not measure", False

@@ -120,6 +120,9 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
     ("Lightest at the bottom, but wait until the manager confirms.", "weight ascending", "wait until"),
     # an English word near a key word is not that key misspelt: "shiny" is not "shaky"
     ("Sort by how shiny the boxes are, shiniest on the floor.", "stability ascending", "does not measure"),
+    # session 19: one key both rising and falling the same way (a dev trap the clauses confirmed)
+    ("I want volume increasing upwards and also decreasing upwards", "size ascending", "both rise and fall"),
+    ("weight decreasing upward, and also increasing upward", "weight", "both rise and fall"),
 ])
 def test_contradictions_are_named(text, reading, why):
     got = disagreement(text, reading)
@@ -131,6 +134,9 @@ def test_contradictions_are_named(text, reading, why):
      "the heavy one.", "size & weight ascending"),
     ("Start with the box with the smallest base; break ties by placing the heavier one first.",
      "footprint ascending & weight"),
+    # a rise and a fall said of two different ways ("as you go up") are one trend
+    ("weight should decrease as you go up", "weight"),
+    ("Largest volume on the floor, then shrinking as you go up.", "size"),
     # a range of one key said with 'then' is no second rule
     ("put the light boxes down first, then keep adding heavier ones", "weight ascending"),
     # 'first' and 'last' are turned over by a top-down orientation: the clauses are not read alone
