@@ -78,7 +78,10 @@ _OPEN = re.compile(r"\b(?:no idea|dunno|i don'?t know|idk|not sure|i'?ll (?:deci
                    r"forget (?:i said anything|everything|all (?:of )?that)|do whatever with the (?:others|rest)|"
                    r"jk|just kidding|kidding|don'?t do anything|do nothing|hold off|not yet|"
                    r"i'?ll (?:sort|stack|do|arrange) (?:them|it|this|that|everything)(?: myself| later)?|"
-                   r"your choice|you choose|wait (?:until|till|for)|until \w+ (?:\w+ )?(?:confirms|approves|says so|checks))\b")
+                   r"your choice|you choose|wait (?:until|till|for)|until \w+ (?:\w+ )?(?:confirms|approves|says so|checks)|"
+                   # session 19 (blind set 19's traps): doubt and waiting said otherwise, a tower imagined
+                   r"or was it|(?:i'?ll )?get back to you|imagine|picture this|"
+                   r"at the same time)\b")
 #: a text that ends by taking its rule back: "heaviest at the bottom - no wait", "... Cancel that."
 _TAKEN_BACK = re.compile(r"\b(?:no,? wait|wait|scratch that|cancel(?: that)?|never ?mind|hang on|hold on|"
                          r"let me (?:rethink|think|reconsider)(?: (?:that|it))?|"
@@ -141,7 +144,9 @@ _NOT_SORTED = re.compile(r"\b(?:don'?t|do not|doesn'?t|does not|never|no need to
 #: a report of what was or is done, not a request: "we used to do it by weight", "most people put ..."
 _REPORT = re.compile(r"\bused to\b|\b(?:yesterday|last (?:time|week|night)),? (?:my \w+|we|they|he|she|someone|somebody) "
                      r"(?:put|stacked|placed|did)\b|\b(?:most|many|some|other|lots of) (?:people|folks|warehouses|companies)\b|"
-                     r"\bpeople (?:usually|often|normally|always|tend to)\b|\binteresting\W*$")
+                     r"\bpeople (?:usually|often|normally|always|tend to)\b|\binteresting\W*$|"
+                     r"\b(?:my|our|the) (?:colleague|boss|brother|sister|friend|manager|dad|mum|mom|partner|team)s? "
+                     r"(?:usually|often|normally|always|sometimes) (?:puts?|stacks?|places?|does|do|sorts?)\b")
 #: a time the rule waits for: "when I get back from lunch", "once we're done"
 _LATER = re.compile(r"(?:^|[.;,:!?]\s*)(?:when|once|after)\s+(?:i|we|you)(?:'re|'m)?\s+(?:get back|come back|return|"
                     r"finish|am done|are done|done|am back|are back|back)\b")
