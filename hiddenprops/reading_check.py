@@ -80,8 +80,7 @@ _OPEN = re.compile(r"\b(?:no idea|dunno|i don'?t know|idk|not sure|i'?ll (?:deci
                    r"i'?ll (?:sort|stack|do|arrange) (?:them|it|this|that|everything)(?: myself| later)?|"
                    r"your choice|you choose|wait (?:until|till|for)|until \w+ (?:\w+ )?(?:confirms|approves|says so|checks)|"
                    # session 19 (blind set 19's traps): doubt and waiting said otherwise, a tower imagined
-                   r"or was it|(?:i'?ll )?get back to you|imagine|picture this|"
-                   r"at the same time)\b")
+                   r"or was it|(?:i'?ll )?get back to you|imagine|picture this)\b")
 #: a text that ends by taking its rule back: "heaviest at the bottom - no wait", "... Cancel that."
 _TAKEN_BACK = re.compile(r"\b(?:no,? wait|wait|scratch that|cancel(?: that)?|never ?mind|hang on|hold on|"
                          r"let me (?:rethink|think|reconsider)(?: (?:that|it))?|"
@@ -115,7 +114,8 @@ _ASKS_ABOUT = re.compile(r"(?:^|[.!;]\s+)(?:would|will|does|do|is|could|can|shou
 _TWICE = re.compile(r"\b(?:bottom|floor|base) and (?:also )?(?:at |on )?(?:the )?(?:very )?top\b(?! of)|"
                     r"\b(?:bottom|floor|base)\b[^.;]*\b(?:also|too)\b[^.;]*\btop (?:box|one|of the (?:stack|tower))\b|"
                     r"\btop and (?:also )?(?:at |on )?(?:the )?(?:very )?(?:bottom|floor|base)\b|"
-                    r"\bthen (?:the )?[a-z]+(?: one| box)? (?:again|once more)\W*$")
+                    r"\bthen (?:the )?[a-z]+(?: one| box)? (?:again|once more)\W*$|"
+                    r"\b(?:top|bottom|floor|base)\b[^.;]*\b(?:top|bottom|floor|base)\b[^.;]*\bat the same time\b")
 #: a fact about a box, with a number: "The biggest box is 40 litres", "the heaviest weighs 12 kg"
 _FACT = re.compile(r"\b(?:is|are|weighs?|has|have|holds?|measures?|comes? to)\s+(?:about\s+|around\s+|roughly\s+|only\s+|"
                    r"just\s+|over\s+|under\s+|nearly\s+|almost\s+)?\d")

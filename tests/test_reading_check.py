@@ -125,7 +125,7 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
     ("weight decreasing upward, and also increasing upward", "weight", "both rise and fall"),
     # blind set 19's traps, after its one measurement: doubt, a tower imagined, both ends at once, a report
     ("Biggest ones on the bottom... or was it the lightest? Let me think and get back to you.", "size", "or was it"),
-    ("Heaviest at the top and heaviest at the bottom at the same time.", "weight ascending", "at the same time"),
+    ("Heaviest at the top and heaviest at the bottom at the same time.", "weight ascending", "two places"),
     ("Imagine a tower where the biggest box is on top. Funny, right?", "size ascending", "imagine"),
     ("My colleague usually puts the biggest box at the bottom.", "size", "reports"),
 ])
