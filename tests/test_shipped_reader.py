@@ -157,6 +157,9 @@ def test_a_misspelt_text_is_planned_when_the_mended_text_reads_alike_to_both(tmp
     # set 18, measured blind once with session 18's final code (104 right, 0 wrong, 9 traps), then
     # dev: 104 / 0 / 4
     ("fresh_phrasings_18.json", "blind_traps_21.json", 100, 1, 6),
+    # set 19, measured blind once with session 19's code (111 right, 1 wrong, 10 traps), then dev
+    # after four checks its traps chose: 111 / 1 / 6
+    ("fresh_phrasings_19.json", "blind_traps_22.json", 107, 1, 8),
 ])
 def test_llm_sort_on_the_later_blind_sets_and_their_traps(reader, labelled, traps, least_right, most_wrong,
                                                           most_acted):
