@@ -36,7 +36,7 @@ def main() -> None:
     ap.add_argument("--only", default=None, help="only the sets whose name contains this")
     args = ap.parse_args()
 
-    from test_parser_phrasings import CASES
+    from test_parser_phrasings import CASES, EXACT
 
     from hiddenprops.preferences import PreferenceError, parse_preference
     from hiddenprops.sim.readings import heldout_cases
@@ -46,6 +46,8 @@ def main() -> None:
     dev4 = json.loads((ROOT / "tests" / "data" / "dev_phrasings_4.json").read_text())
     sets = {"generator, held out": heldout_cases(args.mixed),
             "hand-written": [(ph, t, w) for ph, cases in CASES.items() for t, w in cases if w is not None],
+            # the later sessions' groups of exact cases (their readable ones): code, lists from the top ...
+            "hand-written, sessions 14-19": [(ph, t, w) for ph, cases in EXACT.items() for t, w in cases if w is not None],
             "outside the lexicon": [("outside the lexicon", c["text"], c["preference"]) for c in outside],
             "dev 4": [("dev 4", c["text"], c["preference"]) for c in dev4]}
     # the blind sets, each written by someone who had not read the grammar: fresh, fresh 2, ...
