@@ -449,8 +449,7 @@ def _key_values(text: str) -> list[Reading] | None:
     if labelled:
         if re.sub(r"[\s;,.]", "", re.sub(label_re, "", text, flags=re.I)):
             return None
-        rank = {"primary": 0, "first": 0, "1": 0, "secondary": 1, "second": 1, "2": 1, "tertiary": 2, "third": 2,
-                "3": 2}
+        rank = {**_LABEL_RANK, "1": 0, "2": 1, "3": 2}
         if [rank[lab.lower()] for lab, _ in labelled] != list(range(len(labelled))):
             return None
         out = []

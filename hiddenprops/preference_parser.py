@@ -723,14 +723,18 @@ def _trend(text: str) -> str:
 #: "each box (should be) lighter than the one below it", "every crate has more volume than the one
 #: it sits on": a comparison of each box with its neighbour, which orders the whole stack by one key
 _REL_SUBJECT = r"(?:each|every) (?:box|one|crate|carton|parcel|package|item)(?: in the (?:stack|pile|tower))?"
+#: the modal before a neighbour comparison ("each box should be ...", "the lower box must have ...")
+_REL_MODAL = r"(?:(?:should|must|has to|needs to|shall|will|is to|ought to|to) )?"
+#: a box resting on another: "the box sitting on it" (the one above), "than the one that rests on it"
+_ON_IT_VERB = r"(?:sits|rests|stands|sitting|resting|standing|lying|lies|placed|stacked)"
 _REL_NEIGHBOUR = (r"(?:the (?:one|box|crate|carton|parcel|package|item)|whatever(?: box)? is) "
                   r"(?:(?:(?:directly|right|immediately) )?(below|beneath|under|underneath|above|over|on top of)(?: it)?"
                   r"|(?:that )?it (?:sits|rests|stands|is|lies) on"
                   r"|(?:that )?it(?:'s| is) (?:sitting|standing|resting|lying|placed|stacked|set) on"
                   # "the box sitting on it": the one above
-                  r"|(?:(?:that|which) )?(?:is )?(?:sits|rests|stands|sitting|resting|standing|lying|lies|placed|stacked) on (?:top of )?it)")
+                  rf"|(?:(?:that|which) )?(?:is )?{_ON_IT_VERB} on (?:top of )?it)")
 _RELATIONAL = re.compile(
-    rf"\b{_REL_SUBJECT}\s+(?:(?:should|must|has to|needs to|shall|will|is to|ought to|to) )?"
+    rf"\b{_REL_SUBJECT}\s+{_REL_MODAL}"
     r"(?:(be|is|are|has|have|weighs?|weigh|takes? up|covers?|occupies|occupy) )?(?:a |an )?"
     r"(?:(more|less) (?:([a-z]+(?: area| space| face)?) )?|([a-z-]+er) (?:([a-z]+(?: area| space| face)?) )?)"
     r"(?:(?:in|by) ([a-z]+(?: area| space| face)?) )?"
@@ -762,7 +766,7 @@ _PAIR_LOW = r"lower (?:one|box)"
 _PAIR_HIGH = r"(?:upper|higher) (?:one|box)"
 _PAIR_LOW_FRAMED = r"(?:one|box) (?:underneath|below|beneath|under)"
 _PAIR_HIGH_FRAMED = r"(?:one|box) (?:on top|above)"
-_PAIR_MID = (r"\s+(?P<mid>(?:(?:should|must|has to|needs to|shall|will|is to|ought to|to) )?(?:(?:be|is|has|have|weighs?) )?"
+_PAIR_MID = (rf"\s+(?P<mid>{_REL_MODAL}(?:(?:be|is|has|have|weighs?) )?"
              r"(?:a |an )?(?:more|less|[a-z-]+er)\b[^;,.]*?) than ")
 _PAIR = re.compile(rf"(?P<lead>^|[;.]\s*)(?:(?P<frame>{_PAIR_FRAME})\s*,?\s*)?the (?:(?P<xlow>{_PAIR_LOW}|{_PAIR_LOW_FRAMED})|"
                    rf"(?P<xhigh>{_PAIR_HIGH}|{_PAIR_HIGH_FRAMED})){_PAIR_MID}"
@@ -834,8 +838,7 @@ def _relational(text: str) -> str:
         if key == "footprint" and adj in _REL_GENERIC and noun_key is None:
             raise _Refuse(f"cannot tell what {m.group(0)!r} compares")
         neighbour = m.group(0)[m.group(0).rindex(" than ") + 6:]
-        below = not re.search(r"\b(?:above|over|on top of)\b|\b(?:sits|rests|stands|sitting|resting|standing|lying|lies|placed|"
-                              r"stacked) on (?:top of )?it\b", neighbour)
+        below = not re.search(rf"\b(?:above|over|on top of)\b|\b{_ON_IT_VERB} on (?:top of )?it\b", neighbour)
         # more of the key than the box below it: the key grows going up, smallest at the bottom
         ascending = (sign > 0) == below
         return f"{key} ascending" if ascending else f"{key} descending"
@@ -2721,7 +2724,7 @@ def _pronoun_place(low: str) -> re.Match | None:
                      r"(?:\s+(?:right|directly|just|immediately))?\s*$", low[:m.start()]):
             continue
         if re.search(r"\bthan\s+the\s+(?:one|box|crate|carton|parcel|package|item)\s+(?:(?:that|which)\s+)?(?:is\s+)?"
-                     r"(?:sits|rests|stands|sitting|resting|standing|lying|lies|placed|stacked)\s*$", low[:m.start()]):
+                     rf"{_ON_IT_VERB}\s*$", low[:m.start()]):
             continue  # "than the box sitting on it": the neighbour above, compared (read elsewhere)
         if m.group(0) == "on top of that" and re.search(r"(?:^|[,;.]|\band)\s*$", low[:m.start()]):
             continue  # "heaviest at the bottom, on top of that the sturdiest lower": "moreover"

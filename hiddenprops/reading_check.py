@@ -318,7 +318,8 @@ _PLACE_LABEL = {"floor": "bottom", "bottom": "bottom", "base": "bottom", "ground
 
 #: a word that can only be of the size (volume), not of the base: a size word of a clause in a text
 #: about footprints counts only with one of these
-_SIZE_SAID = re.compile(r"\b(?:volum\w*|bulk\w*|siz\w*|roomy|chunk\w*)\b")
+_SIZE_ONLY = r"volum\w*|bulk\w*|siz\w*|roomy|chunk\w*"
+_SIZE_SAID = re.compile(rf"\b(?:{_SIZE_ONLY})\b")
 
 
 def _about_footprint(low: str) -> bool:
@@ -328,7 +329,8 @@ def _about_footprint(low: str) -> bool:
     return "footprint" in _keys_named(low) or _KEY_WORD_RE["footprint"].search(low) is not None
 
 
-_VOLUME_WORDS = r"\b(?:volum\w*|bulk\w*|siz\w*|roomy|chunk\w*|capacity|holds?)\b"
+#: a word of the volume: a size-only word, or what a box holds
+_VOLUME_WORDS = rf"\b(?:{_SIZE_ONLY}|capacity|holds?)\b"
 
 
 def _degree_size(low: str) -> set[str]:
@@ -441,10 +443,10 @@ def check_reading(text: str, name: str) -> tuple[str | None, bool]:
     pieces = _pieces(text)
     if (key := _opposite_clauses(text, pieces)) is not None:
         return f"two of its parts read {key} in both directions", False
-    if len(keys) == 1 and len(keys_named(text)) <= 1 and (m := _BOTH_TRENDS.search(low)) is not None:
+    named = keys_named(text)
+    if len(keys) == 1 and len(named) <= 1 and (m := _BOTH_TRENDS.search(low)) is not None:
         # "I want volume increasing upwards and also decreasing upwards"
         return f"it has {keys[0]} both rise and fall the same way ({m.group(0)!r})", False
-    named = keys_named(text)
     if not named and (m := _UNMEASURED_WORDS.search(low)) is not None:
         return f"it orders by {m.group(0)!r}, which the robot does not measure", False
     if "size" in keys and "size" in named and "footprint" in named:

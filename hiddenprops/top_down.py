@@ -27,13 +27,15 @@ __all__ = ["read_top_down"]
 _LEAD = re.compile(r"^\s*(?:(?:reading|counting|going|looking|listed|listing|starting|working|seen|viewed)\s+)?"
                    r"(?:(?:down\s+)?from\s+(?:the\s+)?top(?:\s+(?:down|downwards?))?|top\s*-?\s*down|"
                    r"(?:looking\s+)?down\s+from\s+(?:the\s+)?(?:top|above)|from\s+above)\s*[:,\-\u2013\u2014]+\s*", re.I)
+#: words that lead to the list's last item ("..., down to the heaviest", "ending with the loosest")
+_TO_THE_END = (r"down to|ending with|ending up with|finishing with|until|till|working down to|all the way (?:down )?to|"
+               r"right down to")
 #: joins between the items of the list
 _JOIN = re.compile(r"\s*,\s*(?:and\s+)?(?:then\s+)?|\s+then\s+|\s*\.\.\.\s*|\s+and\s+then\s+|"
-                   r"(?<!working)(?<!way)(?<!right)(?<!way down)\s*,?\s+(?=(?:down to|ending with|ending up with|finishing with|until|till|working down to|"
-                   r"all the way (?:down )?to|right down to|and finally|and last(?:ly)?|and the)\b)", re.I)
+                   rf"(?<!working)(?<!way)(?<!right)(?<!way down)\s*,?\s+(?=(?:{_TO_THE_END}|"
+                   r"and finally|and last(?:ly)?|and the)\b)", re.I)
 #: what an item's own lead word adds nothing to
-_ITEM_LEAD = re.compile(r"^(?:and\s+)?(?:then\s+)?(?:down to|ending with|ending up with|finishing with|until|till|"
-                        r"working down to|all the way (?:down )?to|right down to|finally|last(?:ly)?|and finally)\s+", re.I)
+_ITEM_LEAD = re.compile(rf"^(?:and\s+)?(?:then\s+)?(?:{_TO_THE_END}|finally|last(?:ly)?|and finally)\s+", re.I)
 #: the first item's "first" ("lightest box first", "the box where nothing moves comes first")
 _FIRST = re.compile(r"\s+(?:comes?|goes|is|sits)?\s*first$|\s+on\s+top$|\s+at\s+the\s+(?:very\s+)?top$", re.I)
 #: the last item's place ("the heaviest one last, sitting on the floor", "... at the floor")
