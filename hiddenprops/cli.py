@@ -213,7 +213,7 @@ def planners_cmd():
               help="Calibration for recording folders given as INPUTS.")
 @click.option("--json", "as_json", is_flag=True, help="Print the plan as JSON.")
 def plan(inputs, preference, planner_name, stack, online, model, adapter, device, dtype,
-         prompt_format, min_p, endpoint, api_key_env, server, unconstrained, calibration, as_json):
+         prompt_format, min_p, endpoint, api_key_env, server, wording, unconstrained, calibration, as_json):
     """Plan the stacking order for INPUTS: a `measure --json` file or recording folders.
 
     The rule-based planner needs a preference its parser can read; the LLM planners get the text
@@ -226,7 +226,7 @@ def plan(inputs, preference, planner_name, stack, online, model, adapter, device
     cls = planner_class(planner_name)
     pref = read_preference(preference, cls)
     options = llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained, min_p,
-                                endpoint, api_key_env, server)  # option errors before any work
+                                endpoint, api_key_env, server, wording)  # option errors before any work
     if len(inputs) == 1 and str(inputs[0]) == "-":
         import tempfile
 
@@ -281,6 +281,7 @@ def plan(inputs, preference, planner_name, stack, online, model, adapter, device
             return reading
         extra["preference"] = d["reading"]
         by = ("by the rule parser" if d.get("reading_by") == "parser" else
+              f"by the llm-sort reader, p = {d['reading_p']:.2f}" if d.get("reading_by") == "reader" else
               f"by the rule parser and the {planner_name} model, p = {d['reading_p']:.2f}"
               if d.get("reading_by") == "spelling" else f"by the {planner_name} model, p = {d['reading_p']:.2f}")
         if d.get("reading_text"):
@@ -431,7 +432,8 @@ from .training.cli import finetune  # noqa: E402
               help="Calibration for the recordings (the simulated robot's logs carry their own).")
 @click.option("--json", "as_json", is_flag=True, help="Print the run as JSON.")
 def run_cmd(scene_file, preference, planner_name, executor_name, seed, out, model, adapter, device,
-            dtype, prompt_format, min_p, endpoint, api_key_env, server, unconstrained, calibration, as_json):
+            dtype, prompt_format, min_p, endpoint, api_key_env, server, wording, unconstrained, calibration,
+            as_json):
     """The closed loop on SCENE_FILE (from `sim scenes`): the robot lifts and tilts each box,
     `measure` turns its recordings into numbers, the planner decides online from the measured
     values, and the robot executes each action."""
@@ -449,7 +451,7 @@ def run_cmd(scene_file, preference, planner_name, executor_name, seed, out, mode
     robot_cls = executor_class(executor_name)
     planner = get_planner(planner_name, **llm_option_values(model, adapter, device, dtype, prompt_format,
                                                             unconstrained, min_p, endpoint, api_key_env,
-                                                            server))
+                                                            server, wording))
     robot = robot_cls(scene, seed=seed) if executor_name == "simulated" else robot_cls()
     res = run_loop(robot, planner, preference, cal, out)
     if as_json:

@@ -31,6 +31,9 @@ def llm_options(f):
                      help="With --endpoint: the environment variable with the API key [OPENAI_API_KEY]."),
         click.option("--server", default=None, type=click.Choice(["auto", "vllm", "llama.cpp", "ollama", "plain"]),
                      help="With --endpoint: how answers are constrained (auto: ask the server)."),
+        click.option("--wording", default=None, type=click.Choice(["reading", "text"]),
+                     help="LLM planners: show the model a preference the rule parser reads in fixed plain "
+                          "words (reading; fine-tuned's default) or as written (text; prompt-tuned's)."),
         click.option("--unconstrained", is_flag=True,
                      help="LLM: free decoding, parsed and validated (the paper's baseline), instead "
                           "of decoding constrained to legal answers."),
@@ -40,12 +43,13 @@ def llm_options(f):
 
 
 def llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained, min_p=None,
-                      endpoint=None, api_key_env=None, server=None) -> dict:
+                      endpoint=None, api_key_env=None, server=None, wording=None) -> dict:
     if (api_key_env or server) and not endpoint:
         raise click.BadParameter("--api-key-env and --server go with --endpoint", param_hint="--endpoint")
     opts = {"model": model, "adapter": adapter and str(adapter), "device": device, "dtype": dtype,
             "prompt_format": prompt_format, "constrained": False if unconstrained else None,
-            "min_p": min_p, "endpoint": endpoint, "api_key_env": api_key_env, "server": server}
+            "min_p": min_p, "endpoint": endpoint, "api_key_env": api_key_env, "server": server,
+            "wording": wording}
     return {k: v for k, v in opts.items() if v is not None}
 
 

@@ -180,6 +180,41 @@ def whole_stack_answer(fmt: str) -> bool:
     return fmt in WHOLE_STACK_FORMATS
 
 
+# --- the preference in plain words (what a planner model is shown) -------------------------------
+
+#: (key, ascending) -> the superlative of the box that goes at the bottom
+_BOTTOM_WORD = {("weight", False): "heaviest", ("weight", True): "lightest",
+                ("stability", False): "most stable", ("stability", True): "least stable",
+                ("size", False): "biggest", ("size", True): "smallest",
+                ("footprint", False): "widest footprint", ("footprint", True): "narrowest footprint"}
+#: size beside footprint: "biggest" would be read as either, so the volume is named
+_VOLUME_WORD = {False: "largest volume", True: "smallest volume"}
+#: WORDINGS: "reading" (the preference as read, in plain words) or "text" (as the user wrote it)
+WORDINGS = ("reading", "text")
+
+
+def plain_wording(preference) -> str:
+    """One fixed sentence for a read preference (a :class:`~hiddenprops.preferences.JointPreference`
+    or its canonical name), keys in order of importance: ``heaviest at the bottom``,
+    ``heaviest and most stable at the bottom``, ``lightest, least stable and smallest volume ...``.
+
+    An LLM planner shown this sentence instead of the user's text sees the same few words
+    for every way of saying one preference; the rule parser reads each sentence back as the
+    preference it came from (tests/test_prompt.py), so nothing is lost in the rewording."""
+    name = preference if isinstance(preference, str) else preference.name
+    parts = []
+    for part in name.split(" & "):
+        key, _, direction = part.strip().partition(" ")
+        parts.append((key, direction == "ascending"))
+    with_base = any(key == "footprint" for key, _ in parts)
+    words = [_VOLUME_WORD[asc] if key == "size" and with_base else _BOTTOM_WORD[(key, asc)]
+             for key, asc in parts]
+    if len(words) == 1:
+        noun = " boxes" if parts[0][0] in ("stability", "size") else ""
+        return f"{words[0]}{noun} at the bottom"
+    return f"{', '.join(words[:-1])} and {words[-1]} at the bottom"
+
+
 # --- reading a preference (the llm-sort planner) ------------------------------------------------
 
 #: the prompt format of reading samples and adapters (a text in, a canonical preference name out)

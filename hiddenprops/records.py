@@ -162,11 +162,11 @@ class Plan:
     final_stack: list[str]
     raw: str = ""
     decide_s: float | None = None
-    #: planners that read the text themselves (llm-sort): the canonical preference they acted on,
-    #: and its probability
+    #: planners that read the text themselves (llm-sort, and the LLM planners with
+    #: ``wording="reading"``): the canonical preference they acted on, and its probability
     reading: str | None = None
     reading_p: float | None = None
-    reading_by: str | None = None  #: "model", "parser" or "spelling" (the parser and the model, of the mended text)
+    reading_by: str | None = None  #: "model", "parser", "spelling" (the parser and the model, of the mended text) or "reader" (llm-sort's)
     reading_text: str | None = None  #: the text as read, when its spelling was mended first
 
     def to_dict(self) -> dict:

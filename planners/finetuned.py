@@ -31,7 +31,8 @@ class FineTunedPlanner(PromptTunedPlanner):
     def __init__(self, adapter: str | None = None, model: str | None = None, device: str | None = "auto",
                  max_new_tokens: int = 64, example: bool = False, retries: int = 1,
                  constrained: bool = True, prompt_format: str | None = None, dtype: str | None = "auto",
-                 endpoint: str | None = None, api_key_env: str = "OPENAI_API_KEY", server: str = "auto"):
+                 endpoint: str | None = None, api_key_env: str = "OPENAI_API_KEY", server: str = "auto",
+                 wording: str | None = None):
         if endpoint is not None:
             # a LoRA adapter served by the server, named by --model; --adapter (optional) says
             # which prompt format it was trained on
@@ -42,7 +43,7 @@ class FineTunedPlanner(PromptTunedPlanner):
                                    "under which the server serves the adapter")
             super().__init__(model=model, max_new_tokens=max_new_tokens, example=example, retries=retries,
                              constrained=constrained, prompt_format=fmt, endpoint=endpoint,
-                             api_key_env=api_key_env, server=server)
+                             api_key_env=api_key_env, server=server, wording=wording)
             return
         if adapter is None:
             if not (DEFAULT_ADAPTER / "adapter_config.json").is_file():
@@ -61,7 +62,11 @@ class FineTunedPlanner(PromptTunedPlanner):
             raise PlannerError(f"{self.adapter}: adapter was trained on the {trained!r} prompt format, "
                                f"not {prompt_format!r}")
         super().__init__(model=model, device=device, max_new_tokens=max_new_tokens, example=example,
-                         retries=retries, constrained=constrained, prompt_format=trained, dtype=dtype)
+                         retries=retries, constrained=constrained, prompt_format=trained, dtype=dtype,
+                         wording=wording)
+
+    def _default_wording(self) -> str:
+        return "reading"  # held-out words are the model's weak point; the parser's reading is exact
 
     def _trained_format(self) -> str:
         """The prompt format recorded in the adapter's training.json; adapters from before the

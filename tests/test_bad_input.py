@@ -621,7 +621,8 @@ def test_incomplete_offline_plan_is_an_error(tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize("option,value", [("--model", "smollm2"), ("--adapter", "adapter/"),
-                                          ("--device", "cpu"), ("--unconstrained", None)])
+                                          ("--device", "cpu"), ("--unconstrained", None),
+                                          ("--wording", "text")])
 def test_llm_option_with_the_rule_based_planner(tmp_path, option, value):
     args = ["plan", _obs(tmp_path), "-p", "weight", option] + ([value] if value else [])
     r = run_cli(*args)

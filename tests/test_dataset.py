@@ -333,3 +333,28 @@ def test_text_per_step_varies_the_phrasing_not_the_answers(scenes_and_orders):
                                     steps[-1].meta["revealed"], texts[0])
             assert [", ".join(a) for _, _, a in replay] == [s.messages[-1]["content"] for s in steps]
     assert varied >= 5
+
+
+def test_plain_split_shows_each_preference_in_its_one_fixed_sentence(scenes_and_orders):
+    """--split plain: every sample of a preference carries the sentence the fine-tuned planner is
+    shown for that reading (which the parser reads back as it), and its online answers are those
+    of the episode replayed with that sentence."""
+    from hiddenprops.preferences import from_canonical
+    from hiddenprops.prompt import plain_wording
+
+    scenes, results = scenes_and_orders
+    for scene, res in zip(scenes, results):
+        plain, _ = scene_samples(scene, res, list(TEMPLATES), "plain", np.random.default_rng(4), episodes=2)
+        assert len({s.meta["preference"] for s in plain} & set(TEMPLATES)) >= 5  # some may be skipped
+        episodes: dict = {}
+        for s in plain:
+            said = plain_wording(s.meta["preference"])
+            assert s.meta["preference_text"] == said and f"Preference: {said}\n" in s.messages[1]["content"]
+            assert parse_preference(said).name == s.meta["preference"]
+            if s.meta["mode"] == "online":
+                episodes.setdefault((s.meta["preference"], s.meta["episode"]), []).append(s)
+        for (pref, _), steps in episodes.items():
+            replay = online_episode(res, from_canonical(pref), scene.observations(),
+                                    steps[-1].meta["revealed"], plain_wording(pref))
+            assert [", ".join(a) for _, _, a in replay] == [s.messages[-1]["content"] for s in steps]
+    assert paraphrases("weight & stability", "plain") == ["heaviest and most stable at the bottom"]

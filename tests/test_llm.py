@@ -225,6 +225,72 @@ def test_paper_prompt_format_is_kept(tiny):
         PromptTunedPlanner(model=str(tiny), device="cpu", prompt_format="haiku")
 
 
+def test_preference_wording_shown_to_the_model(tiny, tmp_path):
+    """The fine-tuned planner shows a text the parser reads in its fixed plain words, a text it
+    cannot read as written; the prompt-tuned planner (the paper's baseline) shows the text as
+    written unless asked; an unknown wording is refused."""
+    from peft import LoraConfig, get_peft_model
+    from transformers import AutoModelForCausalLM
+
+    from planners.finetuned import FineTunedPlanner
+
+    get_peft_model(AutoModelForCausalLM.from_pretrained(tiny),
+                   LoraConfig(r=4, target_modules=["q_proj", "v_proj"])).save_pretrained(tmp_path / "a")
+    said = "the more a box weighs, the lower it goes"
+    read = PlanRequest(BOXES, [], parse_preference(said), preference_text=said)
+    unread = PlanRequest(BOXES, [], None, preference_text="stack them the way my aunt would")
+    ft = FineTunedPlanner(adapter=str(tmp_path / "a"), model=str(tiny), device="cpu")
+    assert ft.wording == "reading"
+    assert "Preference: heaviest at the bottom\n" in ft.chat(read)[-1]["content"] + "\n"
+    assert said not in ft.chat(read)[-1]["content"]
+    assert "Preference: stack them the way my aunt would" in ft.chat(unread)[-1]["content"]
+    as_written = FineTunedPlanner(adapter=str(tmp_path / "a"), model=str(tiny), device="cpu", wording="text")
+    assert f"Preference: {said}" in as_written.chat(read)[-1]["content"]
+    pt = PromptTunedPlanner(model=str(tiny), device="cpu", loaded=(ft.model, ft.tokenizer, "cpu"))
+    assert f"Preference: {said}" in pt.chat(read)[-1]["content"]
+    pt_read = PromptTunedPlanner(device="cpu", loaded=(ft.model, ft.tokenizer, "cpu"), wording="reading")
+    assert "Preference: heaviest at the bottom" in pt_read.chat(read)[-1]["content"]
+    with pytest.raises(PlannerError, match="unknown preference wording 'haiku'"):
+        PromptTunedPlanner(device="cpu", loaded=(ft.model, ft.tokenizer, "cpu"), wording="haiku")
+
+
+def test_text_the_parser_cannot_read_goes_to_the_reader(tiny, monkeypatch):
+    """With wording="reading", a text the rule parser refuses is read by the llm-sort reader: a
+    sure reading becomes the request's preference (which boxes count as known, and the plain words
+    the model is shown) and the plan says who read it; a refused one leaves the text as written."""
+    from planners.llm_sort import ReadingRefused
+
+    class Reader:
+        def __init__(self):
+            self.asked = []
+
+        def read(self, text):
+            self.asked.append(text)
+            if "aunt" in text:
+                raise ReadingRefused("not sure")
+            return "stability ascending", 0.96, "model"
+
+    pt = PromptTunedPlanner(model=str(tiny), device="cpu", wording="reading")
+    pt._reader = reader = Reader()
+    said = "stuff that sloshes around belongs down low"
+    req = PlanRequest(BOXES, [], None, online=True, preference_text=said)
+    read_req, read = pt.as_read(req)
+    assert read == ("stability ascending", 0.96, "reader")
+    assert read_req.preference.name == "stability ascending" and read_req.text == said
+    assert "Preference: least stable boxes at the bottom" in pt.chat(read_req)[-1]["content"]
+    plan = pt.plan(req)
+    assert (plan.reading, plan.reading_by) == ("stability ascending", "reader")
+    assert sorted(plan.final_stack) == ["box1", "box2", "box3"]
+    assert reader.asked == [said]  # one reading per text, remembered
+    aunt = PlanRequest(BOXES, [], None, preference_text="stack them the way my aunt would")
+    assert pt.as_read(aunt) == (aunt, None)
+    assert "Preference: stack them the way my aunt would" in pt.chat(aunt)[-1]["content"]
+    parsed = PlanRequest(BOXES, [], parse_preference("weight"), preference_text="weight")
+    assert pt.as_read(parsed)[1] == ("weight", 1.0, "parser") and len(reader.asked) == 2
+    plain = PromptTunedPlanner(model=str(tiny), device="cpu")  # wording "text": nobody reads for it
+    assert plain.as_read(req) == (req, None)
+
+
 def test_fine_tuned_planner_uses_the_prompt_format_it_was_trained_on(tiny, tmp_path):
     from peft import LoraConfig, get_peft_model
     from transformers import AutoModelForCausalLM

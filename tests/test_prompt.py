@@ -112,3 +112,20 @@ def test_sample_cache_key_follows_the_prompt_wording(monkeypatch):
     assert before != _format_fingerprint("compact")
     monkeypatch.setattr(prompt, "RANKED_INSTRUCTION", prompt.RANKED_INSTRUCTION + " Be careful.")
     assert _format_fingerprint("ranked") != before
+
+
+def test_plain_wording_reads_back_as_the_preference_it_words():
+    """Every one of the 248 readings (1-3 keys, each either way) gets a fixed sentence that the rule
+    parser reads back as exactly that reading, so showing a model the wording loses nothing."""
+    from hiddenprops.preferences import all_readings, from_canonical, parse_preference
+    from hiddenprops.prompt import plain_wording
+
+    names = all_readings()
+    assert len(names) == 248
+    worded = {name: plain_wording(name) for name in names}
+    assert len(set(worded.values())) == len(names)  # no two readings share a sentence
+    for name, sentence in worded.items():
+        assert parse_preference(sentence).name == name, sentence
+        assert plain_wording(from_canonical(name)) == sentence  # a JointPreference words the same
+    assert plain_wording("weight & stability") == "heaviest and most stable at the bottom"
+    assert plain_wording("size & footprint ascending") == "largest volume and narrowest footprint at the bottom"

@@ -55,3 +55,19 @@ def test_shipped_adapter_refuses_another_base(tmp_path):
 
     with pytest.raises(PlannerError, match="shipped adapter is for SmolLM2"):
         FineTunedPlanner(model=str(tmp_path / "other"), device="cpu")
+
+
+def test_shipped_planner_plans_the_reading_it_was_given(shipped):
+    """By default the shipped planner is shown the reading in plain words: a text the parser reads
+    and a text only the llm-sort reader reads are both planned heaviest at the bottom here (every
+    box measured, one stable order by weight), and the plan says who read each."""
+    from hiddenprops.records import BoxObservation
+
+    boxes = [BoxObservation(name, weight_kg=kg, stability=1.0, size_m=(0.3, 0.3, 0.2))
+             for name, kg in (("box1", 1.2), ("box2", 4.5), ("box3", 0.4), ("box4", 2.6))]
+    assert shipped.wording == "reading"
+    by_parser = plan_offline(shipped, boxes, "the more a box weighs, the lower it goes")
+    by_reader = plan_offline(shipped, boxes, "heavy stuff goes down low, feathery stuff up high")
+    assert (by_parser.reading, by_parser.reading_by) == ("weight", "parser")
+    assert (by_reader.reading, by_reader.reading_by) == ("weight", "reader") and by_reader.reading_p >= 0.9
+    assert by_parser.final_stack == by_reader.final_stack == ["box2", "box4", "box1", "box3"]

@@ -138,8 +138,9 @@ def dataset() -> None:
               help="Run seed (scene i has seed SEED*100000+i).")
 @click.option("--preference", "-p", "preferences", multiple=True,
               help="A preference to include (repeatable; default: every one with paraphrases).")
-@click.option("--split", type=click.Choice(["train", "heldout", "all"]), default="train",
-              show_default=True, help="Paraphrase set for the preference texts.")
+@click.option("--split", type=click.Choice(["train", "heldout", "all", "plain"]), default="train",
+              show_default=True, help="Paraphrase set for the preference texts (plain: the one fixed "
+                                      "sentence the fine-tuned planner is shown for a read preference).")
 @click.option("--episodes", type=click.IntRange(min=0), default=2, show_default=True,
               help="Online episodes (random reveal orders) per scene and preference.")
 @click.option("--offline/--no-offline", default=True, show_default=True,
@@ -254,7 +255,7 @@ def readings_cmd(samples, seed, split, out, texts, exclude, repeat, surface_shar
                    "synthetic lift log and tilt audio (the closed loop), not the simulator's truth.")
 @llm_options
 def evaluate_cmd(planner_name, scenes, boxes, seed, out, jobs, phrasings, force, sensing, model, adapter,
-                 device, dtype, prompt_format, min_p, endpoint, api_key_env, server, unconstrained):
+                 device, dtype, prompt_format, min_p, endpoint, api_key_env, server, wording, unconstrained):
     """Run online stacking episodes in PyBullet and report the paper's metrics per preference and
     box count."""
     import os
@@ -262,7 +263,7 @@ def evaluate_cmd(planner_name, scenes, boxes, seed, out, jobs, phrasings, force,
     from .evaluate import evaluate, load_phrasings, markdown_table
 
     options = llm_option_values(model, adapter, device, dtype, prompt_format, unconstrained, min_p,
-                                endpoint, api_key_env, server)
+                                endpoint, api_key_env, server, wording)
     if jobs is None:
         jobs = (os.cpu_count() or 1) if planner_name == "rule-based" else 1
     boxes = boxes or [3, 4, 5, 6]

@@ -12,7 +12,9 @@ from __future__ import annotations
 from ..preferences import PreferenceError, parse_preference
 
 HELD_OUT = 3
-SPLITS = ("train", "heldout", "all")
+#: "plain": the one fixed sentence an LLM planner is shown for a read preference
+#: (:func:`hiddenprops.prompt.plain_wording`), for adapters trained on readings, not on words
+SPLITS = ("train", "heldout", "all", "plain")
 
 #: canonical name (JointPreference.name) -> paraphrases; the last HELD_OUT are held out
 TEMPLATES: dict[str, list[str]] = {
@@ -137,13 +139,18 @@ def canonical(name: str) -> str:
 
 
 def paraphrases(name: str, split: str = "train") -> list[str]:
-    """Phrasings of preference ``name`` in ``split`` (train, heldout or all), from the generator
+    """Phrasings of preference ``name`` in ``split`` (train, heldout, all, or plain: the one fixed
+    sentence of :func:`hiddenprops.prompt.plain_wording`), from the generator
     :mod:`hiddenprops.sim.phrasings` (the hand-written :data:`TEMPLATES` above are kept as the
     rule parser's test set)."""
     from .phrasings import phrasings
 
     if split not in SPLITS:
         raise PreferenceError(f"unknown paraphrase split {split!r} (use {', '.join(SPLITS)})")
+    if split == "plain":
+        from ..prompt import plain_wording
+
+        return [plain_wording(canonical(name))]
     texts = list(phrasings(canonical(name), split))
     if not texts:
         raise PreferenceError(f"no {split} phrasings for preference {name!r}")
