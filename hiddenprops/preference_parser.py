@@ -96,7 +96,7 @@ for reserve reserved reserving preferably ideally
 try trying aim aiming kindly now robot standing sitting resting
 lying made built build building consist consists consisting composed generally usually
 based according considering regarding terms respect ever move use
-progressively increasingly gradually successively rank ranked ranking
+progressively increasingly gradually successively rank ranked ranking em 'em
 """.split())
 #: the nouns for a box, and what may stand in a clause that waits for the next clause's position
 #: ("heavy, stable boxes at the bottom")
@@ -180,6 +180,12 @@ def _tie(m):
         raise _Refuse(f"a tie-break marker {m.group(0).strip()!r} needs the main key before it and the "
                       "tie-break key after it")
     return " then "
+
+
+def _key_said_before(m, key: str) -> bool:
+    """Whether a word of ``key`` comes before match ``m`` in its text."""
+    return any(ADJECTIVES.get(w, (None,))[0] == key or NOUNS.get(w) == key
+               for w in re.findall(r"[a-z][a-z'-]*", m.string[:m.start()]))
 
 
 def _key_before(m) -> bool:
@@ -383,9 +389,12 @@ _PHRASES = [
      r"clanks?|noise|sound|noisy|rattly|clattery) (?:when|while|if) (?:it is |they are |it's |they're |being )?"
      r"(?:tilted|tipped|tilting|tipping|shaken|shaking|moved|moving|turned|handled)\b", r"\1"),
     # tie-breaks named with a key: "break ties with stability", "ties broken by size"
-    (r"\s*[,;]?\s*(?:and )?(?:break|breaking|settle|settling) (?:any )?ties (?:with|by|on|using)\b"
+    # "break any weight ties by putting the larger box lower" (the ties of the key said before)
+    (r"\s*[,;]?\s*(?:and )?(?:break|breaking|settle|settling) (?:any |all )?(?:(?P<of>weight|mass|size|volume|"
+     r"stability|footprint) )?ties (?:with|by|on|using)(?: (?:putting|placing|having|keeping|setting))?\b"
      r"|\s*[,;]?\s*(?:and )?(?:with )?ties (?:broken|settled|decided) (?:by|with|on)\b",
-     _tie),
+     lambda m: _tie(m) if not m.group("of") or _key_said_before(m, NOUNS[m.group("of")])
+     else _refuse("ties of a key not said before them: {!r}")(m)),
     # contents that do (not) move: "the box that doesn't rattle", "boxes that clatter"
     (r"\b(?:that|which|who|whose contents|whose insides) (?:do not|does not|don't|doesn't|never|won't|will not) "
      r"(?:rattle|clatter|move|shift|slide|slosh|jiggle|wobble|shake|budge|make (?:a |any )?(?:sound|noise))"
@@ -1280,6 +1289,19 @@ def one_line(text: str) -> str:
         else:
             out += "; " + ln
     return out
+
+
+_STEP_NUMBER = re.compile(r"(?:^|(?<=[.;:!?] ))\s*(?:step\s+)?\(?(\d{1,2})[.):]\s+", re.I)
+
+
+def _unnumbered(text: str) -> str:
+    """``text`` without the numbers of its steps ("1. lightest at the bottom. 2. if two weigh the
+    same, ..."): only a run 1, 2, 3 ... from the start of the text counts, every other number is
+    left for the reader to refuse."""
+    marks = list(_STEP_NUMBER.finditer(text))
+    if not marks or marks[0].start() != 0 or [int(m.group(1)) for m in marks] != list(range(1, len(marks) + 1)):
+        return text
+    return _STEP_NUMBER.sub("", text).strip()
 
 
 def check_text(text) -> str:
@@ -2526,7 +2548,7 @@ def read_preference(text: str) -> list[Reading]:
     Tie-break clauses ("...; if two weigh the same, the sturdier one lower") and a dismissed key
     ("ignore the weight; ...") are read part by part (:func:`_composed`)."""
     check_text(text)
-    text = one_line(text)
+    text = _unnumbered(one_line(text))
     from .code_forms import code_problem, read_code
 
     coded = read_code(text)

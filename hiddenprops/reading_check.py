@@ -81,6 +81,10 @@ _OPEN = re.compile(r"\b(?:no idea|dunno|i don'?t know|idk|not sure|i'?ll (?:deci
                    r"your choice|you choose|wait (?:until|till|for)|until \w+ (?:\w+ )?(?:confirms|approves|says so|checks)|"
                    # session 19 (blind set 19's traps): doubt and waiting said otherwise, a tower imagined
                    r"or was it|(?:i'?ll )?get back to you|imagine|picture this)\b")
+#: session 20 (blind set 20's traps): a rule taken back mid-text, no order at all, an order that
+#: alternates (checked after :data:`_OPEN`, whose words name the reason first)
+_NO_ORDER_AFTER_ALL = re.compile(r"\b(?:actually,? no|forget that|(?:don'?t|do not) (?:sort|order|arrange|rank|stack) "
+                                 r"(?:them |it |anything )?at all|zig-?zag\w*|alternat\w*|interleav\w*)\b")
 #: a text that ends by taking its rule back: "heaviest at the bottom - no wait", "... Cancel that."
 _TAKEN_BACK = re.compile(r"\b(?:no,? wait|wait|scratch that|cancel(?: that)?|never ?mind|hang on|hold on|"
                          r"let me (?:rethink|think|reconsider)(?: (?:that|it))?|"
@@ -99,7 +103,13 @@ _NOT_WORLD = re.compile(r"\b(?:same|equal\w*|tie\w*|identic\w*|match\w*|similar\
 _OPEN_WAY = re.compile(r"\b(?:whichever (?:way|end|direction|order|you like|you want|you prefer)|whichever\W*$|"
                        r"which (?:end|way|direction)|either (?:way|direction|end)|any (?:way|direction)|can'?t decide|"
                        r"(?:no matter|doesn'?t matter|does not matter) (?:which|what) (?:way|end|direction|order)|"
-                       r"(?:direction|the order|which way)\W+(?:\w+\W+){0,3}(?:doesn'?t|does not) matter)")
+                       r"(?:direction|the order|which way)\W+(?:\w+\W+){0,3}(?:doesn'?t|does not) matter|"
+                       # where a box goes, or the rest, left open: "somewhere in the tower, it doesn't
+                       # matter where", "the rest in any order you like", "whichever, I don't care"
+                       r"(?:no matter|doesn'?t matter|does not matter) where|somewhere|in any order|"
+                       r"anywhere (?:you (?:like|want)|in the (?:tower|stack|pile))|"
+                       r"whichever[,.!]+\s*(?:i (?:don'?t|do not) care|it (?:doesn'?t|does not) matter|either)|"
+                       r"i (?:don'?t|do not) care\W*$)")
 #: both directions offered: "ascending or descending", "at the top or bottom"
 _BOTH_WAYS = re.compile(r"\b(?:ascending (?:or|and) descending|descending (?:or|and) ascending|(?:the )?top or (?:the )?bottom|"
                         r"(?:the )?bottom or (?:the )?top|up or down|down or up|high or low|low or high)\b")
@@ -124,6 +134,16 @@ _UNMEASURED_WORDS = re.compile(r"\b(?:fragile|fragility|breakable|delicate|britt
                                r"stickers?|labels?|labell?ed|colou?rs?|red|blue|green|yellow|black|white|price\w*|"
                                r"cost\w*|cheap\w*|expensive|dates?|dated|owners?|names?|alphabetical\w*|barcodes?|"
                                r"shin(?:y|ier|iest)|gloss\w*|pretty|prettiest|ugl\w*|smell\w*|oldest|newest)\b")
+#: an order of something other than the stack: "sort the spreadsheet by footprint"
+_OTHER_THING = re.compile(r"\b(?:spreadsheet|database|inventory|csv|excel|catalog(?:ue)?|invoices?|records|report|"
+                          r"file|files|rows|columns|table rows)\b")
+#: a fact about one named box, without a number: "Box 3 has a really wide base", "that one rattles"
+_NAMED_FACT = re.compile(r"^(?:box\s*#?\s*\d+|box [a-z]\b|(?:this|that) (?:\w+ )?(?:box|one|crate|carton)|"
+                         r"the (?:red|blue|green|yellow|black|white|brown|grey|gray|orange|purple|pink|tall|short|"
+                         r"first|second|third|left|right|middle|new|old) (?:box|one|crate|carton))\s+(?:\w+ly\s+)?(?:is|has|weighs|rattles|sloshes|feels|seems|looks|holds|"
+                         r"sounds|makes|moves|shifts|wobbles|covers|takes)\b")
+_INSTRUCTION = re.compile(r"\b(?:put|place|stack|go|goes|should|must|order|sort|first|last|bottom|top|floor|ground|"
+                          r"under|underneath|below|above|lower|higher|lowest|highest|carry|support|want|need|please)\b")
 #: a question without its question mark: "whats the biggest box" (with no place in the stack)
 _WH_START = re.compile(r"^(?:(?:so|ok|okay|hey|hmm)[, ]+)?(?:what|whats|what's|which|how|why|who|where)\b")
 #: a request for something other than an order: "hand me the smallest box"
@@ -217,6 +237,10 @@ def _no_order(low: str, keys: list[str]) -> str | None:
         return "it asks a question"
     if _FACT.search(low) and not _PLACED.search(low):
         return "it states a fact about a box, it does not ask for an order"
+    if _NAMED_FACT.search(low.strip()) and not _INSTRUCTION.search(low):
+        return "it states a fact about one box, it does not ask for an order"
+    if (m := _OTHER_THING.search(low)) is not None and not re.search(r"\b(?:stack|tower|pile)\b", low):
+        return f"it orders something other than the stack ({m.group(0)!r})"
     if _ASKS_ABOUT.search(low):
         return "it asks about the stack, it does not ask for an order"
     if (m := _TWICE.search(low)) is not None:
@@ -432,7 +456,7 @@ def check_reading(text: str, name: str) -> tuple[str | None, bool]:
     from .preference_parser import _priority_guard
 
     low = text.lower()
-    if (m := _OPEN.search(low) or _TAKEN_BACK.search(low)) is not None:
+    if (m := _OPEN.search(low) or _TAKEN_BACK.search(low) or _NO_ORDER_AFTER_ALL.search(low)) is not None:
         return f"it takes its rule back or leaves it open ({m.group(0).strip(' .,!?')!r})", False
     if (cond := _world_condition(low)) is not None:
         return f"its rule holds only under a condition ({cond!r})", False

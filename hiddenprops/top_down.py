@@ -44,7 +44,8 @@ _LAST = re.compile(r"(?:\s+(?:is\s+|goes\s+|comes\s+)?last)?(?:\s*,?\s*(?:(?:sit
                    r"(?:floor|ground|bottom|base|deck)|\s*,?\s*touching\s+the\s+(?:floor|ground))?$", re.I)
 _FLOOR_SAID = re.compile(r"\b(?:floor|ground|bottom|base|deck)$", re.I)
 #: a comparative between the ends ("heavier and heavier", "a little bigger each step down")
-_STEP = re.compile(r"^(?:(?:a little|a bit|slightly|ever|even)\s+)?(?:getting\s+|growing\s+)?"
+_STEP = re.compile(r"^(?:(?:a little|a bit|slightly|ever|even|progressively|increasingly|gradually|successively)\s+)?"
+                   r"(?:getting\s+|growing\s+)?"
                    r"(?:(?P<deg>more and more|less and less|more|less)\s+(?P<adj>[a-z-]+)|(?P<cmp>[a-z-]+er)(?:\s+and\s+(?P=cmp))?)"
                    r"(?:\s+(?P<noun>ones?|boxes|bases|footprints|contents|volumes?))?"
                    r"(?:\s+(?:each|every)\s+(?:step|level|box)(?:\s+down)?|\s+as\s+you\s+go\s+down|\s+going\s+down|"

@@ -1191,11 +1191,34 @@ FORMS_19 = [
     ("heaviest at the bottom, the box sitting on it lighter", None),  # 'it' is no neighbour compared
 ]
 
+#: session 20, after blind set 20's one measurement: steps numbered 1, 2, ...;
+#: "progressively heavier" in a top-down list; "break any weight ties by putting ..."; "em"
+FORMS_20 = [
+    ("1. heaviest box at the bottom. 2. if two weigh the same, the steadier one lower", "weight & stability"),
+    ("1) lightest at the bottom; 2) break ties by size, bigger lower", "weight ascending & size"),
+    ("Step 1: widest base on the floor. Step 2: break ties with weight", "footprint & weight"),
+    ("1. biggest at the bottom\n2. smallest on top", "size"),
+    ("2. heaviest at the bottom", None),  # not a run from 1: the number is not read
+    ("1. heaviest at the bottom. 3. biggest lower", None),
+    ("heaviest at the bottom, 2 at a time", None),
+    ("From the top down: the loosest box first, then steadier and steadier, and the steadiest on the floor",
+     "stability"),
+    ("From the top down: smallest first, then progressively bigger, with the biggest sitting on the floor", "size"),
+    ("From the top down: heaviest first, then gradually lighter, down to the lightest at the bottom", "weight ascending"),
+    ("From the top down: lightest first, then progressively lighter, with the heaviest on the floor", None),
+    ("heaviest at the bottom, break any weight ties by putting the steadier box lower", "weight & stability"),
+    ("largest volume at the bottom; break any size ties by placing the heavier box lower", "size & weight"),
+    ("heaviest at the bottom; break any size ties by putting the larger box lower", None),  # ties of another key
+    ("stack em heavy to light from the floor up", "weight"),
+    ("put 'em biggest first", "size"),
+]
+
 
 EXACT = {"session 14 guards": GUARDED_14, "session 15 forms": READ_15,
          "session 15 footprint comparatives": READ_15B, "session 15 declared order": DECLARED_15,
          "session 16 plain forms": PLAIN_16, "session 17 sort lists": SORT_LISTS_17,
-         "session 18 forms": FORMS_18, "session 19 forms": FORMS_19}
+         "session 18 forms": FORMS_18, "session 19 forms": FORMS_19,
+         "session 20 forms": FORMS_20}
 EXACT_CASES = [(group, text, want) for group, cases in EXACT.items() for text, want in cases]
 
 

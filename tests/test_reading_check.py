@@ -128,6 +128,22 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
     ("Heaviest at the top and heaviest at the bottom at the same time.", "weight ascending", "two places"),
     ("Imagine a tower where the biggest box is on top. Funny, right?", "size ascending", "imagine"),
     ("My colleague usually puts the biggest box at the bottom.", "size", "reports"),
+    # session 20, from blind set 20's traps (said otherwise here): a rule taken back mid-text, no
+    # order at all, an order that alternates, a place or the rest left open, something other than
+    # the stack ordered, a fact about one named box with no number
+    ("Lightest on the floor. Actually, no, leave them as they are.", "weight ascending", "actually, no"),
+    ("Biggest lower... forget that, don't order them at all", "size", "forget that"),
+    ("alternate heavy and light boxes going up", "weight", "alternate"),
+    ("a zig-zag of wide and narrow bases", "footprint", "zig-zag"),
+    ("The steadiest box can go anywhere you like.", "stability", "anywhere you like"),
+    ("Widest base at the bottom and the others in any order.", "footprint", "in any order"),
+    ("the heaviest one goes somewhere near the middle", "weight", "somewhere"),
+    ("Lightest at the bottom or heaviest at the bottom - whichever, it doesn't matter.", "weight ascending",
+     "whichever"),
+    ("Smallest first or biggest first, I don't care", "size ascending", "care"),
+    ("Order the inventory file by weight, heaviest first.", "weight", "something other than the stack"),
+    ("Box 2 weighs more than all the others.", "weight", "fact about one box"),
+    ("That blue one sloshes a lot.", "stability ascending", "fact about one box"),
 ])
 def test_contradictions_are_named(text, reading, why):
     got = disagreement(text, reading)
@@ -187,6 +203,14 @@ def test_contradictions_are_named(text, reading, why):
     ("heaviest at the bottom; the heaviest is about 12 kg", "weight"),  # a fact beside a placed rule
     ("the red box is fragile, but stack by weight: heaviest at the bottom", "weight"),
     ("once two boxes weigh the same, the wider one lower; heaviest at the bottom", "weight & footprint"),
+    # session 20: "anywhere but", "whichever box is ...", a tie left to any order, "the lighter a box
+    # is" (no named box), "the list" of keys are requests
+    ("don't put heavy boxes anywhere but the bottom", "weight"),
+    ("whichever is heavy goes at the bottom", "weight"),
+    ("heaviest at the bottom; if two weigh the same, in any order", "weight"),
+    ("the lighter a box is, the further up", "weight"),
+    ("top of the list: stability, then weight", "stability & weight"),
+    ("the widest box holds up all the other boxes", "footprint"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
