@@ -15,7 +15,8 @@ the model the parse error, then :class:`~hiddenprops.errors.PlannerOutputError`.
 
 The preference text goes to the model as the user wrote it (``request.text``), whether or not the
 rule parser can read it; with ``wording="reading"`` (the fine-tuned planner's default) a text the
-parser reads goes as its reading in fixed plain words (:func:`hiddenprops.prompt.plain_wording`).
+parser reads, or failing it the llm-sort reader, goes as its reading in fixed plain words
+(:func:`hiddenprops.prompt.plain_wording`), and only a text neither reads goes as written.
 """
 
 from __future__ import annotations
