@@ -1291,6 +1291,11 @@ def one_line(text: str) -> str:
     return out
 
 
+#: a rule taken back and another said after it ("..., actually no, ...", "scratch that:",
+#: "on second thought", "sorry, I misspoke:")
+_RETRACTED = re.compile(r"(?:^|(?<=[.;:!?,\u2013\u2014-])|\s)\s*(?:actually,?\s+no|no,?\s+wait|wait,?\s+no|scratch that|"
+                        r"forget (?:that|what i said)|on second thought|sorry,?\s+i misspoke|correction|"
+                        r"i take (?:it|that) back|let me rephrase|i mean(?:t)?)\b[\s,.:;!\u2013\u2014-]*", re.I)
 _STEP_NUMBER = re.compile(r"(?:^|(?<=[.;:!?] ))\s*(?:step\s+)?\(?(\d{1,2})[.):]\s+", re.I)
 
 
@@ -2559,6 +2564,16 @@ def read_preference(text: str) -> list[Reading]:
     listed = read_top_down(text)
     if listed is not None:  # "from the top down: lightest first, then heavier, the heaviest on the floor"
         return listed
+    retracted = _RETRACTED.split(text)
+    if len(retracted) > 1 and _has_key_words(retracted[0].lower()):
+        # "Heaviest at the bottom. Actually, no: lightest at the bottom": the rule said last stands,
+        # and it must read on its own
+        last = retracted[-1].strip(" ,.;:!-\u2013\u2014")
+        try:
+            return read_preference(last)
+        except ReadError as exc:
+            raise ReadError(f"cannot read preference {text!r}: a rule is taken back, and what follows "
+                            f"does not read on its own ({str(exc).split(': ', 1)[-1]})") from None
     try:
         return _read_whole(text)
     except ReadError:

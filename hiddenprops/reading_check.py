@@ -84,7 +84,11 @@ _OPEN = re.compile(r"\b(?:no idea|dunno|i don'?t know|idk|not sure|i'?ll (?:deci
 #: session 20 (blind set 20's traps): a rule taken back mid-text, no order at all, an order that
 #: alternates (checked after :data:`_OPEN`, whose words name the reason first)
 _NO_ORDER_AFTER_ALL = re.compile(r"\b(?:actually,? no|forget that|(?:don'?t|do not) (?:sort|order|arrange|rank|stack) "
-                                 r"(?:them |it |anything )?at all|zig-?zag\w*|alternat\w*|interleav\w*)\b")
+                                 r"(?:them |it |anything )?at all|"
+                                 # an alternating order, unless it is the one not wanted ("no
+                                 # alternating this time", "rather than zigzagging")
+                                 r"(?<!\bno )(?<!\bnot )(?<!n't )(?<!instead of the )(?<!instead of )(?<!rather than )"
+                                 r"(?:zig-?zag(?:s|ged|ging)?|alternat(?:e|es|ed|ing)|interleav(?:e|es|ed|ing)))\b")
 #: a text that ends by taking its rule back: "heaviest at the bottom - no wait", "... Cancel that."
 _TAKEN_BACK = re.compile(r"\b(?:no,? wait|wait|scratch that|cancel(?: that)?|never ?mind|hang on|hold on|"
                          r"let me (?:rethink|think|reconsider)(?: (?:that|it))?|"
@@ -106,7 +110,8 @@ _OPEN_WAY = re.compile(r"\b(?:whichever (?:way|end|direction|order|you like|you 
                        r"(?:direction|the order|which way)\W+(?:\w+\W+){0,3}(?:doesn'?t|does not) matter|"
                        # where a box goes, or the rest, left open: "somewhere in the tower, it doesn't
                        # matter where", "the rest in any order you like", "whichever, I don't care"
-                       r"(?:no matter|doesn'?t matter|does not matter) where|somewhere|in any order|"
+                       r"(?:no matter|doesn'?t matter|does not matter) where|somewhere|"
+                       r"in any order(?!\W+(?:\w+\W+){0,3}(?:so long as|as long as|provided))|"
                        r"anywhere (?:you (?:like|want)|in the (?:tower|stack|pile))|"
                        r"whichever[,.!]+\s*(?:i (?:don'?t|do not) care|it (?:doesn'?t|does not) matter|either)|"
                        r"i (?:don'?t|do not) care\W*$)")
@@ -135,7 +140,8 @@ _UNMEASURED_WORDS = re.compile(r"\b(?:fragile|fragility|breakable|delicate|britt
                                r"cost\w*|cheap\w*|expensive|dates?|dated|owners?|names?|alphabetical\w*|barcodes?|"
                                r"shin(?:y|ier|iest)|gloss\w*|pretty|prettiest|ugl\w*|smell\w*|oldest|newest)\b")
 #: an order of something other than the stack: "sort the spreadsheet by footprint"
-_OTHER_THING = re.compile(r"\b(?:spreadsheet|database|inventory|csv|excel|catalog(?:ue)?|invoices?|records|report|"
+_OTHER_THING = re.compile(r"\b(?:sort|order|arrange|rank|organi[sz]e|list)\s+(?:the\s+|my\s+|our\s+|this\s+|that\s+)?"
+                          r"(?:\w+\s+)?(?:spreadsheet|database|inventory|csv|excel|catalog(?:ue)?|invoices?|records|report|"
                           r"file|files|rows|columns|table rows)\b")
 #: a fact about one named box, without a number: "Box 3 has a really wide base", "that one rattles"
 _NAMED_FACT = re.compile(r"^(?:box\s*#?\s*\d+|box [a-z]\b|(?:this|that) (?:\w+ )?(?:box|one|crate|carton)|"

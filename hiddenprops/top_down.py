@@ -85,6 +85,8 @@ def _list_reading(items: list[str]):
         return None
     first, last, steps = items[0], items[-1], items[1:-1]
     top = _FIRST.sub("", first).strip()
+    if _STEP.match(top):
+        return None  # "from the top down: gradually bigger boxes, ...": a step where the top item goes
     if _PLACING.search(top) or any(_PLACING.search(_ITEM_LEAD.sub("", x)) for x in steps):
         return None  # "heaviest last, lightest first": the item says another place than its own
     readings = []

@@ -1211,6 +1211,17 @@ FORMS_20 = [
     ("heaviest at the bottom; break any size ties by putting the larger box lower", None),  # ties of another key
     ("stack em heavy to light from the floor up", "weight"),
     ("put 'em biggest first", "size"),
+    # a comparative step is no top item
+    ("From the top down: gradually bigger boxes, with the smallest on the floor.", None),
+    # a rule taken back: the one said last stands, and it must read on its own
+    ("Widest base at the bottom. Actually, no: narrowest base at the bottom.", "footprint ascending"),
+    ("steadiest lower... scratch that, lightest lower", "weight ascending"),
+    ("Biggest on top, wait no, biggest at the bottom, and if two are the same size the heavier lower",
+     "size & weight"),
+    ("On the floor the lightest; on second thought, the heaviest on the floor", "weight"),
+    ("heaviest at the bottom. Actually no, I'm not sure yet.", None),
+    ("heaviest at the bottom, forget that, don't sort them at all", None),
+    ("Lightest on the floor. Sorry, I misspoke: heaviest on the floor and lightest at the top.", "weight"),
 ]
 
 

@@ -211,6 +211,14 @@ def test_contradictions_are_named(text, reading, why):
     ("the lighter a box is, the further up", "weight"),
     ("top of the list: stability, then weight", "stability & weight"),
     ("the widest box holds up all the other boxes", "footprint"),
+    # an alternation that is not wanted, a rule that holds "so long as", a report only mentioned
+    ("No alternating this time: lightest at the bottom, heaviest at the top.", "weight ascending"),
+    ("Rather than zigzagging, go strictly from narrowest base at the bottom to widest base at the top.",
+     "footprint ascending"),
+    ("Stack them in any order you like, so long as every box is lighter than the one below it.", "weight"),
+    ("The report says some boxes rattle. Put the steadiest at the bottom and the rattliest on top.", "stability"),
+    ("Put the heaviest at the bottom and lighter ones above; alternatively said, the lightest ends on top.",
+     "weight"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
