@@ -186,6 +186,10 @@ _WAY_TO = r"(upwards?|downwards?|going up|going down|toward the top|towards the 
 _BOTH_TRENDS = re.compile(rf"\b{_RISE}\s+{_WAY_TO}\b.*\b{_FALL}\s+\1\b|\b{_FALL}\s+{_WAY_TO}\b.*\b{_RISE}\s+\2\b")
 
 
+#: a key named by "by how ..." ("order them by how stable they are"): no direction of its own
+_BY_HOW = re.compile(r"(?:(?:sort|order|arrange|rank|stack)(?:ed)?(?: them| the boxes| everything)? )?by how\b")
+
+
 def _opposite_clauses(text: str, pieces: list[tuple[str, int, bool]]) -> str | None:
     """The key that two clauses of ``text`` (its :func:`_pieces`), each read on its own, read in
     both directions ("light to heavy, heavy to light"); None when there is none."""
@@ -203,7 +207,7 @@ def _opposite_clauses(text: str, pieces: list[tuple[str, int, bool]]) -> str | N
             continue
         if top_down and _ORDER_WORDS.search(c.lower()):
             continue  # its "first" and "last" count from the top
-        if not set(re.findall(r"[a-z][a-z'-]*", c.lower())) & adjectives or re.match(r"(?:sort(?:ed)? )?by how\b", c.lower()):
+        if not set(re.findall(r"[a-z][a-z'-]*", c.lower())) & adjectives or _BY_HOW.match(c.lower()):
             continue  # a key named bare ("then by size", "by how heavy they are") gives no direction
         r = reading(c)
         if r is None or len(r.parts) != 1:

@@ -219,6 +219,8 @@ def test_contradictions_are_named(text, reading, why):
     ("The report says some boxes rattle. Put the steadiest at the bottom and the rattliest on top.", "stability"),
     ("Put the heaviest at the bottom and lighter ones above; alternatively said, the lightest ends on top.",
      "weight"),
+    # "order them by how ..." names a key with no direction ("sort by how ..." did already)
+    ("Arrange them by how heavy they are, with the lightest at the bottom.", "weight ascending"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
