@@ -460,6 +460,16 @@ def confirmed(text: str, name: str) -> bool:
     return check_reading(text, name)[1]
 
 
+def stated(text: str, name: str) -> bool:
+    """Whether ``name`` is one key and the first clause of ``text`` that the parser reads on its own
+    reads as exactly that key and direction ("..., down to the rock-steady box on the floor" of a
+    list said from the top: the clause places the key at an end, whichever end the list starts)."""
+    if " & " in name:
+        return False
+    said = _clause_readings(text)
+    return bool(said) and said[0][1] == name
+
+
 def check_reading(text: str, name: str) -> tuple[str | None, bool]:
     """(:func:`disagreement`, :func:`confirmed`) of the reading ``name`` of ``text``, with the
     text's clauses read once."""

@@ -28,7 +28,9 @@ online episode asks the model once.
 Since session 15 a model reading is also checked against what the grammar reads of the text's
 parts (:mod:`hiddenprops.reading_check`): one that contradicts them is refused, and one under
 ``min_p`` (down to ``confirm_p``, default 0.3) is acted on when the parser's clauses confirm each
-of its keys in order.  On blind set 11 (150 texts) the defaults read 103 right and 0 wrong
+of its keys in order; since session 20 a one-key reading down to ``STATED_P`` (0.6) is acted on
+when the first clause the parser reads says that key and direction (a list said from the top
+down whose last item is "... the steadiest on the floor").  On blind set 11 (150 texts) the defaults read 103 right and 0 wrong
 (docs/planning.md).
 
 Since session 17 misspelt words are mended first (:mod:`hiddenprops.spelling`: a word in no English
@@ -91,6 +93,13 @@ def _run_info(adapter: Path) -> dict:
     return info if isinstance(info, dict) else {}
 
 
+#: the lowest probability of a one-key reading acted on when the text's first clause that the
+#: parser reads says that very key and direction (:func:`hiddenprops.reading_check.stated`):
+#: over session 19's 1,790 dev model readings it adds 11 right ones and no wrong one (4 right
+#: with session 20's parser, which reads the rest itself); see docs/planning.md, session 20
+STATED_P = 0.6
+
+
 class ReadingRefused(PlannerError):
     """The model's reading of a preference text is too unlikely to act on."""
 
@@ -141,7 +150,8 @@ class LLMSortPlanner(Planner):
         self._trie = None
         self._prefix = None
         self._scorer = None
-        #: text -> (reading, probability, source, disagreement, confirmed): the model and the check run once
+        #: text -> (reading, probability, source, disagreement, confirmed: True when the clauses
+        #: confirm each key, "stated" when the first clause says the one key): the model and the check run once
         self._memo: dict[str, tuple[str, float, str, str | None, bool]] = {}
         from hiddenprops.preferences import all_readings
 
@@ -225,8 +235,10 @@ class LLMSortPlanner(Planner):
                                  f"{name!r} (p = {p:.2f}) disagrees with the text: {why}; {_SAY_IT}")
         if source == "spelling":
             return name, p, source  # the parser and the model read the mended text the same way
-        if confirmed and self.confirm_p <= p < self.min_p:
+        if confirmed is True and self.confirm_p <= p < self.min_p:
             return name, p, source  # each key, in order, read the same way by the parser's clauses
+        if confirmed == "stated" and min(STATED_P, self.min_p) <= p < self.min_p:
+            return name, p, source  # one key, said in so many words by the first clause that reads
         if p < self.min_p:
             raise ReadingRefused(f"cannot read preference {text!r} for sure: the model's best reading "
                                  f"{name!r} has probability {p:.2f} < {self.min_p:.2f}; {_SAY_IT}")
@@ -260,9 +272,11 @@ class LLMSortPlanner(Planner):
         name, p = self.read_text(read)
         why, confirmed = None, False
         if self.check and name != UNCLEAR:
-            from hiddenprops.reading_check import check_reading
+            from hiddenprops.reading_check import check_reading, stated
 
             why, confirmed = check_reading(one_line(read), name)
+            if why is None and not confirmed and stated(one_line(read), name):
+                confirmed = "stated"
         return name, p, "model", why, confirmed
 
     def plan(self, request: PlanRequest) -> Plan:

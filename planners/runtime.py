@@ -142,6 +142,15 @@ def load_gguf(folder: str, gguf_file: str, dtype, kwargs: dict):
             shutil.rmtree(tmp, ignore_errors=True)
     except OSError:
         pass
+    else:
+        # the first run loads what every later run loads: the cast to ``dtype`` of a model read
+        # from the GGUF in memory differs slightly from one loaded from the saved weights (reading
+        # probabilities near a threshold then depended on whether the cache existed)
+        try:
+            return (AutoModelForCausalLM.from_pretrained(cached, dtype=dtype, local_files_only=True),
+                    AutoTokenizer.from_pretrained(cached, local_files_only=True))
+        except (OSError, ValueError):
+            pass
     if lm.dtype != dtype:
         lm.to(dtype)
     return lm, tokenizer

@@ -276,14 +276,16 @@ def test_bf16_and_float32_decide_alike(models):
     assert same >= len(reqs) - 1
 
 
-def test_gguf_weights_are_cached(tmp_path, monkeypatch):
+@pytest.mark.parametrize("dtype", ["float32", "bfloat16"])
+def test_gguf_weights_are_cached(tmp_path, monkeypatch, dtype):
     """The first load de-quantises the GGUF file and saves the weights; the second reads them
-    (no GGUF conversion) and gives the same logits."""
+    (no GGUF conversion) and gives the same logits, in bfloat16 too (the first load used to cast
+    the in-memory model, whose bfloat16 logits differ slightly from the saved weights' ones)."""
     from planners import runtime
     from planners.llm import load_model
 
     monkeypatch.setenv("HIDDENPROPS_CACHE", str(tmp_path / "cache"))
-    lm1, tok1, _ = load_model(None, "cpu", "float32")
+    lm1, tok1, _ = load_model(None, "cpu", dtype)
     folders = list((tmp_path / "cache" / "gguf").iterdir())
     assert len(folders) == 1 and (folders[0] / runtime.COMPLETE).is_file()
 
@@ -292,7 +294,7 @@ def test_gguf_weights_are_cached(tmp_path, monkeypatch):
             raise AssertionError("converted the GGUF file again")
 
     monkeypatch.setattr(runtime, "_quiet_gguf", NoConversion)
-    lm2, tok2, _ = load_model(None, "cpu", "float32")
+    lm2, tok2, _ = load_model(None, "cpu", dtype)
     ids = tok1("stack box1, stack box2", return_tensors="pt")
     assert tok2("stack box1, stack box2")["input_ids"] == ids["input_ids"][0].tolist()
     assert tok2.apply_chat_template([{"role": "user", "content": "hi"}], tokenize=False) == \

@@ -192,6 +192,27 @@ def test_a_reading_the_parsers_clauses_confirm_is_taken_under_min_p(random_model
         LLMSortPlanner(loaded=(planner.model, planner.tokenizer, "cpu"), model=random_model, confirm_p=2)
 
 
+def test_a_one_key_reading_its_first_clause_states_is_taken_from_stated_p(random_model, planner, monkeypatch):
+    """A list said from the top that the parser cannot read, whose "narrower ... down to the floor"
+    says the key and its direction: a one-key reading that agrees is acted on from STATED_P (0.6);
+    below it, or another reading, min_p decides."""
+    from planners.llm_sort import STATED_P
+
+    text = "reading from the top: the widest base, then narrower and narrower bases down to the floor"
+    with pytest.raises(PreferenceError):
+        parse_preference(text)
+    assert STATED_P == 0.6
+    for reading, prob, ok in (("footprint ascending", 0.7, True), ("footprint ascending", 0.55, False),
+                              ("footprint", 0.7, False)):
+        p = LLMSortPlanner(loaded=(planner.model, planner.tokenizer, "cpu"), model=random_model)
+        monkeypatch.setattr(p, "read_text", lambda t: (reading, prob))
+        if ok:
+            assert p.read(text) == (reading, prob, "model")
+        else:
+            with pytest.raises(ReadingRefused):
+                p.read(text)
+
+
 def test_a_reader_trained_to_answer_unclear_refuses_with_it(tmp_path, random_model, planner, monkeypatch):
     loaded = (planner.model, planner.tokenizer, "cpu")
     (tmp_path / "adapter_config.json").write_text("{}")

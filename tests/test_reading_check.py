@@ -247,3 +247,17 @@ def test_confirmed_readings(text, reading, want):
     from hiddenprops.reading_check import confirmed
 
     assert confirmed(text, reading) is want
+
+
+@pytest.mark.parametrize("text,reading,want", [
+    ("reading from the top: the widest base, then narrower and narrower bases down to the floor",
+     "footprint ascending", True),
+    ("reading from the top: the widest base, then narrower and narrower bases down to the floor", "footprint", False),
+    ("heaviest at the bottom; if two weigh the same, the steadier one lower", "weight & stability", False),  # two keys
+    ("stack them the way my aunt would", "weight", False),  # no clause reads
+])
+def test_stated(text, reading, want):
+    """stated(): a one-key reading that the first clause the parser reads says, key and direction."""
+    from hiddenprops.reading_check import stated
+
+    assert stated(text, reading) is want

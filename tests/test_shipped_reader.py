@@ -161,7 +161,7 @@ def test_a_misspelt_text_is_planned_when_the_mended_text_reads_alike_to_both(tmp
     # after four checks its traps chose: 111 / 1 / 6
     ("fresh_phrasings_19.json", "blind_traps_22.json", 107, 1, 8),
     # set 20, measured blind once with session 20's first code (134 right, 1 wrong, 15 traps), then
-    # dev after the parser forms and checks it chose: 137 / 1 / 8
+    # dev after the parser forms and checks it chose: 138 / 1 / 8
     ("fresh_phrasings_20.json", "blind_traps_23.json", 133, 1, 10),
 ])
 def test_llm_sort_on_the_later_blind_sets_and_their_traps(reader, labelled, traps, least_right, most_wrong,
