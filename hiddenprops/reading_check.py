@@ -146,8 +146,9 @@ _OTHER_THING = re.compile(r"\b(?:sort|order|arrange|rank|organi[sz]e|list)\s+(?:
 #: a fact about one named box, without a number: "Box 3 has a really wide base", "that one rattles"
 _NAMED_FACT = re.compile(r"^(?:box\s*#?\s*\d+|box [a-z]\b|(?:this|that) (?:\w+ )?(?:box|one|crate|carton)|"
                          r"the (?:red|blue|green|yellow|black|white|brown|grey|gray|orange|purple|pink|tall|short|"
-                         r"first|second|third|left|right|middle|new|old) (?:box|one|crate|carton))\s+(?:\w+ly\s+)?(?:is|has|weighs|rattles|sloshes|feels|seems|looks|holds|"
-                         r"sounds|makes|moves|shifts|wobbles|covers|takes)\b")
+                         r"first|second|third|left|right|middle|new|old) (?:box|one|crate|carton))\s+(?:\w+ly\s+)?"
+                         r"(?:is|has|weighs|rattles|sloshes|feels|seems|looks|holds|sounds|makes|moves|shifts|"
+                         r"wobbles|covers|takes)\b")
 _INSTRUCTION = re.compile(r"\b(?:put|place|stack|go|goes|should|must|order|sort|first|last|bottom|top|floor|ground|"
                           r"under|underneath|below|above|lower|higher|lowest|highest|carry|support|want|need|please)\b")
 #: a question without its question mark: "whats the biggest box" (with no place in the stack)
