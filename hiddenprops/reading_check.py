@@ -463,12 +463,22 @@ def confirmed(text: str, name: str) -> bool:
 
 def stated(text: str, name: str) -> bool:
     """Whether ``name`` is one key and the first clause of ``text`` that the parser reads on its own
-    reads as exactly that key and direction ("..., down to the rock-steady box on the floor" of a
-    list said from the top: the clause places the key at an end, whichever end the list starts)."""
+    reads as exactly that key and direction (of a list said from the top, only a clause that places
+    the key by an end counts: "..., down to the rock-steady box on the floor", not "lightest first")."""
     if " & " in name:
         return False
-    said = _clause_readings(text)
+    said = _placed_clauses(text)
     return bool(said) and said[0][1] == name
+
+
+def _placed_clauses(text: str, pieces: list[tuple[str, int, bool]] | None = None) -> list[tuple[str, str, int]]:
+    """:func:`_clause_readings` of ``text`` that hold whichever end it counts from: in a text said
+    from the top down, a clause's "first" and "last" are turned over, so only the clauses that
+    place a key by the bottom or the top ("the loosest contents at the floor") are kept."""
+    clauses = _clause_readings(text, pieces)
+    if _TOP_DOWN.search(text.lower()) is not None:
+        clauses = [c for c in clauses if not _ORDER_WORDS.search(c[0].lower())]
+    return clauses
 
 
 def check_reading(text: str, name: str) -> tuple[str | None, bool]:
@@ -508,11 +518,7 @@ def check_reading(text: str, name: str) -> tuple[str | None, bool]:
     if len(keys) == 1 and len(named - _degree_size(low)) >= 2 and (m := _SECOND_KEY.search(low)):
         return f"the text has a second rule ({m.group(0)!r}) and the reading one key", False
     top_down = _TOP_DOWN.search(low) is not None
-    clauses = _clause_readings(text, pieces)
-    if top_down:
-        # its clauses' "first" and "last" are turned over: only those that place a key by the
-        # bottom or the top ("the loosest contents at the floor") are read on their own
-        clauses = [c for c in clauses if not _ORDER_WORDS.search(c[0].lower())]
+    clauses = _placed_clauses(text, pieces)
     by_key = dict(zip(keys, parts))
     for clause, said, _ in clauses:
         if by_key.get(said.split()[0]) != said:

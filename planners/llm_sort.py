@@ -95,7 +95,7 @@ def _run_info(adapter: Path) -> dict:
 
 #: the lowest probability of a one-key reading acted on when the text's first clause that the
 #: parser reads says that very key and direction (:func:`hiddenprops.reading_check.stated`):
-#: over session 19's 1,790 dev model readings it adds 11 right ones and no wrong one (4 right
+#: over session 19's 1,790 dev model readings it adds 11 right ones and no wrong one (3 right
 #: with session 20's parser, which reads the rest itself); see docs/planning.md, session 20
 STATED_P = 0.6
 

@@ -255,6 +255,9 @@ def test_confirmed_readings(text, reading, want):
     ("reading from the top: the widest base, then narrower and narrower bases down to the floor", "footprint", False),
     ("heaviest at the bottom; if two weigh the same, the steadier one lower", "weight & stability", False),  # two keys
     ("stack them the way my aunt would", "weight", False),  # no clause reads
+    # said from the top, "lightest first" puts the lightest on top: it states nothing by itself
+    ("From the top down: lightest first, then heavier ones, the lids clonk", "weight ascending", False),
+    ("From the top down: lightest first, then heavier ones, the lids clonk", "weight", False),
 ])
 def test_stated(text, reading, want):
     """stated(): a one-key reading that the first clause the parser reads says, key and direction."""
