@@ -117,11 +117,13 @@ def load_gguf(folder: str, gguf_file: str, dtype, kwargs: dict):
 
     source = Path(folder) / gguf_file
     cached = gguf_cache_folder(source)
+    def from_cache():
+        tokenizer = AutoTokenizer.from_pretrained(cached, local_files_only=True)
+        return AutoModelForCausalLM.from_pretrained(cached, dtype=dtype, local_files_only=True), tokenizer
+
     if (cached / COMPLETE).is_file():
         try:
-            tokenizer = AutoTokenizer.from_pretrained(cached, local_files_only=True)
-            lm = AutoModelForCausalLM.from_pretrained(cached, dtype=dtype, local_files_only=True)
-            return lm, tokenizer
+            return from_cache()
         except (OSError, ValueError):
             shutil.rmtree(cached, ignore_errors=True)  # a damaged cache: rebuild it
     import torch
@@ -147,8 +149,7 @@ def load_gguf(folder: str, gguf_file: str, dtype, kwargs: dict):
         # from the GGUF in memory differs slightly from one loaded from the saved weights (reading
         # probabilities near a threshold then depended on whether the cache existed)
         try:
-            return (AutoModelForCausalLM.from_pretrained(cached, dtype=dtype, local_files_only=True),
-                    AutoTokenizer.from_pretrained(cached, local_files_only=True))
+            return from_cache()
         except (OSError, ValueError):
             pass
     if lm.dtype != dtype:
