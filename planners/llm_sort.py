@@ -274,8 +274,9 @@ class LLMSortPlanner(Planner):
         if self.check and name != UNCLEAR:
             from hiddenprops.reading_check import check_reading, stated
 
-            why, confirmed = check_reading(one_line(read), name)
-            if why is None and not confirmed and stated(one_line(read), name):
+            flat = one_line(read)
+            why, confirmed = check_reading(flat, name)
+            if why is None and not confirmed and stated(flat, name):
                 confirmed = "stated"
         return name, p, "model", why, confirmed
 
