@@ -54,7 +54,7 @@ for _key, _hi, _lo in (
     ("size",
      "big bigger biggest large larger largest bulky bulkier bulkiest chunky chunkier chunkiest "
      "huge roomy roomier roomiest voluminous hulking giant enormous oversized sizable sizeable",
-     "small smaller smallest tiny tinier tiniest little compact petite mini miniature"),
+     "small smaller smallest tiny tinier tiniest little compact petite mini miniature teeny teensy teeny-tiny itty-bitty"),
     ("footprint",
      "wide wider widest broad broader broadest wide-based broad-based wide-footed broad-footed",
      "narrow narrower narrowest slender slenderer slenderest skinny skinnier skinniest narrow-footed "
@@ -2579,6 +2579,11 @@ def read_preference(text: str) -> list[Reading]:
     except ReadError:
         if (why := code_problem(text)) is not None:  # a sort in code: say what it lacks
             raise ReadError(f"cannot read preference {text!r}: {why}") from None
+        from .top_down import read_bottom_up
+
+        listed = read_bottom_up(text)
+        if listed is not None:  # "from the bottom up: heaviest, next heaviest, ..., the lightest"
+            return listed
         raise
 
 

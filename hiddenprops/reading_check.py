@@ -80,7 +80,9 @@ _OPEN = re.compile(r"\b(?:no idea|dunno|i don'?t know|idk|not sure|i'?ll (?:deci
                    r"i'?ll (?:sort|stack|do|arrange) (?:them|it|this|that|everything)(?: myself| later)?|"
                    r"your choice|you choose|wait (?:until|till|for)|until \w+ (?:\w+ )?(?:confirms|approves|says so|checks)|"
                    # session 19 (blind set 19's traps): doubt and waiting said otherwise, a tower imagined
-                   r"or was it|(?:i'?ll )?get back to you|imagine|picture this)\b")
+                   r"or was it|(?:i'?ll )?get back to you|imagine|picture this|"
+                   # session 21 (set 21's traps): a rule only thought of, the rest left unplaced
+                   r"(?:i was|i'?m) (?:going|about) to say|(?:and )?then stop|stop there)\b")
 #: session 20 (blind set 20's traps): a rule taken back mid-text, no order at all, an order that
 #: alternates (checked after :data:`_OPEN`, whose words name the reason first)
 _NO_ORDER_AFTER_ALL = re.compile(r"\b(?:actually,? no|forget that|(?:don'?t|do not) (?:sort|order|arrange|rank|stack) "
@@ -91,7 +93,9 @@ _NO_ORDER_AFTER_ALL = re.compile(r"\b(?:actually,? no|forget that|(?:don'?t|do n
                                  r"(?:zig-?zag(?:s|ged|ging)?|alternat(?:e|es|ed|ing)|interleav(?:e|es|ed|ing)))\b")
 #: a text that ends by taking its rule back: "heaviest at the bottom - no wait", "... Cancel that."
 _TAKEN_BACK = re.compile(r"\b(?:no,? wait|wait|scratch that|cancel(?: that)?|never ?mind|hang on|hold on|"
-                         r"let me (?:rethink|think|reconsider)(?: (?:that|it))?|"
+                         r"let me (?:rethink|think|reconsider)(?: (?:about )?(?:that|it|this))?(?: (?:first|again|more|over))?|"
+                         # session 21 (set 21's traps): "Cancel that instruction.", "ignore what I just said"
+                         r"cancel (?:that|this|it|my|the)(?: \w+){1,2}|ignore (?:what|everything) i (?:just )?(?:said|wrote|told you)|"
                          r"i take (?:it|that|both|them|everything|all that) back|forget (?:it|that))\W*$")
 #: a condition that opens a clause: "if it rains, ...", "when the floor is uneven, ..." (not one
 #: inside a clause: "the box that moves least when tilted")
@@ -113,6 +117,7 @@ _OPEN_WAY = re.compile(r"\b(?:whichever (?:way|end|direction|order|you like|you 
                        r"(?:no matter|doesn'?t matter|does not matter) where|somewhere|"
                        r"in any order(?!\W+(?:\w+\W+){0,3}(?:so long as|as long as|provided))|"
                        r"anywhere (?:you (?:like|want)|in the (?:tower|stack|pile))|"
+                       r"(?:can|may|could) go anywhere\b(?!\s+(?:near|you|in the))|"
                        r"whichever[,.!]+\s*(?:i (?:don'?t|do not) care|it (?:doesn'?t|does not) matter|either)|"
                        r"i (?:don'?t|do not) care\W*$)")
 #: both directions offered: "ascending or descending", "at the top or bottom"
@@ -121,7 +126,8 @@ _BOTH_WAYS = re.compile(r"\b(?:ascending (?:or|and) descending|descending (?:or|
 #: a question, not a request or a suggestion: "what does footprint mean?", "is the red box heavy?"
 _QUESTION = re.compile(r"(?:^|[.!;?]\s+)(?:(?:so|ok|okay|hey|hmm|and|but)[, ]+)?(?:what(?! about)|which|how(?! about)|why|"
                        r"who|whose|where|is(?! it (?:possible|ok|okay|alright|fine))|are|does|do(?! you mind)|did|was|were|"
-                       r"has|have|should i|can i|could i|shall i|am i)\b[^.!;]*\?\s*$")
+                       r"has|have|should i|can i|could i|shall i|am i|"
+                       r"(?:can|could|would|will) you (?:please )?(?:tell|show) me (?:which|what|how|whether|if))\b[^.!;]*\?\s*$")
 #: a question about the stack, not a request: "Would placing the heaviest at the base help?"
 _ASKS_ABOUT = re.compile(r"(?:^|[.!;]\s+)(?:would|will|does|do|is|could|can|should)\s+(?:placing|putting|stacking|having|"
                          r"sorting|ordering)\b[^.!;?]*\?|\bi'?m curious\b|\bwhat (?:do )?you think\b")
@@ -143,6 +149,18 @@ _UNMEASURED_WORDS = re.compile(r"\b(?:fragile|fragility|breakable|delicate|britt
 _OTHER_THING = re.compile(r"\b(?:sort|order|arrange|rank|organi[sz]e|list)\s+(?:the\s+|my\s+|our\s+|this\s+|that\s+)?"
                           r"(?:\w+\s+)?(?:spreadsheet|database|inventory|csv|excel|catalog(?:ue)?|invoices?|records|report|"
                           r"file|files|rows|columns|table rows)\b")
+#: things that are not the robot's boxes, in a text that names no box: "stack the plates in the
+#: cupboard, biggest at the bottom", "fold the towels and pile them up" (session 21)
+_NOT_BOXES = re.compile(r"\b(?:plates|dishes|bowls|cups|mugs|saucers|pans|pots|trays|towels|blankets|pillows|"
+                        r"clothes|shirts|sweaters|jumpers|books|magazines|papers|documents|folders|chairs|tables|"
+                        r"pancakes|coins|cans|tins|jars|bottles|logs|tyres|tires|emails|photos|pictures|cards|"
+                        r"tiles|bricks|stones|rocks|cushions|mattresses|suitcases|luggage)\b")
+_BOX_WORDS = re.compile(r"\b(?:box|boxes|crates?|cartons?|packages?|parcels?|containers?|cases)\b")
+#: an order that is not one way up the stack: "the heaviest in the middle", "lighter ones above
+#: and below it"; several stacks: "in two piles, biggest at the bottom of each" (session 21)
+_NOT_ONE_WAY = re.compile(r"\b(?:\w+est|most \w+|least \w+)\b(?: \w+){0,3} (?:in|into|at) the (?:middle|cent(?:re|er))\b|"
+                          r"\b(?:above and below|below and above|on (?:either|both) sides?) (?:of )?(?:it|them|that one|the \w+)\b|"
+                          r"\b(?:two|three|four|2|3|4|several|multiple|separate) (?:piles|stacks|towers|columns)\b")
 #: a fact about one named box, without a number: "Box 3 has a really wide base", "that one rattles"
 _NAMED_FACT = re.compile(r"^(?:box\s*#?\s*\d+|box [a-z]\b|(?:this|that) (?:\w+ )?(?:box|one|crate|carton)|"
                          r"the (?:red|blue|green|yellow|black|white|brown|grey|gray|orange|purple|pink|tall|short|"
@@ -252,6 +270,10 @@ def _no_order(low: str, keys: list[str]) -> str | None:
         return "it states a fact about one box, it does not ask for an order"
     if (m := _OTHER_THING.search(low)) is not None and not re.search(r"\b(?:stack|tower|pile)\b", low):
         return f"it orders something other than the stack ({m.group(0)!r})"
+    if (m := _NOT_BOXES.search(low)) is not None and not _BOX_WORDS.search(low):
+        return f"it orders something other than the boxes ({m.group(0)!r})"
+    if (m := _NOT_ONE_WAY.search(low)) is not None:
+        return f"it asks for no order one way up one stack ({m.group(0)!r})"
     if _ASKS_ABOUT.search(low):
         return "it asks about the stack, it does not ask for an order"
     if (m := _TWICE.search(low)) is not None:

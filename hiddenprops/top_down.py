@@ -1,4 +1,4 @@
-"""Reading an order listed from the top of the tower down.
+"""Reading an order listed box by box: from the top of the tower down, or from the bottom up.
 
 "From the top down: lightest box first, then heavier and heavier, and the heaviest one last,
 sitting on the floor" lists the boxes top first.  The grammar reads positions ("at the bottom") and
@@ -16,13 +16,18 @@ there.  Otherwise :func:`read_top_down` returns None and the grammar reads (or r
 as before.  Sentences after the list ("If two weigh the same, the smaller one goes lower") are read
 by the grammar as tie-breaks, after the list is said again bottom first; they may not use
 first/last or another orientation, which the lead would have turned over.
+
+A list said from the bottom up with steps between its ends ("From the bottom up: heaviest, next
+heaviest, ... all the way to the lightest", "bottom up: broadest base, then less broad, up to the
+one with the tiniest base") is read the same way by :func:`read_bottom_up`, item by item, with the
+ends swapped; the grammar tries it only on a text it cannot read itself.
 """
 
 from __future__ import annotations
 
 import re
 
-__all__ = ["read_top_down"]
+__all__ = ["read_bottom_up", "read_top_down"]
 
 _LEAD = re.compile(r"^\s*(?:(?:reading|counting|going|looking|listed|listing|starting|working|seen|viewed)\s+)?"
                    r"(?:(?:down\s+)?from\s+(?:the\s+)?top(?:\s+(?:down|downwards?))?|top\s*-?\s*down|"
@@ -44,12 +49,20 @@ _LAST = re.compile(r"(?:\s+(?:is\s+|goes\s+|comes\s+)?last)?(?:\s*,?\s*(?:(?:sit
                    r"(?:floor|ground|bottom|base|deck)|\s*,?\s*touching\s+the\s+(?:floor|ground))?$", re.I)
 _FLOOR_SAID = re.compile(r"\b(?:floor|ground|bottom|base|deck)$", re.I)
 #: a comparative between the ends ("heavier and heavier", "a little bigger each step down")
-_STEP = re.compile(r"^(?:(?:a little|a bit|slightly|ever|even|progressively|increasingly|gradually|successively)\s+)?"
+_STEP = re.compile(r"^(?:an?\s+)?(?:(?:a little|a bit|slightly|ever|even|progressively|increasingly|gradually|successively)\s+)?"
                    r"(?:getting\s+|growing\s+)?"
                    r"(?:(?P<deg>more and more|less and less|more|less)\s+(?P<adj>[a-z-]+)|(?P<cmp>[a-z-]+er)(?:\s+and\s+(?P=cmp))?)"
                    r"(?:\s+(?P<noun>ones?|boxes|bases|footprints|contents|volumes?))?"
                    r"(?:\s+(?:each|every)\s+(?:step|level|box)(?:\s+down)?|\s+as\s+you\s+go\s+down|\s+going\s+down|"
                    r"\s+(?:toward|towards)\s+the\s+(?:floor|bottom|ground))?$", re.I)
+#: the same step said going up, for :func:`read_bottom_up` ("then a slightly less steady one",
+#: "then smaller again", "bigger as you go up")
+_STEP_UP = re.compile(_STEP.pattern.replace(r"(?:\s+(?:each|every)\s+(?:step|level|box)(?:\s+down)?|\s+as\s+you\s+go\s+down|"
+                                            r"\s+going\s+down|\s+(?:toward|towards)\s+the\s+(?:floor|bottom|ground))?$",
+                                            r"(?:\s+(?:each|every)\s+(?:step|level|box)(?:\s+up)?|\s+as\s+you\s+go\s+up|"
+                                            r"\s+going\s+up|\s+(?:toward|towards)\s+the\s+top|\s+again)?$"), re.I)
+#: "next heaviest": the next box of the same end as the list's first item
+_NEXT = re.compile(r"^(?:the\s+)?next\s+(?:(?P<deg>most|least)\s+)?(?P<adj>[a-z-]+)(?:\s+(?:one|box))?$", re.I)
 _FILLER_STEP = re.compile(r"^(?:then\s+)?(?:less and less|more and more|and so on|and so forth|etc\.?|the rest in order|"
                           r"the others in between)$", re.I)
 #: words that order by placing, or a range or a direction, which the lead turns over: not allowed
@@ -171,3 +184,94 @@ def read_top_down(text: str):
     if not readings or readings[0] != Reading(key, descending):
         return None
     return readings
+
+
+_LEAD_UP = re.compile(r"^\s*(?:(?:reading|counting|going|listed|listing|working)\s+)?"
+                      r"(?:(?:from|starting (?:at|from))\s+(?:the\s+)?(?:bottom|floor|ground)(?:\s+up(?:wards?)?)?|"
+                      r"bottom\s*-?\s*up|(?:from\s+)?(?:the\s+)?bottom\s+to\s+(?:the\s+)?top|"
+                      r"(?:from\s+)?(?:the\s+)?(?:floor|ground)\s+up(?:wards?)?|bottom\s*(?:->|\u2192)\s*top)"
+                      r"\s*[:,\-\u2013\u2014]+\s*", re.I)
+_TO_THE_TOP = r"up to|ending with|ending up with|finishing with|until|till|all the way (?:up )?to|right up to"
+_JOIN_UP = re.compile(r"\s*,\s*(?:and\s+)?(?:then\s+)?|\s+then\s+|\s*\.\.\.\s*|\s*\u2026\s*|\s+and\s+then\s+|"
+                      rf"(?<!way)(?<!right)\s*,?\s+(?=(?:{_TO_THE_TOP}|and finally|and last(?:ly)?|and the)\b)", re.I)
+_ITEM_LEAD_UP = re.compile(rf"^(?:and\s+)?(?:then\s+)?(?:{_TO_THE_TOP}|finally|last(?:ly)?|and finally)\s+", re.I)
+_FIRST_UP = re.compile(r"\s+(?:comes?|goes|is|sits)?\s*first$|\s+(?:at|on)\s+the\s+(?:very\s+)?(?:bottom|floor|ground)$",
+                       re.I)
+_LAST_UP = re.compile(r"(?:\s+(?:is\s+|goes\s+|comes\s+)?last)?(?:\s*,?\s*(?:(?:sitting|standing|resting|goes|is|"
+                      r"ends up|end up)\s+)?(?:on|at)\s+(?:the\s+)?(?:very\s+)?top|\s+up\s+top)?$", re.I)
+
+
+def _list_up(items: list[str]):
+    """The one reading (key, descending) of a list of items said bottom first, or None."""
+    from .preference_parser import ADJECTIVES
+
+    if len(items) < 3 or any(_NEGATION.search(x) for x in items):
+        return None  # two items are a range, which the grammar reads itself
+    first, last, steps = items[0], items[-1], items[1:-1]
+    bottom = _FIRST_UP.sub("", first).strip()
+    top = _ITEM_LEAD_UP.sub("", _LAST_UP.sub("", last)).strip()
+    if not bottom or not top or _STEP.match(bottom) or _NEXT.match(bottom):
+        return None
+    if any(_PLACING.search(x) for x in [bottom, top] + [_ITEM_LEAD_UP.sub("", x) for x in steps]):
+        return None  # an item says another place than its own
+    low, high = _one_key(f"{bottom} at the bottom"), _one_key(f"{top} at the top")
+    if low is None or high is None or (low.key, low.descending) != (high.key, high.descending):
+        return None
+    key, descending = low.key, low.descending
+    for step in steps:
+        s = _ITEM_LEAD_UP.sub("", step).strip()
+        if _FILLER_STEP.match(s) or re.fullmatch(r"so (?:on|forth)", s, re.I):  # ", and so on," lost its "and"
+            continue
+        if (m := _NEXT.match(s)) is not None:
+            # "next heaviest": the first item's key, from the same end
+            k, sign = ADJECTIVES.get(m.group("adj").lower(), (None, 0))
+            if m.group("deg") == "least":
+                sign = -sign
+            if k != key or m.group("deg") is None and not m.group("adj").lower().endswith("est") or \
+                    (sign > 0) != descending:
+                return None
+            continue
+        m = _STEP_UP.match(s)
+        if m is None:
+            return None
+        if m.group("cmp"):
+            k, sign = ADJECTIVES.get(m.group("cmp").lower(), (None, 0))
+        else:
+            k, sign = ADJECTIVES.get(m.group("adj").lower(), (None, 0))
+            sign *= 1 if m.group("deg").startswith("more") else -1
+        noun = (m.group("noun") or "").lower()
+        generic = k == "size" and re.search(r"\b(?:bigger|smaller|larger|tinier)\b", s)
+        if noun in ("bases", "footprints") or (k == "size" and key == "footprint" and generic):
+            k = "footprint" if generic or k == "footprint" else None  # "broadest base, then smaller, ..."
+        elif noun.startswith("volume"):
+            k = "size" if k == "size" else None
+        if k != key or (sign < 0) != descending:
+            return None  # going up, the values must shrink for a list that starts with the largest
+    return key, descending
+
+
+def read_bottom_up(text: str):
+    """The readings of a text that lists the boxes from the bottom up, item by item, with steps
+    between its ends, or None.  ``text`` is on one line."""
+    from .preference_parser import Reading, ReadError, read_preference
+    from .preferences import _END_WORDS
+
+    m = _LEAD_UP.match(text)
+    if m is None:
+        return None
+    parts = re.split(r"(?<!\.)\.\s+|;\s*|\?\s+|!\s+", text[m.end():], maxsplit=1)  # not at "..."
+    sentence, after = parts[0].strip().rstrip(".!"), parts[1] if len(parts) > 1 else ""
+    got = _list_up([x.strip() for x in _JOIN_UP.split(sentence) if x and x.strip()])
+    if got is None:
+        return None
+    key, descending = got
+    if not after.strip():
+        return [Reading(key, descending)]
+    said = f"{_END_WORDS[key][0 if descending else 1]} at the bottom"
+    if key == "stability":
+        said = f"{'most' if descending else 'least'} stable boxes at the bottom"
+    try:
+        readings = read_preference(f"{said}. {after.strip()}")
+    except ReadError:
+        return None
+    return readings if readings and readings[0] == Reading(key, descending) else None

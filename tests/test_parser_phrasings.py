@@ -1224,12 +1224,34 @@ FORMS_20 = [
     ("Lightest on the floor. Sorry, I misspoke: heaviest on the floor and lightest at the top.", "weight"),
 ]
 
+#: session 21 (from blind set 21): a list said from the bottom up with steps between its ends
+FORMS_21 = [
+    ("from the floor up: widest base, then narrower, then the narrowest", "footprint"),
+    ("bottom up: loosest contents, a little steadier, ..., the steadiest", "stability ascending"),
+    ("From the bottom up: the smallest box, then a slightly bigger one, up to the biggest.", "size ascending"),
+    ("starting from the bottom: lightest, next lightest, and so on, ending with the heaviest", "weight ascending"),
+    ("From the bottom up: largest, next largest, ... up to the smallest. Same size? Heavier one lower.",
+     "size & weight"),
+    ("bottom to top: steadiest, then less and less steady, up to the wobbliest", "stability"),
+    # a step the wrong way, a step of another key, a negated step, a "next" from the other end
+    ("From the bottom up: heaviest, then heavier, up to the lightest.", None),
+    ("From the bottom up: biggest, then lighter, up to the smallest.", None),
+    ("From the bottom up: heaviest, then not lighter, up to the lightest.", None),
+    ("From the bottom up: heaviest, next lightest, up to the lightest.", None),
+    ("From the bottom up: biggest, then smaller, then bigger, up to the smallest.", None),
+    # the ends disagree, or only one end
+    ("From the bottom up: heaviest, then lighter, up to the heaviest.", None),
+    ("From the bottom up: heaviest, then lighter, then lighter again", None),
+    ("teeny boxes on top, big ones below", "size"),
+    ("itty-bitty ones at the bottom", "size ascending"),
+]
+
 
 EXACT = {"session 14 guards": GUARDED_14, "session 15 forms": READ_15,
          "session 15 footprint comparatives": READ_15B, "session 15 declared order": DECLARED_15,
          "session 16 plain forms": PLAIN_16, "session 17 sort lists": SORT_LISTS_17,
          "session 18 forms": FORMS_18, "session 19 forms": FORMS_19,
-         "session 20 forms": FORMS_20}
+         "session 20 forms": FORMS_20, "session 21 forms": FORMS_21}
 EXACT_CASES = [(group, text, want) for group, cases in EXACT.items() for text, want in cases]
 
 

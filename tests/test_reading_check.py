@@ -144,6 +144,19 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
     ("Order the inventory file by weight, heaviest first.", "weight", "something other than the stack"),
     ("Box 2 weighs more than all the others.", "weight", "fact about one box"),
     ("That blue one sloshes a lot.", "stability ascending", "fact about one box"),
+    # session 21, from blind set 21's traps (said otherwise here): a question put as a request,
+    # things that are not boxes, an order that is not one way up one stack, a rule cancelled or
+    # only thought of, the rest left to go anywhere, stopping after one box
+    ("Could you tell me which one is the lightest?", "weight ascending", "question"),
+    ("Pile the books on the shelf, heaviest underneath.", "weight", "other than the boxes"),
+    ("Stack the chairs with the widest at the bottom.", "footprint", "other than the boxes"),
+    ("the most rattly one in the centre, steadier ones on both sides of it", "stability", "one way up"),
+    ("Make three stacks, each with the biggest at the bottom.", "size", "one way up"),
+    ("Heaviest at the bottom. Cancel my last instruction.", "weight", "cancel my last instruction"),
+    ("smallest on the floor... no, ignore everything I just said", "size ascending", "ignore everything"),
+    ("I was about to say wide bases first, hmm.", "footprint", "about to say"),
+    ("Put the lightest on top and then stop.", "weight", "then stop"),
+    ("Widest base on the floor; the others may go anywhere.", "footprint", "go anywhere"),
 ])
 def test_contradictions_are_named(text, reading, why):
     got = disagreement(text, reading)
@@ -221,6 +234,13 @@ def test_contradictions_are_named(text, reading, why):
      "weight"),
     # "order them by how ..." names a key with no direction ("sort by how ..." did already)
     ("Arrange them by how heavy they are, with the lightest at the bottom.", "weight ascending"),
+    # session 21: boxes named beside other things, one stack said as such, a box nowhere near the
+    # top, a middle that is the medium ones', a question that is a request
+    ("Stack the boxes like plates, biggest at the bottom.", "size"),
+    ("Keep everything in one stack: heaviest at the bottom.", "weight"),
+    ("don't put the heavy boxes anywhere near the top", "weight"),
+    ("Heaviest at the bottom, medium ones in the middle, lightest on top.", "weight"),
+    ("Can you put the steadiest box at the bottom?", "stability"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
