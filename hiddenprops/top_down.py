@@ -227,8 +227,8 @@ def _list_up(items: list[str]):
             k, sign = ADJECTIVES.get(m.group("adj").lower(), (None, 0))
             if m.group("deg") == "least":
                 sign = -sign
-            if k != key or m.group("deg") is None and not m.group("adj").lower().endswith("est") or \
-                    (sign > 0) != descending:
+            superlative = m.group("deg") is not None or m.group("adj").lower().endswith("est")
+            if k != key or not superlative or (sign > 0) != descending:
                 return None
             continue
         m = _STEP_UP.match(s)
