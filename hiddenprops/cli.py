@@ -280,10 +280,11 @@ def plan(inputs, preference, planner_name, stack, online, model, adapter, device
         if d.get("reading") is None:
             return reading
         extra["preference"] = d["reading"]
-        by = ("by the rule parser" if d.get("reading_by") == "parser" else
-              f"by the llm-sort reader, p = {d['reading_p']:.2f}" if d.get("reading_by") == "reader" else
-              f"by the rule parser and the {planner_name} model, p = {d['reading_p']:.2f}"
-              if d.get("reading_by") == "spelling" else f"by the {planner_name} model, p = {d['reading_p']:.2f}")
+        who = {"parser": "the rule parser", "reader": "the llm-sort reader",
+               "spelling": f"the rule parser and the {planner_name} model"}
+        by = "by " + who.get(d.get("reading_by"), f"the {planner_name} model")
+        if d.get("reading_by") != "parser":
+            by += f", p = {d['reading_p']:.2f}"
         if d.get("reading_text"):
             by += f", of the text with its spelling mended: {d['reading_text']!r}"
         return f"read as: {from_canonical(d['reading']).describe()} ({by})"

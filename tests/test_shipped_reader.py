@@ -163,6 +163,9 @@ def test_a_misspelt_text_is_planned_when_the_mended_text_reads_alike_to_both(tmp
     # set 20, measured blind once with session 20's first code (134 right, 1 wrong, 15 traps), then
     # dev after the parser forms and checks it chose: 138 / 1 / 8
     ("fresh_phrasings_20.json", "blind_traps_23.json", 133, 1, 10),
+    # set 21, measured blind once with session 21's first code (123 right, 0 wrong, 15 traps), then
+    # dev after the bottom-up lists and the checks it chose: 126 / 0 / 5
+    ("fresh_phrasings_21.json", "blind_traps_24.json", 122, 1, 7),
 ])
 def test_llm_sort_on_the_later_blind_sets_and_their_traps(reader, labelled, traps, least_right, most_wrong,
                                                           most_acted):
