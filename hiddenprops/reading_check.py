@@ -82,7 +82,14 @@ _OPEN = re.compile(r"\b(?:no idea|dunno|i don'?t know|idk|not sure|i'?ll (?:deci
                    # session 19 (blind set 19's traps): doubt and waiting said otherwise, a tower imagined
                    r"or was it|(?:i'?ll )?get back to you|imagine|picture this|"
                    # session 21 (set 21's traps): a rule only thought of, the rest left unplaced
-                   r"(?:i was|i'?m) (?:going|about) to say|(?:and )?then stop|stop there)\b")
+                   r"(?:i was|i'?m) (?:going|about) to say|(?:and )?then stop|stop there|"
+                   # session 21 (blind set 22's traps): a list disregarded, only one box placed and
+                   # the rest left alone or to the user
+                   r"disregard (?:that|this|what|everything|all|my|the (?:list|above|previous|last|earlier|instructions?|rules?|"
+                   r"message|plan))|nothing else(?! (?:matters|counts|is important))|"
+                   r"leave (?:the )?(?:others|rest) (?:where|as|alone)|don'?t worry about the (?:others|rest)|"
+                   r"i'?ll (?:handle|do|take care of|deal with) the (?:rest|others)|"
+                   r"only (?:place|put|stack|move|set down) (?:the|one))\b|\bthat'?s all\W*$")
 #: session 20 (blind set 20's traps): a rule taken back mid-text, no order at all, an order that
 #: alternates (checked after :data:`_OPEN`, whose words name the reason first)
 _NO_ORDER_AFTER_ALL = re.compile(r"\b(?:actually,? no|forget that|(?:don'?t|do not) (?:sort|order|arrange|rank|stack) "
@@ -127,6 +134,7 @@ _BOTH_WAYS = re.compile(r"\b(?:ascending (?:or|and) descending|descending (?:or|
 _QUESTION = re.compile(r"(?:^|[.!;?]\s+)(?:(?:so|ok|okay|hey|hmm|and|but)[, ]+)?(?:what(?! about)|which|how(?! about)|why|"
                        r"who|whose|where|is(?! it (?:possible|ok|okay|alright|fine))|are|does|do(?! you mind)|did|was|were|"
                        r"has|have|should i|can i|could i|shall i|am i|"
+                       r"(?:would|wouldn'?t|will) (?:it|that|this)(?! be (?:possible|ok|okay|alright|fine|great|nice))|"
                        r"(?:can|could|would|will) you (?:please )?(?:tell|show) me (?:which|what|how|whether|if))\b[^.!;]*\?\s*$")
 #: a question about the stack, not a request: "Would placing the heaviest at the base help?"
 _ASKS_ABOUT = re.compile(r"(?:^|[.!;]\s+)(?:would|will|does|do|is|could|can|should)\s+(?:placing|putting|stacking|having|"
@@ -187,7 +195,8 @@ _NOT_SORTED = re.compile(r"\b(?:don'?t|do not|doesn'?t|does not|never|no need to
                          r"(?:sorted|ordered|arranged|ranked|stacked|sort|order|arrange|rank|stack|go)\s+"
                          r"(?:(?:it|them|these|those|the boxes|everything)\s+)?(?:by|according to)\b([^,.;:!?]*)")
 #: a report of what was or is done, not a request: "we used to do it by weight", "most people put ..."
-_REPORT = re.compile(r"\bused to\b|\b(?:yesterday|last (?:time|week|night)),? (?:my \w+|we|they|he|she|someone|somebody) "
+_REPORT = re.compile(r"\bused to\b|\b(?:asked|told) the robot to\b|"
+                     r"\b(?:yesterday|last (?:time|week|night)),? (?:my \w+|we|they|he|she|someone|somebody) "
                      r"(?:put|stacked|placed|did)\b|\b(?:most|many|some|other|lots of) (?:people|folks|warehouses|companies)\b|"
                      r"\bpeople (?:usually|often|normally|always|tend to)\b|\binteresting\W*$|"
                      r"\b(?:my|our|the) (?:colleague|boss|brother|sister|friend|manager|dad|mum|mom|partner|team)s? "
@@ -205,8 +214,13 @@ _WAY_TO = r"(upwards?|downwards?|going up|going down|toward the top|towards the 
 _BOTH_TRENDS = re.compile(rf"\b{_RISE}\s+{_WAY_TO}\b.*\b{_FALL}\s+\1\b|\b{_FALL}\s+{_WAY_TO}\b.*\b{_RISE}\s+\2\b")
 
 
+#: a later key said to go the same way as the one before: "break ties with footprint, same
+#: direction", "do the same with weight" (session 21, blind set 22)
+_SAME_WAY = re.compile(r"\b(?:same (?:direction|way|order)|do the same|doing the same|likewise|ditto|"
+                       r"the same goes for|(?:in )?the same fashion)\b")
 #: a key named by "by how ..." ("order them by how stable they are"): no direction of its own
-_BY_HOW = re.compile(r"(?:(?:sort|order|arrange|rank|stack)(?:ed)?(?: them| the boxes| everything)? )?by how\b")
+_BY_HOW = re.compile(r"(?:(?:sort|order|arrange|rank|stack)(?:ed)?(?: them| the boxes| everything| the tower)? )?"
+                     r"(?:by|according to) how\b")
 
 
 def _opposite_clauses(text: str, pieces: list[tuple[str, int, bool]]) -> str | None:
@@ -517,6 +531,9 @@ def check_reading(text: str, name: str) -> tuple[str | None, bool]:
     keys = [p.split()[0] for p in parts]
     if (why := _no_order(low, keys)) is not None:
         return why, False
+    if len(parts) == 2 and len({p.endswith("ascending") for p in parts}) > 1 and (m := _SAME_WAY.search(low)):
+        # (of three keys, which two go the same way is not said here)
+        return f"it says a later key goes the same way ({m.group(0)!r}), and the reading turns it", False
     pieces = _pieces(text)
     if (key := _opposite_clauses(text, pieces)) is not None:
         return f"two of its parts read {key} in both directions", False

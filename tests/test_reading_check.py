@@ -157,6 +157,18 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
     ("I was about to say wide bases first, hmm.", "footprint", "about to say"),
     ("Put the lightest on top and then stop.", "weight", "then stop"),
     ("Widest base on the floor; the others may go anywhere.", "footprint", "go anywhere"),
+    # from blind set 22's traps and labels (said otherwise here): a later key "the same way" read
+    # turned, a question with "would it", a list disregarded, one box and the rest left alone, a
+    # request reported
+    ("Heaviest at the bottom; ties by size, same direction.", "weight & size ascending", "same way"),
+    ("lightest lowest, and for equal weights do the same with stability", "weight ascending & stability",
+     "same way"),
+    ("Would it be better to have the lightest at the bottom?", "weight ascending", "question"),
+    ("widest base first. PS: disregard the above, I'll send a new rule", "footprint", "disregard the above"),
+    ("Set the heaviest box down and leave the others alone.", "weight", "leave the others alone"),
+    ("Put the biggest one down first. That's all.", "size", "that's all"),
+    ("Only put the steadiest box on the pallet.", "stability", "only put the"),
+    ("Yesterday Kim asked the robot to put the heaviest on top.", "weight ascending", "reports"),
 ])
 def test_contradictions_are_named(text, reading, why):
     got = disagreement(text, reading)
@@ -241,6 +253,11 @@ def test_contradictions_are_named(text, reading, why):
     ("don't put the heavy boxes anywhere near the top", "weight"),
     ("Heaviest at the bottom, medium ones in the middle, lightest on top.", "weight"),
     ("Can you put the steadiest box at the bottom?", "stability"),
+    ("Heaviest at the bottom; ties by size, same direction.", "weight & size"),
+    ("Would it be possible to put the lightest at the bottom?", "weight ascending"),
+    ("disregard the colours: heaviest at the bottom", "weight"),
+    ("heaviest at the bottom, nothing else matters", "weight"),
+    ("Heaviest at the bottom, lightest on top, nothing on top of the lightest one.", "weight"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None

@@ -166,6 +166,9 @@ def test_a_misspelt_text_is_planned_when_the_mended_text_reads_alike_to_both(tmp
     # set 21, measured blind once with session 21's first code (123 right, 0 wrong, 15 traps), then
     # dev after the bottom-up lists and the checks it chose: 126 / 0 / 5
     ("fresh_phrasings_21.json", "blind_traps_24.json", 122, 1, 7),
+    # set 22, measured blind once with session 21's later code (98 right, 5 wrong, 18 traps), then
+    # dev after the checks it chose: 98 / 2 / 9
+    ("fresh_phrasings_22.json", "blind_traps_25.json", 94, 3, 11),
 ])
 def test_llm_sort_on_the_later_blind_sets_and_their_traps(reader, labelled, traps, least_right, most_wrong,
                                                           most_acted):
