@@ -90,8 +90,6 @@ def _one_key(text: str):
 
 def _list_reading(items: list[str]):
     """The one reading (key, descending) of a list of items said top first, or None."""
-    from .preference_parser import ADJECTIVES
-
     if len(items) > 2 and (m := _LAST.search(items[-1])) is not None and m.start() == 0 and _FLOOR_SAID.search(items[-1]):
         items = items[:-2] + [f"{items[-2]} on the floor"]  # "..., the heaviest one last, sitting on the floor"
     if len(items) < 2 or any(_NEGATION.search(x) for x in items):
@@ -130,21 +128,7 @@ def _list_reading(items: list[str]):
         m = _STEP.match(s)
         if m is None:
             return None
-        if m.group("cmp"):
-            k, sign = ADJECTIVES.get(m.group("cmp").lower(), (None, 0))
-        else:
-            k, sign = ADJECTIVES.get(m.group("adj").lower(), (None, 0))
-            sign *= 1 if m.group("deg").startswith("more") else -1
-        if k is None:
-            return None
-        noun = (m.group("noun") or "").lower()
-        generic = k == "size" and re.search(r"\b(?:bigger|smaller|larger|tinier)\b", s)
-        if noun in ("bases", "footprints"):
-            k = "footprint" if generic or k == "footprint" else None
-        elif noun.startswith("volume"):
-            k = "size" if k == "size" else None
-        elif k == "size" and key == "footprint" and generic:
-            k = "footprint"  # "widest base first, then smaller, ...": the list is of bases
+        k, sign = _step_key(m, s, key)
         if k != key:
             return None
         if (sign > 0) != descending:
@@ -153,12 +137,50 @@ def _list_reading(items: list[str]):
     return (key, descending) if evidence >= 2 else None
 
 
-def read_top_down(text: str):
-    """The readings of a text that lists the boxes from the top down, or None (the grammar then
-    reads the text as it is).  ``text`` is on one line."""
+def _step_key(m: re.Match, step: str, key: str) -> tuple[str | None, int]:
+    """(key, sign) of the comparative step ``step`` (matched by :data:`_STEP` or :data:`_STEP_UP`
+    as ``m``) in a list of ``key``: sign +1 toward the large end; key None when it is not one."""
+    from .preference_parser import ADJECTIVES
+
+    if m.group("cmp"):
+        k, sign = ADJECTIVES.get(m.group("cmp").lower(), (None, 0))
+    else:
+        k, sign = ADJECTIVES.get(m.group("adj").lower(), (None, 0))
+        sign *= 1 if m.group("deg").startswith("more") else -1
+    if k is None:
+        return None, 0
+    noun = (m.group("noun") or "").lower()
+    generic = k == "size" and re.search(r"\b(?:bigger|smaller|larger|tinier)\b", step)
+    if noun in ("bases", "footprints"):
+        k = "footprint" if generic or k == "footprint" else None
+    elif noun.startswith("volume"):
+        k = "size" if k == "size" else None
+    elif k == "size" and key == "footprint" and generic:
+        k = "footprint"  # "widest base first, then smaller, ...": the list is of bases
+    return k, sign
+
+
+def _with_after(key: str, descending: bool, after: str):
+    """The readings of a list read as (key, descending) and the sentences after it (its
+    tie-breaks, read by the grammar after the list is said again bottom first), or None."""
     from .preference_parser import Reading, ReadError, read_preference
     from .preferences import _END_WORDS
 
+    if not after.strip():
+        return [Reading(key, descending)]
+    said = f"{_END_WORDS[key][0 if descending else 1]} at the bottom"
+    if key == "stability":
+        said = f"{'most' if descending else 'least'} stable boxes at the bottom"
+    try:
+        readings = read_preference(f"{said}. {after.strip()}")
+    except ReadError:
+        return None
+    return readings if readings and readings[0] == Reading(key, descending) else None
+
+
+def read_top_down(text: str):
+    """The readings of a text that lists the boxes from the top down, or None (the grammar then
+    reads the text as it is).  ``text`` is on one line."""
     m = _LEAD.match(text)
     if m is None:
         return None
@@ -169,21 +191,9 @@ def read_top_down(text: str):
     got = _list_reading(items)
     if got is None:
         return None
-    key, descending = got
-    if not after.strip():
-        return [Reading(key, descending)]
     if _ORDER_WORDS.search(after):
-        return None
-    said = f"{_END_WORDS[key][0 if descending else 1]} at the bottom"
-    if key == "stability":
-        said = f"{'most' if descending else 'least'} stable boxes at the bottom"
-    try:
-        readings = read_preference(f"{said}. {after.strip()}")
-    except ReadError:
-        return None
-    if not readings or readings[0] != Reading(key, descending):
-        return None
-    return readings
+        return None  # first/last or a direction after the list would count from the top
+    return _with_after(*got, after)
 
 
 _LEAD_UP = re.compile(r"^\s*(?:(?:reading|counting|going|listed|listing|working)\s+)?"
@@ -234,17 +244,7 @@ def _list_up(items: list[str]):
         m = _STEP_UP.match(s)
         if m is None:
             return None
-        if m.group("cmp"):
-            k, sign = ADJECTIVES.get(m.group("cmp").lower(), (None, 0))
-        else:
-            k, sign = ADJECTIVES.get(m.group("adj").lower(), (None, 0))
-            sign *= 1 if m.group("deg").startswith("more") else -1
-        noun = (m.group("noun") or "").lower()
-        generic = k == "size" and re.search(r"\b(?:bigger|smaller|larger|tinier)\b", s)
-        if noun in ("bases", "footprints") or (k == "size" and key == "footprint" and generic):
-            k = "footprint" if generic or k == "footprint" else None  # "broadest base, then smaller, ..."
-        elif noun.startswith("volume"):
-            k = "size" if k == "size" else None
+        k, sign = _step_key(m, s, key)
         if k != key or (sign < 0) != descending:
             return None  # going up, the values must shrink for a list that starts with the largest
     return key, descending
@@ -253,25 +253,10 @@ def _list_up(items: list[str]):
 def read_bottom_up(text: str):
     """The readings of a text that lists the boxes from the bottom up, item by item, with steps
     between its ends, or None.  ``text`` is on one line."""
-    from .preference_parser import Reading, ReadError, read_preference
-    from .preferences import _END_WORDS
-
     m = _LEAD_UP.match(text)
     if m is None:
         return None
     parts = re.split(r"(?<!\.)\.\s+|;\s*|\?\s+|!\s+", text[m.end():], maxsplit=1)  # not at "..."
     sentence, after = parts[0].strip().rstrip(".!"), parts[1] if len(parts) > 1 else ""
     got = _list_up([x.strip() for x in _JOIN_UP.split(sentence) if x and x.strip()])
-    if got is None:
-        return None
-    key, descending = got
-    if not after.strip():
-        return [Reading(key, descending)]
-    said = f"{_END_WORDS[key][0 if descending else 1]} at the bottom"
-    if key == "stability":
-        said = f"{'most' if descending else 'least'} stable boxes at the bottom"
-    try:
-        readings = read_preference(f"{said}. {after.strip()}")
-    except ReadError:
-        return None
-    return readings if readings and readings[0] == Reading(key, descending) else None
+    return None if got is None else _with_after(*got, after)

@@ -1242,6 +1242,8 @@ FORMS_21 = [
     # the ends disagree, or only one end
     ("From the bottom up: heaviest, then lighter, up to the heaviest.", None),
     ("From the bottom up: heaviest, then lighter, then lighter again", None),
+    # volumes are sizes, also in a list of bases (as in the top-down lists)
+    ("From the bottom up: widest, then smaller volumes, ..., the narrowest", None),
     ("teeny boxes on top, big ones below", "size"),
     ("itty-bitty ones at the bottom", "size ascending"),
 ]
