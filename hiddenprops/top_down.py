@@ -49,18 +49,16 @@ _LAST = re.compile(r"(?:\s+(?:is\s+|goes\s+|comes\s+)?last)?(?:\s*,?\s*(?:(?:sit
                    r"(?:floor|ground|bottom|base|deck)|\s*,?\s*touching\s+the\s+(?:floor|ground))?$", re.I)
 _FLOOR_SAID = re.compile(r"\b(?:floor|ground|bottom|base|deck)$", re.I)
 #: a comparative between the ends ("heavier and heavier", "a little bigger each step down")
-_STEP = re.compile(r"^(?:an?\s+)?(?:(?:a little|a bit|slightly|ever|even|progressively|increasingly|gradually|successively)\s+)?"
-                   r"(?:getting\s+|growing\s+)?"
-                   r"(?:(?P<deg>more and more|less and less|more|less)\s+(?P<adj>[a-z-]+)|(?P<cmp>[a-z-]+er)(?:\s+and\s+(?P=cmp))?)"
-                   r"(?:\s+(?P<noun>ones?|boxes|bases|footprints|contents|volumes?))?"
-                   r"(?:\s+(?:each|every)\s+(?:step|level|box)(?:\s+down)?|\s+as\s+you\s+go\s+down|\s+going\s+down|"
-                   r"\s+(?:toward|towards)\s+the\s+(?:floor|bottom|ground))?$", re.I)
+_STEP_WORDS = (r"^(?:an?\s+)?(?:(?:a little|a bit|slightly|ever|even|progressively|increasingly|gradually|successively)\s+)?"
+               r"(?:getting\s+|growing\s+)?"
+               r"(?:(?P<deg>more and more|less and less|more|less)\s+(?P<adj>[a-z-]+)|(?P<cmp>[a-z-]+er)(?:\s+and\s+(?P=cmp))?)"
+               r"(?:\s+(?P<noun>ones?|boxes|bases|footprints|contents|volumes?))?")
+_STEP = re.compile(_STEP_WORDS + r"(?:\s+(?:each|every)\s+(?:step|level|box)(?:\s+down)?|\s+as\s+you\s+go\s+down|"
+                   r"\s+going\s+down|\s+(?:toward|towards)\s+the\s+(?:floor|bottom|ground))?$", re.I)
 #: the same step said going up, for :func:`read_bottom_up` ("then a slightly less steady one",
 #: "then smaller again", "bigger as you go up")
-_STEP_UP = re.compile(_STEP.pattern.replace(r"(?:\s+(?:each|every)\s+(?:step|level|box)(?:\s+down)?|\s+as\s+you\s+go\s+down|"
-                                            r"\s+going\s+down|\s+(?:toward|towards)\s+the\s+(?:floor|bottom|ground))?$",
-                                            r"(?:\s+(?:each|every)\s+(?:step|level|box)(?:\s+up)?|\s+as\s+you\s+go\s+up|"
-                                            r"\s+going\s+up|\s+(?:toward|towards)\s+the\s+top|\s+again)?$"), re.I)
+_STEP_UP = re.compile(_STEP_WORDS + r"(?:\s+(?:each|every)\s+(?:step|level|box)(?:\s+up)?|\s+as\s+you\s+go\s+up|"
+                      r"\s+going\s+up|\s+(?:toward|towards)\s+the\s+top|\s+again)?$", re.I)
 #: "next heaviest": the next box of the same end as the list's first item
 _NEXT = re.compile(r"^(?:the\s+)?next\s+(?:(?P<deg>most|least)\s+)?(?P<adj>[a-z-]+)(?:\s+(?:one|box))?$", re.I)
 _FILLER_STEP = re.compile(r"^(?:then\s+)?(?:less and less|more and more|and so on|and so forth|etc\.?|the rest in order|"
