@@ -152,7 +152,7 @@ class LLMSortPlanner(Planner):
         self._scorer = None
         #: text -> (reading, probability, source, disagreement, confirmed: True when the clauses
         #: confirm each key, "stated" when the first clause says the one key): the model and the check run once
-        self._memo: dict[str, tuple[str, float, str, str | None, bool]] = {}
+        self._memo: dict[str, tuple[str, float, str, str | None, bool | str]] = {}
         from hiddenprops.preferences import all_readings
 
         self.choices = all_readings(3)
@@ -244,7 +244,7 @@ class LLMSortPlanner(Planner):
                                  f"{name!r} has probability {p:.2f} < {self.min_p:.2f}; {_SAY_IT}")
         return name, p, source
 
-    def _read(self, text: str) -> tuple[str, float, str, str | None, bool]:
+    def _read(self, text: str) -> tuple[str, float, str, str | None, bool | str]:
         """(reading, probability, source, disagreement, confirmed) of ``text``, uncached.  The model
         reads the text as written; the parser and the check read a text on several lines as one
         (:func:`hiddenprops.preference_parser.one_line`)."""
