@@ -2333,6 +2333,102 @@ _GETTING = re.compile(_TREND_SUBJECT + _GET + r"\s+" + _CMP_WORD + r"(?:\s+and\s
 _GETTING_ORIENTED = re.compile(r"\b(?:(?:from |going |reading )?(?:the )?bottom to (?:the )?top|from the (?:bottom|floor|ground) up)"
                                r"\s*" + _TREND_SUBJECT + _GET + r"\s+" + _CMP_WORD + r"\s+and\s+" + _CMP_WORD
                                + r"\s*(?=[,;.!]|$)", re.I)
+#: a trend with its orientation said in other words than _GETTING's: "from the bottom up, the
+#: boxes get lighter", "top down, the bases should get wider and wider", "the contents get
+#: steadier as you go down", "the higher you go, the smaller the boxes get"
+_UP_LEAD = (r"(?:from (?:the )?(?:bottom|floor|ground) up(?:wards?)?|(?:going |reading |counting |working )?(?:from )?(?:the )?"
+            r"(?:bottom|floor) to (?:the )?top|(?:going|moving|working) up(?:wards?)?(?: the (?:stack|tower|pile))?|"
+            r"as (?:you|we) go up(?: the (?:stack|tower|pile))?|upwards?|bottom[ -]up)")
+_DOWN_LEAD = (r"(?:from (?:the )?top down(?:wards?)?|top[ -]down|(?:going |reading |counting |working )?(?:from )?(?:the )?top "
+              r"to (?:the )?(?:bottom|floor)|(?:going|moving|working) down(?:wards?)?(?: the (?:stack|tower|pile))?|"
+              r"as (?:you|we) go down(?: the (?:stack|tower|pile))?|downwards?|(?:counting|reading|starting|going) (?:from|at) "
+              r"the top(?: of the (?:stack|tower|pile))?(?: (?:and going |and working )?down(?:wards?)?)?)")
+_DOWNWARD = (r"(?:as (?:you|we|it) go(?:es)? (?:down|lower)|going down(?:wards?)?|downwards?|towards? the (?:bottom|floor|ground)|"
+             r"further down|lower down|down the (?:stack|tower|pile))")
+_HIGHER_GO = (r"(?:the (?:higher|further|farther) (?:up )?(?:you|we|it|they) go(?:es)?|the higher up|"
+              r"the taller the (?:stack|tower|pile) gets)")
+_LOWER_GO = r"(?:the (?:lower|further down|farther down) (?:you|we|it|they) go(?:es)?|the (?:further|farther) down)"
+#: who a trend is said of, and the one key it may be of (None: any key the comparative names)
+_TREND_WHO = {"the boxes": None, "boxes": None, "the crates": None, "crates": None, "each box": None,
+              "every box": None, "they": None, "things": None, "the contents": "stability",
+              "contents": "stability", "their contents": "stability", "the insides": "stability",
+              "insides": "stability", "the bases": "footprint", "bases": "footprint",
+              "their bases": "footprint", "the footprints": "footprint", "footprints": "footprint",
+              "the base areas": "footprint", "base areas": "footprint", "the weights": "weight",
+              "weights": "weight", "the volumes": "size", "volumes": "size"}
+_WHO_RE = "|".join(sorted((re.escape(w) for w in _TREND_WHO), key=len, reverse=True))
+_TREND_MODAL = r"(?:should |must |will |need to |needs to |have to |has to |ought to |are to |keep |)"
+_GET_CMP = (rf"{_TREND_MODAL}(?:get|gets|become|becomes|keep getting|keeps getting|grow|grows)\s+"
+            r"(?P<a>(?:more and more |less and less |more |less )?[a-z-]+)(?:\s+and\s+(?P<b>[a-z-]+))?")
+_TREND_END = r"\s*(?=[,;.!]|$)"
+_LEAD_GETTING = re.compile(rf"(?P<lead>^\s*|[;.]\s*)(?P<orient>(?P<up>{_UP_LEAD})|{_DOWN_LEAD})\s*[,:]?\s*(?P<who>{_WHO_RE})\s+"
+                           rf"{_GET_CMP}{_TREND_END}", re.I)
+_POST_GETTING = re.compile(rf"(?P<lead>^\s*|[,;.]\s*|\band\s+|\b(?:stack|pile|build|arrange|load) (?:them |'em |em |it |up )?so (?:that )?)(?P<who>{_WHO_RE})\s+{_GET_CMP}\s*,?\s*"
+                           rf"(?P<orient>(?P<up>{_UPWARD}|{_HIGHER_GO})|{_DOWNWARD}|{_LOWER_GO}){_TREND_END}", re.I)
+_THE_HIGHER = re.compile(rf"(?P<lead>^\s*|[;.]\s*)(?P<orient>(?P<up>{_HIGHER_GO})|{_LOWER_GO})\s*,?\s*the\s+"
+                         r"(?P<a>(?:more |less )?[a-z-]+)(?:\s+(?P<who>" + _WHO_RE + r")(?:\s+(?:get|gets|become|becomes|"
+                         r"should get|should be|must be|are|have to be|need to be))?)?" + _TREND_END, re.I)
+#: words of an orientation elsewhere in the trend's sentence: two orientations may disagree
+_TREND_ORIENTED = re.compile(r"\b(?:up|down|upwards?|downwards?|higher|lower|top|bottom|floor|ground|base|rises|taller)\b", re.I)
+#: words after a trend that an orientation may count for (ranges, first / last, steps, trends)
+_TREND_SCOPED = re.compile(r"\b(?:to|from|first|last|start|starts|starting|begin|begins|beginning|end|ends|ending|"
+                           r"finish|finishing|next|then|followed|after|before|until|up|down|upwards?|downwards?|top|"
+                           r"bottom|increasing|decreasing|ascending|descending|rising|falling)\b|\b([a-z]+er) and \1\b", re.I)
+#: an unread negation earlier in the sentence: the trend may be what is not wanted
+_TREND_NEGATED = re.compile(r"\b(?:not|never|no|nor|avoid|without)\b|n't\b|\bdont\b", re.I)
+
+
+def _trend_sign(word: str, who: str | None) -> tuple[str, int] | None:
+    """(key, +1 or -1) of a trend's comparative ("lighter", "more stable", "less and less shifty",
+    "bigger" of bases) said of ``who``; None when it is not a comparative of the lexicon, or names
+    another key than ``who`` is of."""
+    w = " ".join(word.lower().split())
+    sign, prefixed = 1, False
+    for lead, s in (("more and more ", 1), ("less and less ", -1), ("more ", 1), ("less ", -1)):
+        if w.startswith(lead):
+            w, sign, prefixed = w[len(lead):], s, True
+            break
+    # "lighter", "more stable"; not "light", "more lighter"
+    if w not in ADJECTIVES or w.endswith("er") == prefixed:
+        return None
+    key, s = ADJECTIVES[w]
+    subject = _TREND_WHO.get(" ".join((who or "").lower().split()))
+    if subject is not None and key != subject:
+        if key == "size" and subject in ("footprint", "weight", "size") and w in _GENERIC_CMP | _FOOTPRINT_OF.keys():
+            key = subject  # "the bases get smaller", "the weights get bigger"
+        else:
+            return None  # "the contents get heavier"
+    return key, s * sign
+
+
+def _oriented_trends(text: str) -> str:
+    """Rewrite a trend said with an orientation of its own (:data:`_LEAD_GETTING`,
+    :data:`_POST_GETTING`, :data:`_THE_HIGHER`) as the key's canonical name with its direction
+    ("weight descending"); a trend under an earlier negation of its sentence, with two different
+    comparatives, or whose words are not the lexicon's is left for the grammar to refuse."""
+    def sub(m: re.Match) -> str:
+        before = re.split(r"[.;!?]", m.string[:m.start()])[-1]
+        after = re.split(r"[.;!?]", m.string[m.end():])[0]
+        if _TREND_NEGATED.search(before) or _TREND_NEGATED.search(m.group(0)):
+            return m.group(0)
+        if _TREND_ORIENTED.search(before) or _TREND_ORIENTED.search(after):
+            return m.group(0)  # "from the bottom up, the boxes get lighter as you go down": which?
+        if _TREND_SCOPED.search(m.string[m.end():]):
+            # "bottom to top, the boxes get lighter, then smaller and smaller": the orientation
+            # may be meant for what follows too, which the rewrite would leave without it
+            return m.group(0)
+        a, b = m.group("a"), m.groupdict().get("b")
+        read = _trend_sign(a, m.groupdict().get("who"))
+        if read is None or (b is not None and (b.lower() != a.lower() or " " in a.strip())):
+            return m.group(0)
+        key, sign = read
+        up = 1 if m.group("up") is not None else -1
+        return f"{m.group('lead')}{key} {'ascending' if sign * up > 0 else 'descending'}"
+    for pattern in (_LEAD_GETTING, _POST_GETTING, _THE_HIGHER):
+        text = pattern.sub(sub, text)
+    return text
+
+
 #: "the wobbly one on top, everything else whatever": the other boxes in no order
 _REST_ANY = re.compile(r"\b(?:everything else|everything other|the rest|the others|all the rest|all others|the other boxes|"
                        r"the other ones|the remaining (?:boxes|ones)|others|rest)\s*(?:can go\s+|go\s+|goes\s+|in\s+)?,?\s*"
@@ -2537,6 +2633,7 @@ def _plain_forms(text: str) -> str:
     if open_end:
         raise ReadError(f"cannot read preference {text!r}: {open_end.group(1)!r} leaves a direction open "
                         f"(try {EXAMPLES})")
+    text = _oriented_trends(text)
     text = _GETTING_ORIENTED.sub(oriented, text)
     text = _GETTING.sub(getting, text)
     text = _TIE_FIRST.sub(lambda m: f"{m.group('rule')}; {m.group('tie')}", text)

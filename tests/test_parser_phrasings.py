@@ -894,7 +894,8 @@ PLAIN_16 = [
     ("the stack gets heavier as you go up", None), ("the boxes should not get lighter as you go up", None),
     ("it never gets lighter as you go up", None), ("the boxes get lighter and heavier as you go up", None),
     ("the boxes get lighter as you go up, except the top one", None), ("the boxes get light as you go up", None),
-    ("top to bottom, the boxes should get lighter and lighter", None),
+    # session 22: a trend downward reads too (fresh_phrasings_8 labels this "weight ascending")
+    ("top to bottom, the boxes should get lighter and lighter", "weight ascending"),
     ("light to heavy by volume", None), ("large to small by footprint", None),
     # review 18: a trend said of some boxes, of the stack, of what is done to the boxes, or as a
     # permission; "remaining ties" first, alone, or before another tie rule
@@ -1249,11 +1250,46 @@ FORMS_21 = [
 ]
 
 
+#: session 22: a trend with an orientation of its own, before it, after it or as "the higher you go"
+FORMS_22 = [
+    ("From the bottom up, the boxes get lighter.", "weight"),
+    ("Going up, the boxes get lighter.", "weight"),
+    ("Top down, the boxes get heavier.", "weight"),
+    ("Going from top to bottom, the boxes should get lighter and lighter.", "weight ascending"),
+    ("Counting from the top of the tower down, boxes get bigger.", "size"),
+    ("Top down, the bases should get wider and wider.", "footprint"),
+    ("From the floor up, footprints get smaller.", "footprint"),
+    ("From the floor up, footprints should get wider; for equal footprints, put the steadier box underneath.",
+     "footprint ascending & stability"),
+    ("the boxes get lighter as you go down", "weight ascending"),
+    ("Stack 'em so the boxes get bigger as you go up.", "size ascending"),
+    ("Contents should get firmer the higher you go.", "stability ascending"),
+    ("the boxes get more and more stable as you go up", "stability ascending"),
+    ("Going up, boxes get lighter; if two weigh the same, the wider one lower.", "weight & footprint"),
+    ("Build it so the contents get steadier as you go up; if two boxes are equally steady, the more compact one "
+     "(less volume) sits lower.", "stability ascending & size ascending"),
+    ("The higher up you go, the smaller the boxes get.", "size"),
+    ("the lower you go, the heavier the boxes", "weight"),
+    # negated, two orientations, two comparatives, a comparative of another key than the subject
+    ("Don't let the boxes get lighter as you go up.", None),
+    ("From the bottom up, the boxes don't get lighter.", None),
+    ("From the bottom up, the boxes get lighter as you go down.", None),
+    ("From the bottom up, the boxes get lighter, going down.", None),
+    ("Going up, boxes get lighter and heavier.", None),
+    ("From the bottom up, the contents get heavier.", None),
+    ("going up, the boxes get more lighter", None),
+    ("If the boxes get lighter as you go up, that's fine.", None),
+    ("I wish that from the bottom up, the boxes get lighter.", None),
+    ("Paint them so the boxes get lighter as you go up", None),
+]
+
+
 EXACT = {"session 14 guards": GUARDED_14, "session 15 forms": READ_15,
          "session 15 footprint comparatives": READ_15B, "session 15 declared order": DECLARED_15,
          "session 16 plain forms": PLAIN_16, "session 17 sort lists": SORT_LISTS_17,
          "session 18 forms": FORMS_18, "session 19 forms": FORMS_19,
-         "session 20 forms": FORMS_20, "session 21 forms": FORMS_21}
+         "session 20 forms": FORMS_20, "session 21 forms": FORMS_21,
+         "session 22 forms": FORMS_22}
 EXACT_CASES = [(group, text, want) for group, cases in EXACT.items() for text, want in cases]
 
 
