@@ -2370,6 +2370,14 @@ _THE_HIGHER = re.compile(rf"(?P<lead>^\s*|[;.]\s*)(?P<orient>(?P<up>{_HIGHER_GO}
                          r"should get|should be|must be|are|have to be|need to be))?)?" + _TREND_END, re.I)
 #: words of an orientation elsewhere in the trend's sentence: two orientations may disagree
 _TREND_ORIENTED = re.compile(r"\b(?:up|down|upwards?|downwards?|higher|lower|top|bottom|floor|ground|base|rises|taller)\b", re.I)
+#: "rest" said of the robot's act, as "put": "never rest a heavier box on a lighter one"
+_REST_ON = re.compile(r"\brest(?= (?:a|an|any|the) (?:[a-z-]+ )?(?:box|boxes|one|ones|crate|crates) (?:on|onto|on top of|upon)\b)",
+                      re.I)
+#: "no box should ever have a smaller box sitting on it" (the whole text): no box sits under a
+#: smaller one, which :func:`_neighbour_rule` reads
+_HAVE_ON_IT = re.compile(r"^\s*(?P<who>no box|(?:each|every) box)\s+(?P<modal>(?:(?:may|can|could|should|must|shall|will|ever)\s+)*)"
+                         r"(?:have|has) (?:a|an|any) (?P<cmp>(?:(?:more|less) )?[a-z-]+) (?P<what>box|one)"
+                         r"(?: (?:sitting|resting|placed|stacked|standing|lying))? (?:on|on top of|upon) it\s*[.!]?\s*$", re.I)
 #: words after a trend that an orientation may count for (ranges, first / last, steps, trends)
 _TREND_SCOPED = re.compile(r"\b(?:to|from|first|last|start|starts|starting|begin|begins|beginning|end|ends|ending|"
                            r"finish|finishing|next|then|followed|after|before|until|up|down|upwards?|downwards?|top|"
@@ -2633,6 +2641,8 @@ def _plain_forms(text: str) -> str:
     if open_end:
         raise ReadError(f"cannot read preference {text!r}: {open_end.group(1)!r} leaves a direction open "
                         f"(try {EXAMPLES})")
+    text = _REST_ON.sub("put", text)
+    text = _HAVE_ON_IT.sub(r"\g<who> \g<modal>sit under a \g<cmp> \g<what>", text)
     text = _oriented_trends(text)
     text = _GETTING_ORIENTED.sub(oriented, text)
     text = _GETTING.sub(getting, text)

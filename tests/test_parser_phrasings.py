@@ -1281,6 +1281,19 @@ FORMS_22 = [
     ("If the boxes get lighter as you go up, that's fine.", None),
     ("I wish that from the bottom up, the boxes get lighter.", None),
     ("Paint them so the boxes get lighter as you go up", None),
+    # a neighbour rule said with "rest", or as what a box may have on it
+    ("Never rest a heavier box on a lighter one.", "weight"),
+    ("Never rest a box on a lighter one.", "weight"),
+    ("No box should ever have a smaller box sitting on it.", "size ascending"),
+    ("No box should have a heavier box on it.", "weight"),
+    ("Every box should have a lighter box on top of it.", "weight"),
+    ("No box may have a more stable box on it.", "stability"),
+    ("No box should have a wider box on it.", "footprint"),
+    ("Don't rest the heavy box on the light one.", None),
+    ("No box should have a box on it.", None),
+    ("No box should have a heavy box on it.", None),
+    ("Every box may have a lighter box on it.", None),
+    ("No box should have a bigger box on it; ties by weight", None),
 ]
 
 
