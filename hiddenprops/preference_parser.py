@@ -1803,8 +1803,11 @@ def _composed(text: str) -> list[Reading] | None:
                     not any(w in NEGATION for w in pw):
                 # "don't put heavy boxes up high; if two weigh the same, wide ones up high"
                 refuse(f"does the negation before the tie-break hold for {part!r} too? (say it again)")
+        same = _SAME_WAY_TIE.fullmatch(part) if i > 0 and out else None
         try:
-            got = read_preference(part)
+            # "when bases are equal, do the same with weight": the key before it, its direction
+            got = [Reading(NOUNS[(same.group("key1") or same.group("key2")).replace(" ", "")], out[-1].descending)] \
+                if same else read_preference(part)
         except ReadError as exc:
             reason = str(exc).split(": ", 1)[-1] if str(exc).startswith("cannot read") else str(exc)
             raise ReadError(f"cannot read preference {text!r}: in {part!r}: {reason}") from None
@@ -1829,6 +1832,14 @@ def _composed(text: str) -> list[Reading] | None:
         refuse("more than three keys")
     return out
 
+
+#: a tie-break that names its key and says it goes the way of the key before it: "do the same
+#: with weight", "use weight the same way", "footprint, same direction", "by size in the same order"
+_SAME_KEY = r"(?P<{}>weight|mass|stability|steadiness|size|volume|footprint|base area)"
+_SAME_WAY_TIE = re.compile(
+    rf"(?:(?:then |and )?(?:do|go) the same(?: thing)?(?: but)? (?:with|for|by) (?:the )?{_SAME_KEY.format('key1')}"
+    rf"|(?:(?:then |and )?(?:use|go by|sort by|order by|by|with|using)\s+)?(?:the )?{_SAME_KEY.format('key2')}(?: as the tie-?breaker)?,?"
+    r" (?:in |going |sorted )?(?:the )?same (?:way|direction|order)(?: round| around| as (?:before|the first|that))?)")
 
 _SECTION_NOUN = r"(weight|mass|stability|steadiness|size|volume|footprint|base area)"
 

@@ -1294,6 +1294,16 @@ FORMS_22 = [
     ("No box should have a heavy box on it.", None),
     ("Every box may have a lighter box on it.", None),
     ("No box should have a bigger box on it; ties by weight", None),
+    # a tie-break that goes the same way as the key before it
+    ("Heaviest at the bottom; if two weigh the same, do the same with size", "weight & size"),
+    ("Lightest at the bottom; when weights tie, size the same way", "weight ascending & size ascending"),
+    ("Smallest at the bottom, by volume. Break ties with footprint, same direction.",
+     "size ascending & footprint ascending"),
+    ("Narrowest base at the bottom, widest at the top; when bases are equal, do the same with weight.",
+     "footprint ascending & weight ascending"),
+    ("Lightest at the bottom; when weights tie, do the same with weight", None),
+    ("Lightest at the bottom; when weights tie, don't do the same with size", None),
+    ("Lightest at the bottom; ties: size the same way, unless it rains", None),
 ]
 
 
