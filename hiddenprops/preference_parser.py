@@ -295,7 +295,8 @@ _PHRASES = [
     # "carry the rest of the load", "support everything else": the others
     (r"\b(?:the rest of (?:the )?(?:load|stack|pile|boxes|tower)|everything else|all the rest|the rest)\b(?! of)", "the others"),
     # "on the table", "directly on the floor": the bottom of the stack
-    (r"\b(?:directly |right )?(?:on|onto) the (?:table|tabletop|bare floor)\b", "at the bottom"),
+    # (not "the most room on the table", which is floor space)
+    (r"(?<!\broom )(?<!\bspace )\b(?:directly |right )?(?:on|onto) the (?:table|tabletop|bare floor)\b", "at the bottom"),
     (r"\bdirectly (?=on the (?:floor|ground)\b)", ""),
     # "with loose, sloshing contents": two adjectives of one end of one key, as one
     (r"\bwith ([a-z-]+), ([a-z-]+) (contents|insides|stuff|items|parts)\b",
@@ -369,8 +370,8 @@ _PHRASES = [
      r"(?!\s*,?\s*the (?:lower|higher)\b)"
      r"|\b(?:stand|set|lay|turn|flip)\b.*\b(?:up|down)\s*$",
      _refuse("cannot place {!r}")),
-    (r"\b(?:that|which) takes? up the most (?:room|space) on the floor\b", "widest"),
-    (r"\b(?:that|which) takes? up the least (?:room|space) on the floor\b", "narrowest"),
+    (r"\b(?:that|which) takes? up the most (?:room|space) on the (?:floor|table|ground|pallet|deck)\b", "widest"),
+    (r"\b(?:that|which) takes? up the least (?:room|space) on the (?:floor|table|ground|pallet|deck)\b", "narrowest"),
     (r"\b(?:bottom|top|base) of (?:each|every|the|a|its|their|one) (?:box|boxes|crate|carton|package|parcel|container|bin|tote)\b"
      r"|\bin (?:each|every|the|a|any|one) (?:box|crate|carton|package|parcel|container|bin|tote|case)\b"
      r"|\bin (?:the )?(?:bottom|top|lowest|highest|upper|lower) (?:box|crate|carton|package|parcel|container|bin|tote|case)\b"
@@ -541,9 +542,9 @@ _PHRASES = [
     (r"\b(?:lower|further down|farther down) than\b", "below"), (r"\b(?:higher|further up|farther up) than\b", "above"),
     (r"\bwhose (?:contents|insides|innards) (?:rattle|move|shift|slide|slosh)(?: around| about)?\b(?! very| little| less| least| hardly| not)"
      r"|\bwith (?:loose|rattling|moving) contents\b", "loosest"),
-    (r"\b(?:with|having) the (?:most|largest|biggest) (?:volume|space)\b|\b(?:that|which) takes? up the most (?:room|space)\b",
+    (r"\b(?:with|having) the (?:most|largest|biggest) (?:volume|space)\b|\b(?:that|which) takes? up the most (?:room|space)\b(?! (?:on|of|across) )",
      "biggest"),
-    (r"\b(?:with|having) the (?:least|smallest) (?:volume|space)\b|\b(?:that|which) takes? up the least (?:room|space)\b",
+    (r"\b(?:with|having) the (?:least|smallest) (?:volume|space)\b|\b(?:that|which) takes? up the least (?:room|space)\b(?! (?:on|of|across) )",
      "smallest"),
     (r"\b(?:with|having) (?:the |a )?([a-z]+) (?:base areas?|footprints?|bases?|bottom face|bottoms?|floor area)\b",
      lambda m: (("widest" if ADJECTIVES[m.group(1)][1] > 0 else "narrowest")
@@ -2381,6 +2382,9 @@ _THE_HIGHER = re.compile(rf"(?P<lead>^\s*|[;.]\s*)(?P<orient>(?P<up>{_HIGHER_GO}
                          r"should get|should be|must be|are|have to be|need to be))?)?" + _TREND_END, re.I)
 #: words of an orientation elsewhere in the trend's sentence: two orientations may disagree
 _TREND_ORIENTED = re.compile(r"\b(?:up|down|upwards?|downwards?|higher|lower|top|bottom|floor|ground|base|rises|taller)\b", re.I)
+#: "steadier inside", "looser inside": a comparative of the contents is one of stability
+_INSIDE = re.compile(r"\b(" + "|".join(sorted((w for w, (k, _) in ADJECTIVES.items() if k == "stability" and w.endswith("er")),
+                                              key=len, reverse=True)) + r") inside\b", re.I)
 #: "rest" said of the robot's act, as "put": "never rest a heavier box on a lighter one"
 _REST_ON = re.compile(r"\brest(?= (?:a|an|any|the) (?:[a-z-]+ )?(?:box|boxes|one|ones|crate|crates) (?:on|onto|on top of|upon)\b)",
                       re.I)
@@ -2653,6 +2657,7 @@ def _plain_forms(text: str) -> str:
         raise ReadError(f"cannot read preference {text!r}: {open_end.group(1)!r} leaves a direction open "
                         f"(try {EXAMPLES})")
     text = _REST_ON.sub("put", text)
+    text = _INSIDE.sub(r"\1", text)
     text = _HAVE_ON_IT.sub(r"\g<who> \g<modal>sit under a \g<cmp> \g<what>", text)
     text = _oriented_trends(text)
     text = _GETTING_ORIENTED.sub(oriented, text)

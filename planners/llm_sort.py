@@ -107,8 +107,9 @@ class ReadingRefused(PlannerError):
 class LLMSortPlanner(Planner):
     """An LLM reads the preference into one of the valid readings; the exact solver plans.
 
-    min_p: the lowest reading probability acted on (default 0.97; 0.9 for a reader that can
-    answer "unclear", as the shipped one, which refuses what it cannot read itself).  parser_first: use the rule
+    min_p: the lowest reading probability acted on (default: the "min_p" of the reader's
+    training.json, the probability it was chosen at; else 0.9 for a reader that can answer
+    "unclear", which refuses what it cannot read itself; else 0.97).  parser_first: use the rule
     parser's reading when it has one (default).  check: refuse a model reading that contradicts
     what the grammar reads of the text's parts (:func:`hiddenprops.reading_check.disagreement`;
     default), and act on one under ``min_p`` but at least ``confirm_p`` (default 0.3) when the
@@ -137,8 +138,13 @@ class LLMSortPlanner(Planner):
         self.adapter = self._adapter(model, adapter)
         #: a reader trained with `dataset readings --unclear` may answer "unclear": a refusal
         self.unclear = self.adapter is not None and UNCLEAR in str(_run_info(self.adapter).get("answers", ""))
-        # such a reader refuses what it cannot read, so a lower probability is acted on
-        self.min_p = _probability("min_p", min_p if min_p is not None else UNCLEAR_MIN_P if self.unclear else 0.97)
+        # a reader's training.json may name the min_p it was chosen at; else a reader that can
+        # answer "unclear" refuses what it cannot read, so a lower probability is acted on
+        chosen = _run_info(self.adapter).get("min_p") if self.adapter is not None else None
+        if chosen is not None:
+            chosen = _probability(f"{self.adapter}: training.json's min_p", chosen)
+        default = chosen if chosen is not None else UNCLEAR_MIN_P if self.unclear else 0.97
+        self.min_p = _probability("min_p", min_p if min_p is not None else default)
         self.examples = self.adapter is None
         self.spelling = _flag(spelling)
         self._is_word = None

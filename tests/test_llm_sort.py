@@ -232,6 +232,22 @@ def test_a_reader_trained_to_answer_unclear_refuses_with_it(tmp_path, random_mod
         plan_offline(p, BOXES, None, text=text)
 
 
+def test_a_reader_may_name_the_min_p_it_was_chosen_at(tmp_path, random_model, planner):
+    loaded = (planner.model, planner.tokenizer, "cpu")
+    (tmp_path / "adapter_config.json").write_text("{}")
+    info = {"prompt_format": "reading", "answers": "readings and 'unclear'"}
+    (tmp_path / "training.json").write_text(json.dumps(info))
+    assert LLMSortPlanner(loaded=loaded, model=random_model, adapter=str(tmp_path)).min_p == 0.9
+    (tmp_path / "training.json").write_text(json.dumps({**info, "min_p": 0.97}))
+    assert LLMSortPlanner(loaded=loaded, model=random_model, adapter=str(tmp_path)).min_p == 0.97
+    # the option still wins; a bad value in the file is a one-line error naming it
+    assert LLMSortPlanner(loaded=loaded, model=random_model, adapter=str(tmp_path), min_p=0.5).min_p == 0.5
+    (tmp_path / "training.json").write_text(json.dumps({**info, "min_p": 3}))
+    with pytest.raises(PlannerError, match="training.json's min_p must be in") as err:
+        LLMSortPlanner(loaded=loaded, model=random_model, adapter=str(tmp_path))
+    assert str(tmp_path) in str(err.value) and "\n" not in str(err.value)
+
+
 def test_a_misspelt_text_is_acted_on_when_the_parser_and_the_model_read_it_mended_alike(random_model, planner,
                                                                                        monkeypatch):
     text = "pls heavist on botom, ligthest on top"

@@ -1304,6 +1304,15 @@ FORMS_22 = [
     ("Lightest at the bottom; when weights tie, do the same with weight", None),
     ("Lightest at the bottom; when weights tie, don't do the same with size", None),
     ("Lightest at the bottom; ties: size the same way, unless it rains", None),
+    # a comparative of the contents said with "inside"
+    ("Each box should be steadier inside than the one below it.", "stability ascending"),
+    ("Each box must be steadier inside than the one it's resting on.", "stability ascending"),
+    ("Each box should be heavier inside than the one below it.", None),
+    # room on the table is floor space, not volume (set 22 had it confirm a size reading)
+    ("Put the one that takes up the most room on the table at the bottom", "footprint"),
+    ("the box that takes up the least space on the ground goes at the bottom", "footprint ascending"),
+    ("the one that takes up the most room at the bottom", "size"),
+    ("the one that takes up the most room in the van at the bottom", None),
 ]
 
 
