@@ -170,7 +170,7 @@ _NOT_ONE_WAY = re.compile(r"\b(?:\w+est|most \w+|least \w+)\b(?: \w+){0,3} (?:in
                           r"\b(?:above and below|below and above|on (?:either|both) sides?) (?:of )?(?:it|them|that one|the \w+)\b|"
                           r"\b(?:two|three|four|2|3|4|several|multiple|separate) (?:piles|stacks|towers|columns)\b")
 #: a fact about one named box, without a number: "Box 3 has a really wide base", "that one rattles"
-_NAMED_FACT = re.compile(r"^(?:box\s*#?\s*\d+|box [a-z]\b|(?:this|that) (?:\w+ )?(?:box|one|crate|carton)|"
+_NAMED_FACT = re.compile(r"^(?:box\s*#?\s*\d+|box [a-z]\b|box (?:one|two|three|four|five|six|seven|eight|nine|ten)\b|(?:this|that) (?:\w+ )?(?:box|one|crate|carton)|"
                          r"the (?:red|blue|green|yellow|black|white|brown|grey|gray|orange|purple|pink|tall|short|"
                          r"first|second|third|left|right|middle|new|old) (?:box|one|crate|carton))\s+(?:\w+ly\s+)?"
                          r"(?:is|has|weighs|rattles|sloshes|feels|seems|looks|holds|sounds|makes|moves|shifts|"
@@ -201,6 +201,23 @@ _REPORT = re.compile(r"\bused to\b|\b(?:asked|told) the robot to\b|"
                      r"\bpeople (?:usually|often|normally|always|tend to)\b|\binteresting\W*$|"
                      r"\b(?:my|our|the) (?:colleague|boss|brother|sister|friend|manager|dad|mum|mom|partner|team)s? "
                      r"(?:usually|often|normally|always|sometimes) (?:puts?|stacks?|places?|does|do|sorts?)\b")
+#: session 22 (set 23's traps): a hypothetical or a report of another place ("had we known, we
+#: would have put ...", "in the last warehouse we sorted by footprint")
+_HYPOTHETICAL = re.compile(r"\bwould have (?:put|placed|stacked|sorted|gone|done|been)\b|\bhad (?:we|i|they) known\b|"
+                           r"\b(?:in|at) the (?:last|previous|old|other) (?:warehouse|job|place|site|shop|store|depot|"
+                           r"company|plant|factory)\b")
+#: some boxes placed and the rest left in no order: the parser's "the rest whatever", and "no
+#: preference for the rest", "don't care about the others"
+_REST_OPEN = re.compile(r"\bno (?:preference|order|rule|opinion)s? (?:for|about|on|regarding) (?:the )?(?:rest|others|other boxes|"
+                        r"remaining (?:boxes|ones))\b|\b(?:don'?t|do not) care (?:about|how|where) (?:the )?(?:rest|others)\b|"
+                        r"\b(?:the )?(?:rest|others) (?:don'?t|do not|doesn'?t) matter\b")
+#: a rule taken back in the middle of the text, with no key after it: "biggest down... actually
+#: forget it, don't stack anything yet", "... ugh, never mind, I need to check with Sara first"
+_TAKEN_BACK_MID = re.compile(r"\b(?:forget (?:it|that|this)|never ?mind|scratch that|cancel that|ignore that|disregard that)\b")
+#: another task: a label on a box, a box moved somewhere else
+_OTHER_TASK = re.compile(r"\b(?:put|stick|attach|write|add) (?:a |an |the )?(?:\w+ )?(?:label|sticker|tag|note|mark)s? (?:on|to)\b|"
+                         r"\b(?:move|take|carry|bring|ship|send|wheel) (?:the|a|this|that|every|each|all) [^,.;]*?\b(?:to|into|onto) "
+                         r"the (?:truck|van|lorry|shelf|shelves|car|door|dock|other room|office|trolley|cart|bin)\b")
 #: a time the rule waits for: "when I get back from lunch", "once we're done"
 _LATER = re.compile(r"(?:^|[.;,:!?]\s*)(?:when|once|after)\s+(?:i|we|you)(?:'re|'m)?\s+(?:get back|come back|return|"
                     r"finish|am done|are done|done|am back|are back|back)\b")
@@ -273,6 +290,7 @@ def _no_order(low: str, keys: list[str]) -> str | None:
     """Why ``low`` asks for no order that a reading of ``keys`` could be: a question, a request for
     something else, both directions of one of the keys offered, the direction left open, or no word
     that could give a direction or ask for an order; None when it may ask for one."""
+    from .preference_parser import _REST_ANY
     from .preference_parser import _TIE_WORDS as TIE_WORDS  # the parser's set, not this module's pattern
     from .preference_parser import ADJECTIVES
 
@@ -301,6 +319,15 @@ def _no_order(low: str, keys: list[str]) -> str | None:
             return f"it asks not to order by that ({m.group(0).strip()!r})"
     if (m := _REPORT.search(low)) is not None:
         return f"it reports, it does not ask ({m.group(0).strip(' .,!?')!r})"
+    if (m := _HYPOTHETICAL.search(low)) is not None:
+        return f"it reports or supposes, it does not ask ({m.group(0).strip(' .,!?')!r})"
+    if (m := _REST_ANY.search(low) or _REST_OPEN.search(low)) is not None:
+        return f"it leaves some of the boxes in no order ({m.group(0).strip(' .,!?')!r})"
+    if (m := _OTHER_TASK.search(low)) is not None:
+        return f"it asks for something else ({m.group(0).strip(' .,!?')!r})"
+    for m in _TAKEN_BACK_MID.finditer(low):
+        if not keys_named(low[m.end():]):
+            return f"it takes its rule back ({m.group(0)!r})"
     if (m := _LATER.search(low)) is not None:
         return f"its rule waits for a later time ({m.group(0).strip(' .,;:!?')!r})"
     if (pair := _opposite_pair(low)) is not None and pair[1] in keys:

@@ -169,6 +169,18 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
     ("Put the biggest one down first. That's all.", "size", "that's all"),
     ("Only put the steadiest box on the pallet.", "stability", "only put the"),
     ("Yesterday Kim asked the robot to put the heaviest on top.", "weight ascending", "reports"),
+    # session 22, from blind set 23's traps (said otherwise here): the rest left in no order, a rule
+    # taken back mid-text, a hypothetical, another place's practice, another task, a numbered box
+    ("Heaviest box on the floor, the others can go however.", "weight", "no order"),
+    ("The widest one on top; no preference about the others.", "footprint ascending", "no order"),
+    ("Smallest at the bottom, I don't care about the rest.", "size ascending", "leaves it open"),
+    ("Lightest at the bottom... hmm, forget it, wait for Sam.", "weight ascending", "takes its rule back"),
+    ("Stack the steadiest lowest - never mind, I have to ask the boss first.", "stability", "takes its rule back"),
+    ("If we had known, we would have put the heaviest lower.", "weight", "supposes"),
+    ("At the old depot we stacked the biggest at the bottom.", "size", "reports"),
+    ("Stick a red label on the heaviest box.", "weight", "something else"),
+    ("Take the lightest box to the van, please.", "weight ascending", "something else"),
+    ("Box five has the widest base.", "footprint", "fact about one box"),
 ])
 def test_contradictions_are_named(text, reading, why):
     got = disagreement(text, reading)
@@ -258,6 +270,8 @@ def test_contradictions_are_named(text, reading, why):
     ("disregard the colours: heaviest at the bottom", "weight"),
     ("heaviest at the bottom, nothing else matters", "weight"),
     ("Heaviest at the bottom, lightest on top, nothing on top of the lightest one.", "weight"),
+    # session 22: a label that is not a task, a rule taken back only for a key said after it
+    ("Label aside, put the heaviest at the bottom.", "weight"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
