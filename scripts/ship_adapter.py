@@ -67,7 +67,13 @@ def main() -> int:
     ap.add_argument("--build-command", default="", help="the dataset build command, for the card")
     ap.add_argument("--note", default="", help="a paragraph for the card (what was left out and why)")
     ap.add_argument("--checkpoint", type=int, default=None, help="ship RUN_DIR/checkpoint-N")
+    ap.add_argument("--min-p", type=float, default=None,
+                    help="a reading adapter's min_p, the probability it was chosen at (written to training.json; "
+                         "llm-sort then takes it as its default)")
     args = ap.parse_args()
+    if args.min_p is not None and not 0.0 <= args.min_p <= 1.0:
+        print(f"--min-p must be in [0, 1], got {args.min_p}", file=sys.stderr)
+        return 1
     info = json.loads((args.run / "training.json").read_text())
     source = args.run
     if args.checkpoint is not None:
@@ -112,6 +118,8 @@ def main() -> int:
     # training.json: keep what reproduces the run, without this machine's paths
     info["data"] = args.dataset.name
     info.pop("base_model_path", None)
+    if args.min_p is not None:
+        info["min_p"] = args.min_p
     (args.dest / "training.json").write_text(json.dumps(info, indent=1) + "\n")
     hp = info["hyperparameters"]
     final = info.get("final", {})
@@ -181,9 +189,9 @@ readings, and the exact rule-based solver plans.
 ```sh
 {card_json['command']}
 {cmd}
-python scripts/ship_adapter.py ft {args.dataset.name} --dest planners/adapters/smollm2-reading{f" --checkpoint {done}" if done != hp["steps"] else ""}
+python scripts/ship_adapter.py ft {args.dataset.name} --dest planners/adapters/smollm2-reading{f" --checkpoint {done}" if done != hp["steps"] else ""}{f" --min-p {args.min_p:g}" if args.min_p is not None else ""}
 ```
-
+{f"{chr(10)}llm-sort acts on this reader's readings from p = {args.min_p:g} (`min_p` in training.json, the probability it was chosen at; `--min-p` overrides it).{chr(10)}" if args.min_p is not None else ""}
 - dataset: {card_json['samples']} samples ({card_json['distinct_texts']} distinct texts of
   {card_json['distinct_readings']} readings) from the phrasing generator's training split (no
   held-out template or word), seed {card_json['seed']}, SHA-256 of the JSONL `{info.get('data_sha256')}`;

@@ -35,7 +35,7 @@ def test_the_reader_is_the_one_its_card_describes():
 
 @pytest.fixture(scope="module")
 def reader():
-    return LLMSortPlanner(device="cpu")  # SmolLM2 + the shipped reader, parser first, min_p 0.9, checked
+    return LLMSortPlanner(device="cpu")  # SmolLM2 + the shipped reader, parser first, its min_p 0.97, checked
 
 
 def test_the_parser_never_misreads_these(reader):
@@ -59,7 +59,7 @@ def test_llm_sort_reads_right_or_refuses_outside_the_lexicon(reader):
         wrong += name != c["preference"]
     assert right + wrong + refused == len(CASES) == 40
     assert right >= 36            # 36 measured (session 16: 35 by the parser, 1 by the model; the session-15 reader 37)
-    assert wrong == 0             # 0 measured with the defaults (min_p 0.9 with this reader, the reading check)
+    assert wrong == 0             # 0 measured with the defaults (session 17 reader at 0.9; session 22 reader at its 0.97)
 
 
 def test_plan_for_a_text_only_the_model_reads(reader):
@@ -101,12 +101,13 @@ CASES_OUTSIDE = CASES
 
 def test_the_reader_answers_unclear_and_llm_sort_refuses_most_blind_traps(reader):
     """200 texts with no single reading, written apart from the project (tests/data/
-    blind_traps_16.json, never trained on): the shipped reader can answer "unclear", llm-sort's
-    default min_p is then 0.9, and it acts on at most 8 of them (5 measured at the end of session
-    17, 3 of those by the parser's negation convention; 23 in session 16, before the reading check
+    blind_traps_16.json, trained on by no shipped reader): the shipped reader can answer "unclear",
+    its training.json names min_p 0.97 (the probability it was chosen at, session 22), and llm-sort
+    acts on at most 5 of them (3 measured in session 22; 5 with the session-17 reader at min_p 0.9,
+    3 of those by the parser's negation convention; 23 in session 16, before the reading check
     refused texts that take their rule back, leave it open, hold under a condition or ask for no
     order)."""
-    assert reader.unclear and "unclear" in reader.choices and reader.min_p == 0.9
+    assert reader.unclear and "unclear" in reader.choices and reader.min_p == 0.97
     traps = json.loads((Path(__file__).parent / "data" / "blind_traps_16.json").read_text())
     assert len(traps) == 200 and all(t["preference"] is None for t in traps)
     acted = 0
@@ -116,7 +117,7 @@ def test_the_reader_answers_unclear_and_llm_sort_refuses_most_blind_traps(reader
         except ReadingRefused:
             continue
         acted += 1
-    assert acted <= 8, acted
+    assert acted <= 5, acted
 
 
 def test_a_misspelt_text_is_planned_when_the_mended_text_reads_alike_to_both(tmp_path):
@@ -145,34 +146,29 @@ def test_a_misspelt_text_is_planned_when_the_mended_text_reads_alike_to_both(tmp
 
 
 @pytest.mark.parametrize("labelled, traps, least_right, most_wrong, most_acted", [
-    # measured with session 18's final code: 108 / 0 / 1 and 99 / 0 / 11 (6 of those 11 are "sort by
-    # weight" and the like, which the parser reads by its default direction)
-    ("fresh_phrasings_14.json", "blind_traps_17.json", 104, 1, 3),
-    ("fresh_phrasings_15.json", "blind_traps_18.json", 95, 1, 13),
-    # session 18, final code: set 14 108 / 0 / 1, set 15 99 / 0 / 11; set 16 (measured blind once:
-    # 94 right, 1 wrong, 7 traps; 3 after the checks it then chose) and set 17 (a dev set from the
-    # start, in twelve voices): 94 / 1 / 3 and 64 / 1 / 1
-    ("fresh_phrasings_16.json", "blind_traps_19.json", 91, 1, 5),
-    ("fresh_phrasings_17.json", "blind_traps_20.json", 61, 1, 3),
-    # set 18, measured blind once with session 18's final code (104 right, 0 wrong, 9 traps), then
-    # dev: 104 / 0 / 4
-    ("fresh_phrasings_18.json", "blind_traps_21.json", 100, 1, 6),
-    # set 19, measured blind once with session 19's code (111 right, 1 wrong, 10 traps), then dev
-    # after four checks its traps chose: 111 / 1 / 6
-    ("fresh_phrasings_19.json", "blind_traps_22.json", 107, 1, 8),
-    # set 20, measured blind once with session 20's first code (134 right, 1 wrong, 15 traps), then
-    # dev after the parser forms and checks it chose: 138 / 1 / 8
-    ("fresh_phrasings_20.json", "blind_traps_23.json", 133, 1, 10),
-    # set 21, measured blind once with session 21's first code (123 right, 0 wrong, 15 traps), then
-    # dev after the bottom-up lists and the checks it chose: 126 / 0 / 5
-    ("fresh_phrasings_21.json", "blind_traps_24.json", 122, 1, 7),
-    # set 22, measured blind once with session 21's later code (98 right, 5 wrong, 18 traps), then
-    # dev after the checks it chose: 98 / 2 / 9
-    ("fresh_phrasings_22.json", "blind_traps_25.json", 94, 3, 11),
+    # the session-22 reader (min_p 0.97) with session 22's final code; sets 14 to 20 and their traps
+    # were trained on by it (their rows keep a worse reader or check from passing unseen), sets 21
+    # to 24 were not. Before, with the session-17 reader: set 14 108 / 0 / 1, 15 99 / 0 / 11, 16
+    # 94 / 1 / 3, 17 64 / 1 / 1, 18 104 / 0 / 4, 19 111 / 1 / 6, 20 138 / 1 / 8, 21 126 / 0 / 5,
+    # 22 98 / 2 / 9 (right / wrong / traps acted on)
+    ("fresh_phrasings_14.json", "blind_traps_17.json", 125, 1, 2),   # 129 / 0 / 0
+    ("fresh_phrasings_15.json", "blind_traps_18.json", 118, 1, 8),   # 122 / 0 / 6
+    ("fresh_phrasings_16.json", "blind_traps_19.json", 126, 1, 5),   # 130 / 0 / 3
+    ("fresh_phrasings_17.json", "blind_traps_20.json", 103, 1, 2),   # 107 / 0 / 0
+    ("fresh_phrasings_18.json", "blind_traps_21.json", 116, 1, 4),   # 120 / 0 / 2
+    ("fresh_phrasings_19.json", "blind_traps_22.json", 117, 1, 7),   # 121 / 0 / 5
+    ("fresh_phrasings_20.json", "blind_traps_23.json", 139, 1, 8),   # 143 / 0 / 6
+    # sets 21 and 22: the dev sets of session 22's reader choice (not trained on)
+    ("fresh_phrasings_21.json", "blind_traps_24.json", 131, 2, 6),   # 135 / 1 / 4
+    ("fresh_phrasings_22.json", "blind_traps_25.json", 114, 2, 9),   # 118 / 1 / 7
+    # set 23: measured blind once in session 22 (this reader at 0.97: 121 / 1 / 9), then it chose
+    # five reading checks; set 24: measured blind once, it chose this reader (109 / 1 / 8)
+    ("fresh_phrasings_23.json", "blind_traps_26.json", 117, 2, 8),   # 121 / 1 / 6
+    ("fresh_phrasings_24.json", "blind_traps_27.json", 105, 2, 10),  # 109 / 1 / 8
 ])
 def test_llm_sort_on_the_later_blind_sets_and_their_traps(reader, labelled, traps, least_right, most_wrong,
                                                           most_acted):
-    """Sets 14 to 18 (150 labelled texts each) and their 100 trap texts each, written by helpers
+    """Sets 14 to 24 (150 labelled texts each) and their 100 trap texts each, written by helpers
     that read nothing of the project.  Set 14 was measured once after the reader was chosen (93
     right, 1 wrong, 12 traps), set 15 once at the session's end (91, 3, 15), set 16 once in session
     18 (94, 1, 7); each then chose some of the reading checks, so these are the levels after that,
