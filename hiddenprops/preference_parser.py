@@ -861,10 +861,10 @@ def _comparative(text: str) -> tuple[str, list[Reading]]:
     pat = re.compile(r"\bthe (more|less|[a-z-]+er|most|least)\b([^,;]*?)[,;]?\s*\bthe (lower|higher|"
                      r"closer to the (?:bottom|floor|ground|base|top)|nearer (?:to )?the (?:bottom|floor|ground|base|top)|"
                      r"further down|farther down|deeper|further up|farther up)\b"
-                     r"(?: (?:it|they|the box|the boxes) (?:(?:should|must|will|shall|would|can|has to|have to|needs to|need to) )?"
+                     r"(?: (?:it|they|the box|the boxes|a box|each box|that box|that one)(?: (?:(?:should|must|will|shall|would|can|has to|have to|needs to|need to) )?"
                      r"(?:is placed|are placed|be placed|gets placed|get placed|gets put|get put|be put|"
                      r"goes|go|sits|sit|stands|stand|belongs|belong|be|is|are|ends up|end up|gets|get|lies|lie|rests|rest)"
-                     r"(?: in the stack| in the pile| on the stack| in the tower)?)?")
+                     r"(?: in the stack| in the pile| on the stack| in the tower)?)?)?")
 
     def sub(m):
         a, mid, b = m.group(1), m.group(2), m.group(3)

@@ -1313,6 +1313,12 @@ FORMS_22 = [
     ("the box that takes up the least space on the ground goes at the bottom", "footprint ascending"),
     ("the one that takes up the most room at the bottom", "size"),
     ("the one that takes up the most room in the van at the bottom", None),
+    # a comparative whose second half names the box ("the lower a box should go")
+    ("The more its contents rattle around, the further down a box should go.", "stability ascending"),
+    ("the more the contents rattle, the lower the box", "stability ascending"),
+    ("the more a box weighs, the higher that one goes", "weight ascending"),
+    ("the more a box weighs, the lower a box should not go", None),
+    ("the more a box weighs, the lower a box should go unless it is red", None),
 ]
 
 
