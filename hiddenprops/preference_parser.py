@@ -1834,15 +1834,15 @@ def _composed(text: str) -> list[Reading] | None:
     return out
 
 
+_SECTION_NOUN = r"(weight|mass|stability|steadiness|size|volume|footprint|base area)"
+
 #: a tie-break that names its key and says it goes the way of the key before it: "do the same
 #: with weight", "use weight the same way", "footprint, same direction", "by size in the same order"
-_SAME_KEY = r"(?P<{}>weight|mass|stability|steadiness|size|volume|footprint|base area)"
+_SAME_KEY = "(?P<{}>" + _SECTION_NOUN[1:]  # the keys of a section noun, as a named group
 _SAME_WAY_TIE = re.compile(
     rf"(?:(?:then |and )?(?:do|go) the same(?: thing)?(?: but)? (?:with|for|by) (?:the )?{_SAME_KEY.format('key1')}"
     rf"|(?:(?:then |and )?(?:use|go by|sort by|order by|by|with|using)\s+)?(?:the )?{_SAME_KEY.format('key2')}(?: as the tie-?breaker)?,?"
     r" (?:in |going |sorted )?(?:the )?same (?:way|direction|order)(?: round| around| as (?:before|the first|that))?)")
-
-_SECTION_NOUN = r"(weight|mass|stability|steadiness|size|volume|footprint|base area)"
 
 
 def _sections(t: str) -> str:
