@@ -137,10 +137,11 @@ class LLMSortPlanner(Planner):
         self.check = _flag(check)
         self.adapter = self._adapter(model, adapter)
         #: a reader trained with `dataset readings --unclear` may answer "unclear": a refusal
-        self.unclear = self.adapter is not None and UNCLEAR in str(_run_info(self.adapter).get("answers", ""))
+        info = _run_info(self.adapter) if self.adapter is not None else {}
+        self.unclear = UNCLEAR in str(info.get("answers", ""))
         # a reader's training.json may name the min_p it was chosen at; else a reader that can
         # answer "unclear" refuses what it cannot read, so a lower probability is acted on
-        chosen = _run_info(self.adapter).get("min_p") if self.adapter is not None else None
+        chosen = info.get("min_p")
         if chosen is not None:
             chosen = _probability(f"{self.adapter}: training.json's min_p", chosen)
         default = chosen if chosen is not None else UNCLEAR_MIN_P if self.unclear else 0.97
