@@ -317,14 +317,13 @@ def _no_order(low: str, keys: list[str]) -> str | None:
     for m in _NOT_SORTED.finditer(low):
         if keys_named(m.group(1)) & set(keys):
             return f"it asks not to order by that ({m.group(0).strip()!r})"
-    if (m := _REPORT.search(low)) is not None:
-        return f"it reports, it does not ask ({m.group(0).strip(' .,!?')!r})"
-    if (m := _HYPOTHETICAL.search(low)) is not None:
-        return f"it reports or supposes, it does not ask ({m.group(0).strip(' .,!?')!r})"
-    if (m := _REST_ANY.search(low) or _REST_OPEN.search(low)) is not None:
-        return f"it leaves some of the boxes in no order ({m.group(0).strip(' .,!?')!r})"
-    if (m := _OTHER_TASK.search(low)) is not None:
-        return f"it asks for something else ({m.group(0).strip(' .,!?')!r})"
+    for pattern, why in ((_REPORT, "it reports, it does not ask"),
+                         (_HYPOTHETICAL, "it reports or supposes, it does not ask"),
+                         (_REST_ANY, "it leaves some of the boxes in no order"),
+                         (_REST_OPEN, "it leaves some of the boxes in no order"),
+                         (_OTHER_TASK, "it asks for something else")):
+        if (m := pattern.search(low)) is not None:
+            return f"{why} ({m.group(0).strip(' .,!?')!r})"
     for m in _TAKEN_BACK_MID.finditer(low):
         if not keys_named(low[m.end():]):
             return f"it takes its rule back ({m.group(0)!r})"
