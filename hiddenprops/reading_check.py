@@ -57,7 +57,8 @@ _KEY_WORDS = {
               r"feather\w*",
     "stability": r"stab\w*|stead\w*|sturd\w*|contents?|insides?|innards|slosh\w*|rattl\w*|shift\w*|slid\w*|"
                  r"slide\w*|mov(?:e|es|ed|ing|ement)|wobbl\w*|shak\w*|loose\w*|secure\w*|settl\w*|jiggl\w*|"
-                 r"liquids?|spill\w*|leak\w*|solid\w*|firm\w*|packed|clatter\w*|budge\w*|stay put|hold still",
+                 r"liquids?|spill\w*|leak\w*|solid\w*|firm\w*|packed|clatter\w*|budge\w*|stay put|hold still|"
+                 r"restless\w*|unquiet|calm\w*|jumbl\w*|jostl\w*",
     "size": r"siz(?:e|es|ed)|volumes?|bulk\w*|big\w*|larg\w*|small\w*|tin(?:y|ier|iest)|littl\w*|huge\w*|room(?:y|ier|iest)|"
             r"chunk\w*|compact|giant|enormous|hulking|capacity|takes? up (?:the )?(?:most|least|more|less) (?:room|space)",
     "footprint": r"footprints?|base areas?|bases|(?<!at the )(?<!on the )(?<!to the )(?<!the )base|bottom (?:face|surface|area)s?|"
@@ -110,7 +111,7 @@ _CONDITION = re.compile(r"(?:^|[.;,:!?]\s*|\b(?:but|and|only)\s+)(?:if|when|unle
 #: a condition that is a tie, a key, or courtesy ("if two weigh the same", "if a box is heavy",
 #: "if you can", "when stacking"), not one about the world
 _NOT_WORLD = re.compile(r"\b(?:same|equal\w*|tie\w*|identic\w*|match\w*|similar\w*|alike|level|draw|"
-                        r"two (?:boxes|of them|ones)|touch\w*|adjacent|neighbou?r\w*|done|finished|built|complete\w*|"
+                        r"two (?:boxes|of them|ones|are|have)|just as|touch\w*|adjacent|neighbou?r\w*|done|finished|built|complete\w*|"
                         r"you can|possible|trouble|doubt|stack\w*|load\w*|plac\w*|build\w*|you|i|we)\b")
 
 
@@ -357,7 +358,7 @@ def keys_named(text: str) -> set[str]:
     ("sloshes", "bottom face")."""
     from .preference_parser import _keys_named
 
-    low = text.lower()
+    low = text.lower().replace("_", " ")  # "base_area desc": a code name is its words
     return _keys_named(low) | {k for k, r in _KEY_WORD_RE.items() if r.search(low)} | _misspelt_keys(low)
 
 

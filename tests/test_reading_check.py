@@ -21,6 +21,9 @@ from hiddenprops.reading_check import clause_readings, disagreement, keys_named
     ("sort by width x depth, descending from the ground", {"footprint"}),
     # an English word one edit from a key word names nothing ("shiny", "tight", "loser")
     ("the shiny ones low, the tight ones high", set()), ("the huger one below", {"size"}),
+    # session 23: a code name is its words; restless, calm and jostling contents are stability
+    ("ORDER BY base_area DESC", {"footprint"}), ("restless cargo up top", {"stability"}),
+    ("the calmest crate lowest", {"stability"}), ("jostling goods high", {"stability"}),
 ])
 def test_keys_named(text, keys):
     assert keys_named(text) == keys
@@ -272,6 +275,13 @@ def test_contradictions_are_named(text, reading, why):
     ("Heaviest at the bottom, lightest on top, nothing on top of the lightest one.", "weight"),
     # session 22: a label that is not a task, a rule taken back only for a key said after it
     ("Label aside, put the heaviest at the bottom.", "weight"),
+    # session 23: a tie said "if two are just as ...", key words of code names and of restless goods
+    ("Calm goods low; if two are just as calm, the heavier one lower.", "stability & weight"),
+    ("If two are just as restless, the wider base goes under; otherwise the most restless goods on top.",
+     "stability & footprint"),
+    ("sort by (weight_kg desc, base_area asc); index 0 is the floor", "weight & footprint ascending"),
+    ("The most restless freight at the base, and for equal restlessness the smaller box lower.",
+     "stability ascending & size ascending"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
