@@ -40,7 +40,7 @@ ADJECTIVES: dict[str, tuple[str, int]] = {}
 for _key, _hi, _lo in (
     ("weight",
      "heavy heavier heaviest hefty heftier heftiest weighty weightier weightiest massive heavily "
-     "ponderous heavyweight heavyweights leaden",
+     "ponderous heavyweight heavyweights leaden beefy beefier beefiest",
      "light lighter lightest lightweight lightweights light-weight feather-light featherlight featherweight "
      "featherweights"),
     ("stability",
@@ -50,7 +50,7 @@ for _key, _hi, _lo in (
      "unstable wobbly wobblier wobbliest rattling rattly rattlier rattliest rattle rattles loose "
      "looser loosest shaky shakier shakiest flimsy flimsier flimsiest unsteady rickety wobbling "
      "jiggly sloshing sloshy sloshier sloshiest shifty shiftier shiftiest clattery clattering clatter "
-     "clatters clanking noisy noisier noisiest unsettled"),
+     "clatters clanking noisy noisier noisiest unsettled restless jittery"),
     ("size",
      "big bigger biggest large larger largest bulky bulkier bulkiest chunky chunkier chunkiest "
      "huge roomy roomier roomiest voluminous hulking giant enormous oversized sizable sizeable",

@@ -1321,13 +1321,23 @@ FORMS_22 = [
     ("the more a box weighs, the lower a box should go unless it is red", None),
 ]
 
+#: session 23: "beefy" is heavy; "restless" and "jittery" contents move
+FORMS_23 = [
+    ("beefiest box at the bottom", "weight"),
+    ("the beefier the box, the higher it goes", "weight ascending"),
+    ("restless boxes on top, then by size", "stability & size"),
+    ("jittery crates at the base", "stability ascending"),
+    ("the least restless box on top", "stability ascending"),
+    ("beefy-ish boxes at the bottom", None),
+]
+
 
 EXACT = {"session 14 guards": GUARDED_14, "session 15 forms": READ_15,
          "session 15 footprint comparatives": READ_15B, "session 15 declared order": DECLARED_15,
          "session 16 plain forms": PLAIN_16, "session 17 sort lists": SORT_LISTS_17,
          "session 18 forms": FORMS_18, "session 19 forms": FORMS_19,
          "session 20 forms": FORMS_20, "session 21 forms": FORMS_21,
-         "session 22 forms": FORMS_22}
+         "session 22 forms": FORMS_22, "session 23 forms": FORMS_23}
 EXACT_CASES = [(group, text, want) for group, cases in EXACT.items() for text, want in cases]
 
 
