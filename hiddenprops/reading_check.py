@@ -56,7 +56,8 @@ _KEY_WORDS = {
     "weight": r"weigh\w*|heav\w*|light(?:er|est|weights?)?|mass|masses|kilos?|kilograms?|kg|pounds?|lbs?|heft\w*|"
               r"feather\w*",
     "stability": r"stab\w*|stead\w*|sturd\w*|contents?|insides?|innards|slosh\w*|rattl\w*|shift\w*|slid\w*|"
-                 r"slide\w*|mov(?:e|es|ed|ing|ement)|wobbl\w*|shak\w*|loose\w*|secure\w*|settl\w*|jiggl\w*|"
+                 r"slide\w*|mov(?:e|es|ed|ing|ement)(?!\s+(?:house|home|furniture|flats?|offices?|day|vans?|trucks?|"
+                 r"company|crews?))|wobbl\w*|shak\w*|loose\w*|secure\w*|settl\w*|jiggl\w*|"
                  r"liquids?|spill\w*|leak\w*|solid\w*|firm\w*|packed|clatter\w*|budge\w*|stay put|hold still|"
                  r"restless\w*|unquiet|calm\w*|jumbl\w*|jostl\w*",
     "size": r"siz(?:e|es|ed)|volumes?|bulk\w*|big\w*|larg\w*|small\w*|tin(?:y|ier|iest)|littl\w*|huge\w*|room(?:y|ier|iest)|"

@@ -24,6 +24,8 @@ from hiddenprops.reading_check import clause_readings, disagreement, keys_named
     # session 23: a code name is its words; restless, calm and jostling contents are stability
     ("ORDER BY base_area DESC", {"footprint"}), ("restless cargo up top", {"stability"}),
     ("the calmest crate lowest", {"stability"}), ("jostling goods high", {"stability"}),
+    # moving house is not contents that move
+    ("we're moving house: heaviest at the bottom", {"weight"}), ("contents moving about", {"stability"}),
 ])
 def test_keys_named(text, keys):
     assert keys_named(text) == keys
@@ -282,6 +284,7 @@ def test_contradictions_are_named(text, reading, why):
     ("sort by (weight_kg desc, base_area asc); index 0 is the floor", "weight & footprint ascending"),
     ("The most restless freight at the base, and for equal restlessness the smaller box lower.",
      "stability ascending & size ascending"),
+    ("Moving house again, and the rule never changes, same as last time: biggest at the bottom.", "size"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
