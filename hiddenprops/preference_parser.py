@@ -1219,7 +1219,8 @@ def _clause(clause: str, readings: list[Reading], full: str) -> tuple[list[tuple
             # one negation, before the relation: "no heavy box on a light one", "a wobbly box
             # should never go under a steady one"
             at = words.index(r[0], adjs[0][2])
-            if not (len(neg) == 1 and neg[0] in ("no", "never", "don't", "dont", "avoid", "not")
+            if not (len(neg) == 1 and neg[0] in ("no", "never", "don't", "dont", "avoid", "not", "mustn't",
+                                                 "shouldn't", "can't", "cannot")
                     and words.index(neg[0]) < at):
                 raise ReadError(f"cannot read preference {full!r}: the negation in {clause!r}")
             pos = -pos

@@ -1329,6 +1329,15 @@ FORMS_23 = [
     ("jittery crates at the base", "stability ascending"),
     ("the least restless box on top", "stability ascending"),
     ("beefy-ish boxes at the bottom", None),
+    # a relation negated with "mustn't", "shouldn't", "can't" or "cannot", as with "never"
+    ("a smaller box mustn't ever be underneath a bigger one", "size"),
+    ("the shakier mustn't be underneath the steadier", "stability"),
+    ("a light box can't be under a heavy one", "weight"),
+    ("wide boxes cannot sit on narrow ones", "footprint"),
+    ("Lightest at the bottom; if two weigh the same, a big one shouldn't go on a small one.",
+     "weight ascending & size"),
+    ("a heavy box mustn't be on a light one unless it is red", None),
+    ("a heavy box mustn't not be on a light one", None),
 ]
 
 
