@@ -545,6 +545,42 @@ def _placed_clauses(text: str, pieces: list[tuple[str, int, bool]] | None = None
     return clauses
 
 
+#: what a range said in a text counted from the top is read as: "from top to bottom, <range>"
+_FROM_THE_TOP = "from top to bottom, "
+
+
+def _counted_from_the_top(text: str, pieces: list[tuple[str, int, bool]]) -> list[tuple[str, str]]:
+    """(clause, reading) of each clause of a text counted from the top down ("From top to bottom:
+    lightest to heaviest; if tied on weight, from most stable to least stable") that names no
+    place, no placing order and no orientation of its own and is under no unread negation, read
+    as the rule parser reads it in the text's orientation: the range "from most stable to least
+    stable" then puts the least stable lowest.  A clause the parser does not read so, or reads
+    as more than one key, gives nothing."""
+    from .preferences import reading
+
+    cue = _TOP_DOWN.search(text.lower())
+    if cue is None:
+        return []
+    out = []
+    for clause, at, negated in pieces:
+        c = clause.strip(" -\u2013\u2014>").strip()
+        low = c.lower()
+        if negated or at + len(clause) <= cue.start() or not c or _ORDER_WORDS.search(low):
+            continue
+        if (own := _TOP_DOWN.search(low)) is not None:
+            # "equal weight -> top down from big to small": what follows the clause's own orientation
+            c = c[own.end():].strip(" ,:")
+            low = c.lower()
+        end = re.search(r"[.;!?]|$", text[at + len(clause):])
+        after = text[at + len(clause):at + len(clause) + end.start()].lower()  # the rest of its sentence
+        if not c or any(_PLACED.search(x) or _TOP_DOWN.search(x) or _PARSER_TOP_DOWN.search(x) for x in (low, after)):
+            continue  # a place or an orientation of its own ("wide to narrow, bottom to top"): not counted from the top
+        r = reading(_FROM_THE_TOP + c)
+        if r is not None and len(r.parts) == 1:
+            out.append((c, r.name))
+    return out
+
+
 def check_reading(text: str, name: str) -> tuple[str | None, bool]:
     """(:func:`disagreement`, :func:`confirmed`) of the reading ``name`` of ``text``, with the
     text's clauses read once."""
@@ -591,6 +627,9 @@ def check_reading(text: str, name: str) -> tuple[str | None, bool]:
         if by_key.get(said.split()[0]) != said:
             return f"the clause {clause!r} reads as {said!r}", False
     if top_down:
+        for clause, said in _counted_from_the_top(text, pieces):
+            if by_key.get(said.split()[0], said) != said:
+                return f"the clause {clause!r}, counted from the top as the text says, reads as {said!r}", False
         return None, False
     if _priority_guard(low) is not None:
         return None, False

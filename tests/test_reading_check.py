@@ -186,6 +186,14 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
     ("Stick a red label on the heaviest box.", "weight", "something else"),
     ("Take the lightest box to the van, please.", "weight ascending", "something else"),
     ("Box five has the widest base.", "footprint", "fact about one box"),
+    # session 23, from blind set 26 (said otherwise here): a text counted from the top down whose
+    # tie-break is a range with no place of its own is counted from the top too
+    ("Top to bottom: small to big; same size, from light to heavy.", "size & weight ascending",
+     "counted from the top"),
+    ("Reading from the top: steadiest to shakiest. Ties: from narrow bases to wide bases.",
+     "stability ascending & footprint ascending", "counted from the top"),
+    ("From the top down: heavy to light; equal weight -> top down from small to big.",
+     "weight ascending & size ascending", "counted from the top"),
 ])
 def test_contradictions_are_named(text, reading, why):
     got = disagreement(text, reading)
@@ -285,6 +293,15 @@ def test_contradictions_are_named(text, reading, why):
     ("The most restless freight at the base, and for equal restlessness the smaller box lower.",
      "stability ascending & size ascending"),
     ("Moving house again, and the rule never changes, same as last time: biggest at the bottom.", "size"),
+    # the same texts read the other way pass; a range with a place or an orientation of its own is
+    # not counted from the top
+    ("Top to bottom: small to big; same size, from light to heavy.", "size & weight"),
+    ("Reading from the top: steadiest to shakiest. Ties: from narrow bases to wide bases.",
+     "stability ascending & footprint"),
+    ("From the top down: heavy to light; equal weight -> top down from small to big.",
+     "weight ascending & size"),
+    ("light to heavy, top to bottom; wide to narrow, bottom to top", "weight & footprint"),
+    ("Top to bottom: small to big; ties: light to heavy going up.", "size & weight ascending"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
