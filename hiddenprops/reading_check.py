@@ -413,6 +413,19 @@ _UNTIL = re.compile(r"\b(?:until|till|down to|all the way (?:down |up )?to|right
 #: a place said as a label: "floor: biggest volume", "top - the smallest"
 _PLACE_LABEL = {"floor": "bottom", "bottom": "bottom", "base": "bottom", "ground": "bottom", "bottom slot": "bottom",
                 "floor level": "bottom", "top": "top", "top slot": "top", "very top": "top"}
+#: a place said as the placing order, whichever way the text counts: "final box placed: the
+#: narrowest base" (placed first is the bottom, placed last the top)
+_PLACING_LABEL = re.compile(r"(?:the )?(?:(first|last|final|very last|very first) (?:box |one |crate )?"
+                            r"(?:placed|to be placed|put down|laid down|set down|down|placement)|"
+                            r"(first|last|final) placement)")
+
+
+def _place_label(clause: str) -> str | None:
+    """The place that a clause said as a label names ("floor", "top slot", "final box placed"), or None."""
+    low = clause.lower()
+    if (m := _PLACING_LABEL.fullmatch(low)) is not None:
+        return "bottom" if "first" in (m.group(1) or m.group(2)) else "top"
+    return _PLACE_LABEL.get(low)
 
 
 #: a word that can only be of the size (volume), not of the base: a size word of a clause in a text
@@ -487,7 +500,7 @@ def _clause_readings(text: str, pieces: list[tuple[str, int, bool]] | None = Non
     label = None
     for clause, at, negated in pieces if pieces is not None else _pieces(text):
         c = clause.strip()
-        place, label = label, _PLACE_LABEL.get(c.lower())
+        place, label = label, _place_label(c)
         if label is not None or c == text.strip() or negated:
             continue  # a place label, the whole text (it is not a clause of itself), or under a negation
         if place is not None and c:

@@ -194,6 +194,8 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
      "stability ascending & footprint ascending", "counted from the top"),
     ("From the top down: heavy to light; equal weight -> top down from small to big.",
      "weight ascending & size ascending", "counted from the top"),
+    ("Last box placed: the one with the widest base.", "footprint", "reads as 'footprint ascending'"),
+    ("Very first box put down: the lightest.", "weight", "reads as 'weight ascending'"),
 ])
 def test_contradictions_are_named(text, reading, why):
     got = disagreement(text, reading)
@@ -302,6 +304,7 @@ def test_contradictions_are_named(text, reading, why):
      "weight ascending & size"),
     ("light to heavy, top to bottom; wide to narrow, bottom to top", "weight & footprint"),
     ("Top to bottom: small to big; ties: light to heavy going up.", "size & weight ascending"),
+    ("Seen from above - last one put down: the biggest box.", "size ascending"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
@@ -323,6 +326,11 @@ def test_agreeing_readings_pass(text, reading):
     # a piece after an unread negation in its sentence is not read on its own: it confirms nothing
     ("I don't want any box with tight, settled contents sitting under one with loose contents.", "stability", False),
     ("no, anything that weighs a lot goes on top", "weight ascending", True),  # a bare "no" is an aside
+    # session 23: a place said as the placing order ("first box placed:", "final box placed:"),
+    # whichever way the text counts
+    ("First box placed: the sturdiest one. Final box placed: the shakiest one.", "stability", True),
+    ("Last one put down: the biggest box.", "size ascending", True),
+    ("Last box placed: the heaviest.", "weight", False),
 ])
 def test_confirmed_readings(text, reading, want):
     from hiddenprops.reading_check import confirmed
