@@ -509,7 +509,7 @@ def _clause_readings(text: str, pieces: list[tuple[str, int, bool]] | None = Non
             c = _LEAD.sub("", c.lower())  # the place is said: the lead adds nothing
         # "lighter and lighter until the floor" goes toward the floor
         c = _UNTIL.sub(r"toward the \1", c)
-        if not c or not _PLACED.search(c.lower()):
+        if not c or not _says_a_place(c.lower()):
             continue
         r = reading(c)
         if r is None or len(r.parts) != 1:
@@ -558,6 +558,17 @@ def _placed_clauses(text: str, pieces: list[tuple[str, int, bool]] | None = None
     return clauses
 
 
+#: a place of a clause's own, for a range counted from the top: as :data:`_PLACED`, but "base" there
+#: is the footprint's noun ("widest base to narrowest base")
+_OWN_PLACE = re.compile(_PLACED.pattern.replace("|base|", "|"))
+#: "base" as a place: "at the base", "on the base", not "wide base to narrow base" or "by base area"
+_BASE_PLACE = re.compile(r"\b(?:at|on|to|toward|towards|near|by) (?:the )?(?:very )?base\b(?!\s*area)")
+
+
+def _says_a_place(low: str) -> bool:
+    """Whether a lower-case clause says where or which way (:data:`_PLACED`), "base" counting only as
+    a place ("at the base"), not as the footprint's noun ("widest base to narrowest base")."""
+    return _OWN_PLACE.search(low) is not None or _BASE_PLACE.search(low) is not None
 #: what a range said in a text counted from the top is read as: "from top to bottom, <range>"
 _FROM_THE_TOP = "from top to bottom, "
 
@@ -586,7 +597,7 @@ def _counted_from_the_top(text: str, pieces: list[tuple[str, int, bool]]) -> lis
             low = c.lower()
         end = re.search(r"[.;!?]|$", text[at + len(clause):])
         after = text[at + len(clause):at + len(clause) + end.start()].lower()  # the rest of its sentence
-        if not c or any(_PLACED.search(x) or _TOP_DOWN.search(x) or _PARSER_TOP_DOWN.search(x) for x in (low, after)):
+        if not c or any(_OWN_PLACE.search(x) or _TOP_DOWN.search(x) or _PARSER_TOP_DOWN.search(x) for x in (low, after)):
             continue  # a place or an orientation of its own ("wide to narrow, bottom to top"): not counted from the top
         r = reading(_FROM_THE_TOP + c)
         if r is not None and len(r.parts) == 1:

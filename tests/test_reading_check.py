@@ -196,6 +196,8 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
      "weight ascending & size ascending", "counted from the top"),
     ("Last box placed: the one with the widest base.", "footprint", "reads as 'footprint ascending'"),
     ("Very first box put down: the lightest.", "weight", "reads as 'weight ascending'"),
+    ("From the top down: steadiest to shakiest, and, for equally steady boxes, narrowest base to widest base.",
+     "stability ascending & footprint ascending", "counted from the top"),
 ])
 def test_contradictions_are_named(text, reading, why):
     got = disagreement(text, reading)
@@ -305,6 +307,12 @@ def test_contradictions_are_named(text, reading, why):
     ("light to heavy, top to bottom; wide to narrow, bottom to top", "weight & footprint"),
     ("Top to bottom: small to big; ties: light to heavy going up.", "size & weight ascending"),
     ("Seen from above - last one put down: the biggest box.", "size ascending"),
+    # "base" is a place only as one ("at the base"), not as the footprint's noun
+    ("From the top down: steadiest to shakiest, and, for equally steady boxes, narrowest base to widest base.",
+     "stability ascending & footprint"),
+    ("Top down: wide base to narrow base.", "footprint ascending"),
+    ("Priority: weight, then base area. Lightest at the bottom, smaller base lower.",
+     "weight ascending & footprint ascending"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
