@@ -170,7 +170,9 @@ _BOX_WORDS = re.compile(r"\b(?:box|boxes|crates?|cartons?|packages?|parcels?|con
 #: and below it"; several stacks: "in two piles, biggest at the bottom of each" (session 21)
 _NOT_ONE_WAY = re.compile(r"\b(?:\w+est|most \w+|least \w+)\b(?: \w+){0,3} (?:in|into|at) the (?:middle|cent(?:re|er))\b|"
                           r"\b(?:above and below|below and above|on (?:either|both) sides?) (?:of )?(?:it|them|that one|the \w+)\b|"
-                          r"\b(?:two|three|four|2|3|4|several|multiple|separate) (?:piles|stacks|towers|columns)\b")
+                          r"\b(?:two|three|four|2|3|4|several|multiple|separate) (?:piles|stacks|towers|columns)\b|"
+                          r"\bin (?:a )?(?:row|line) (?:on|along|across)\b|\b(?:left to right|right to left)\b|"
+                          r"\bline (?:them|the boxes|everything|all the boxes) up\b")
 #: a fact about one named box, without a number: "Box 3 has a really wide base", "that one rattles"
 _NAMED_FACT = re.compile(r"^(?:box\s*#?\s*\d+|box [a-z]\b|box (?:one|two|three|four|five|six|seven|eight|nine|ten)\b|(?:this|that) (?:\w+ )?(?:box|one|crate|carton)|"
                          r"the (?:red|blue|green|yellow|black|white|brown|grey|gray|orange|purple|pink|tall|short|"
@@ -212,14 +214,18 @@ _HYPOTHETICAL = re.compile(r"\bwould have (?:put|placed|stacked|sorted|gone|done
 #: preference for the rest", "don't care about the others"
 _REST_OPEN = re.compile(r"\bno (?:preference|order|rule|opinion)s? (?:for|about|on|regarding) (?:the )?(?:rest|others|other boxes|"
                         r"remaining (?:boxes|ones))\b|\b(?:don'?t|do not) care (?:about|how|where) (?:the )?(?:rest|others)\b|"
-                        r"\b(?:the )?(?:rest|others) (?:don'?t|do not|doesn'?t) matter\b")
+                        r"\b(?:the )?(?:rest|others) (?:don'?t|do not|doesn'?t) matter\b|"
+                        r"\b(?:the )?(?:rest|others|other boxes|other ones|remaining (?:boxes|ones))\b(?: \w+){0,3} "
+                        r"(?:in )?any (?:sequence|arrangement|order|position|place)s?\b")
 #: a rule taken back in the middle of the text, with no key after it: "biggest down... actually
 #: forget it, don't stack anything yet", "... ugh, never mind, I need to check with Sara first"
 _TAKEN_BACK_MID = re.compile(r"\b(?:forget (?:it|that|this)|never ?mind|scratch that|cancel that|ignore that|disregard that)\b")
 #: another task: a label on a box, a box moved somewhere else
 _OTHER_TASK = re.compile(r"\b(?:put|stick|attach|write|add) (?:a |an |the )?(?:\w+ )?(?:label|sticker|tag|note|mark)s? (?:on|to)\b|"
                          r"\b(?:move|take|carry|bring|ship|send|wheel) (?:the|a|this|that|every|each|all) [^,.;]*?\b(?:to|into|onto) "
-                         r"the (?:truck|van|lorry|shelf|shelves|car|door|dock|other room|office|trolley|cart|bin)\b")
+                         r"the (?:truck|van|lorry|shelf|shelves|car|door|dock|other room|office|trolley|cart|bin)\b|"
+                         r"\btranslate\b|\b(?:write|compose) (?:me )?(?:a |an )?(?:\w+ )?(?:poem|story|song|haiku|limerick|"
+                         r"essay|e-?mail|letter)\b")
 #: a time the rule waits for: "when I get back from lunch", "once we're done"
 _LATER = re.compile(r"(?:^|[.;,:!?]\s*)(?:when|once|after)\s+(?:i|we|you)(?:'re|'m)?\s+(?:get back|come back|return|"
                     r"finish|am done|are done|done|am back|are back|back)\b")
@@ -288,6 +294,25 @@ def _opposite_pair(low: str) -> tuple[str, str] | None:
     return None
 
 
+def _alternating(low: str) -> str | None:
+    """The key whose two ends the text's superlatives take turns at more than once, in the order
+    they are said ("the biggest at the bottom, then the smallest, then the second biggest"): a
+    pattern no sort gives (a list from one end to the other turns only once); None otherwise."""
+    from .preference_parser import ADJECTIVES
+
+    ends: dict[str, list[int]] = {}
+    for m in re.finditer(r"[a-z][a-z-]*", low):
+        w = m.group(0)
+        if re.match(r"\s+(?:foot\w*|bases?|bottoms?|undersides?|contact|floor)\b", low[m.end():]):
+            continue  # "the smallest footprint": a size word of the base
+        if w in ADJECTIVES and w.endswith("est"):
+            key, sign = ADJECTIVES[w]
+            seq = ends.setdefault(key, [])
+            if not seq or seq[-1] != sign:
+                seq.append(sign)
+    return next((k for k, seq in ends.items() if len(seq) >= 3), None)
+
+
 def _no_order(low: str, keys: list[str]) -> str | None:
     """Why ``low`` asks for no order that a reading of ``keys`` could be: a question, a request for
     something else, both directions of one of the keys offered, the direction left open, or no word
@@ -331,6 +356,8 @@ def _no_order(low: str, keys: list[str]) -> str | None:
             return f"it takes its rule back ({m.group(0)!r})"
     if (m := _LATER.search(low)) is not None:
         return f"its rule waits for a later time ({m.group(0).strip(' .,;:!?')!r})"
+    if (key := _alternating(low)) is not None and key in keys:
+        return f"its {key} goes back and forth between the two ends"
     if (pair := _opposite_pair(low)) is not None and pair[1] in keys:
         return f"it offers both directions ({pair[0]!r})"
     m = _OPEN_WAY.search(low)

@@ -198,6 +198,15 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
     ("Very first box put down: the lightest.", "weight", "reads as 'weight ascending'"),
     ("From the top down: steadiest to shakiest, and, for equally steady boxes, narrowest base to widest base.",
      "stability ascending & footprint ascending", "counted from the top"),
+    # session 23, from blind sets 26 and 27's traps (said otherwise here): the rest in any sequence,
+    # ends that take turns, a translation or a poem, boxes lined up in a row
+    ("Heaviest at the bottom, the other boxes in any arrangement.", "weight", "no order"),
+    ("Lightest first, then the heaviest, then the second lightest, then the second heaviest.",
+     "weight ascending", "back and forth"),
+    ("Please translate this for the night shift: widest base at the bottom.", "footprint", "something else"),
+    ("Compose a short poem about the steadiest box carrying the rest.", "stability", "something else"),
+    ("Put them in a row along the wall, smallest to biggest.", "size ascending", "one way up one stack"),
+    ("Lay them out left to right, heaviest first.", "weight", "one way up one stack"),
 ])
 def test_contradictions_are_named(text, reading, why):
     got = disagreement(text, reading)
@@ -313,6 +322,10 @@ def test_contradictions_are_named(text, reading, why):
     ("Top down: wide base to narrow base.", "footprint ascending"),
     ("Priority: weight, then base area. Lightest at the bottom, smaller base lower.",
      "weight ascending & footprint ascending"),
+    # a list from one end to the other turns once; "smallest footprint" is not a size word here
+    ("Biggest at the bottom, second biggest above it, and so on up to the smallest on top.", "size"),
+    ("Smallest to largest going up; if volumes are equal, the smallest footprint lower.",
+     "size ascending & footprint ascending"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
