@@ -613,17 +613,25 @@ def _counted_from_the_top(text: str, pieces: list[tuple[str, int, bool]]) -> lis
     if cue is None:
         return []
     out = []
-    for clause, at, negated in pieces:
+    for i, (clause, at, negated) in enumerate(pieces):
         c = clause.strip(" -\u2013\u2014>").strip()
         low = c.lower()
         if negated or at + len(clause) <= cue.start() or not c or _ORDER_WORDS.search(low):
             continue
         if (own := _TOP_DOWN.search(low)) is not None:
             # "equal weight -> top down from big to small": what follows the clause's own orientation
-            c = c[own.end():].strip(" ,:")
+            # (the same as the text's), or what comes before it ("biggest to smallest going down")
+            c = c[own.end():].strip(" ,:") or c[:own.start()].strip(" ,:")
             low = c.lower()
-        end = re.search(r"[.;!?]|$", text[at + len(clause):])
-        after = text[at + len(clause):at + len(clause) + end.start()].lower()  # the rest of its sentence
+        # "biggest to smallest going down", "heaviest down to lightest": the text's own way, said again
+        c = re.sub(r"\s+(?:(?:going|moving|heading|as you go) )?down(?:wards?)?(?=\s*$)", "", c)
+        c = re.sub(r"\bdown to\b", "to", c)
+        c = re.sub(r"^(?:(?:the )?ties|tied ones|tie-?breaks?)\s+(?:go|goes|run|runs)\s+", "", c, flags=re.I)  # "ties go ..."
+        low = c.lower()
+        # the piece after it when only a comma parts them ("wide to narrow, bottom to top")
+        nxt = pieces[i + 1] if i + 1 < len(pieces) else None
+        after = nxt[0].lower() if nxt is not None and text[at + len(clause):nxt[1]].strip() == "," else ""
+        after = re.sub(r"\bdown to\b", "to", after)
         if not c or any(_OWN_PLACE.search(x) or _TOP_DOWN.search(x) or _PARSER_TOP_DOWN.search(x) for x in (low, after)):
             continue  # a place or an orientation of its own ("wide to narrow, bottom to top"): not counted from the top
         r = reading(_FROM_THE_TOP + c)

@@ -207,6 +207,11 @@ def test_clause_readings_take_only_clauses_that_place_a_key():
     ("Compose a short poem about the steadiest box carrying the rest.", "stability", "something else"),
     ("Put them in a row along the wall, smallest to biggest.", "size ascending", "one way up one stack"),
     ("Lay them out left to right, heaviest first.", "weight", "one way up one stack"),
+    # a range counted from the top may say "down" again ("going down", "down to"), and "ties go ..."
+    ("Top down: light to heavy; ties go wide to narrow going down.", "weight & footprint",
+     "counted from the top"),
+    ("From the top: biggest to smallest, and for equal sizes, steadiest down to shakiest.",
+     "size ascending & stability", "counted from the top"),
 ])
 def test_contradictions_are_named(text, reading, why):
     got = disagreement(text, reading)
@@ -326,6 +331,9 @@ def test_contradictions_are_named(text, reading, why):
     ("Biggest at the bottom, second biggest above it, and so on up to the smallest on top.", "size"),
     ("Smallest to largest going up; if volumes are equal, the smallest footprint lower.",
      "size ascending & footprint ascending"),
+    ("Top down: light to heavy; ties go wide to narrow going down.", "weight & footprint ascending"),
+    ("From the top: biggest to smallest, and for equal sizes, steadiest down to shakiest.",
+     "size ascending & stability ascending"),
 ])
 def test_agreeing_readings_pass(text, reading):
     assert disagreement(text, reading) is None
