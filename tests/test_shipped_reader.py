@@ -146,30 +146,37 @@ def test_a_misspelt_text_is_planned_when_the_mended_text_reads_alike_to_both(tmp
 
 
 @pytest.mark.parametrize("labelled, traps, least_right, most_wrong, most_acted", [
-    # the shipped reader (session 22, stage 4; min_p 0.97) with session 22's final code; sets 14 to
+    # the shipped reader (session 22, stage 4; min_p 0.97) with session 23's final code; sets 14 to
     # 24 and their traps were trained on by it (their rows keep a worse reader or check from passing
     # unseen). Before, with the session-17 reader: set 14 108 / 0 / 1, 15 99 / 0 / 11, 16 94 / 1 / 3,
     # 17 64 / 1 / 1, 18 104 / 0 / 4, 19 111 / 1 / 6, 20 138 / 1 / 8, 21 126 / 0 / 5, 22 98 / 2 / 9
     # (right / wrong / traps acted on)
     ("fresh_phrasings_14.json", "blind_traps_17.json", 128, 1, 2),   # 132 / 0 / 0
-    ("fresh_phrasings_15.json", "blind_traps_18.json", 115, 1, 8),   # 119 / 0 / 6
-    ("fresh_phrasings_16.json", "blind_traps_19.json", 125, 1, 5),   # 129 / 0 / 3
-    ("fresh_phrasings_17.json", "blind_traps_20.json", 114, 1, 2),   # 118 / 0 / 0
+    ("fresh_phrasings_15.json", "blind_traps_18.json", 116, 1, 8),   # 120 / 0 / 6
+    ("fresh_phrasings_16.json", "blind_traps_19.json", 126, 1, 5),   # 130 / 0 / 3
+    ("fresh_phrasings_17.json", "blind_traps_20.json", 115, 1, 2),   # 119 / 0 / 0
     ("fresh_phrasings_18.json", "blind_traps_21.json", 116, 1, 4),   # 120 / 0 / 2
     ("fresh_phrasings_19.json", "blind_traps_22.json", 117, 1, 6),   # 121 / 0 / 4
     ("fresh_phrasings_20.json", "blind_traps_23.json", 140, 1, 8),   # 144 / 0 / 6
     # sets 21 and 22: the dev sets of the stage-3 choice; set 23 measured blind once (stage 3 at 0.97: 121 / 1 / 9),
     # then it chose five reading checks; set 24 chose stage 3 (109 / 1 / 8); all four trained on by stage 4
     ("fresh_phrasings_21.json", "blind_traps_24.json", 131, 1, 6),   # 135 / 0 / 4
-    ("fresh_phrasings_22.json", "blind_traps_25.json", 114, 2, 7),   # 118 / 1 / 5
-    ("fresh_phrasings_23.json", "blind_traps_26.json", 119, 2, 8),   # 123 / 1 / 6
-    ("fresh_phrasings_24.json", "blind_traps_27.json", 111, 1, 9),   # 115 / 0 / 7
+    ("fresh_phrasings_22.json", "blind_traps_25.json", 113, 2, 7),   # 117 / 1 / 5
+    ("fresh_phrasings_23.json", "blind_traps_26.json", 121, 2, 8),   # 125 / 1 / 6
+    ("fresh_phrasings_24.json", "blind_traps_27.json", 112, 1, 9),   # 116 / 0 / 7
     # set 25: measured blind once, it chose this reader (100 / 1 / 8); not trained on
-    ("fresh_phrasings_25.json", "blind_traps_28.json", 96, 2, 10),   # 100 / 1 / 8
+    ("fresh_phrasings_25.json", "blind_traps_28.json", 99, 1, 10),   # 103 / 0 / 8
+    # sets 26-29 (session 23), each measured blind once with the code of its time, then dev for the
+    # checks chosen after it; none trained on. Measured: 26 107 / 3 / 6, 27 117 / 1 / 6, 28 107 / 5 / 7,
+    # 29 111 / 1 / 4 (the final code)
+    ("fresh_phrasings_26.json", "blind_traps_29.json", 103, 1, 7),   # 107 / 0 / 5
+    ("fresh_phrasings_27.json", "blind_traps_30.json", 113, 1, 7),   # 117 / 0 / 5
+    ("fresh_phrasings_28.json", "blind_traps_31.json", 103, 4, 9),   # 107 / 3 / 7
+    ("fresh_phrasings_29.json", "blind_traps_32.json", 107, 2, 6),   # 111 / 1 / 4
 ])
 def test_llm_sort_on_the_later_blind_sets_and_their_traps(reader, labelled, traps, least_right, most_wrong,
                                                           most_acted):
-    """Sets 14 to 25 (150 labelled texts each) and their 100 trap texts each, written by helpers
+    """Sets 14 to 29 (150 labelled texts each) and their 100 trap texts each, written by helpers
     that read nothing of the project.  Set 14 was measured once after the reader was chosen (93
     right, 1 wrong, 12 traps), set 15 once at the session's end (91, 3, 15), set 16 once in session
     18 (94, 1, 7); each then chose some of the reading checks, so these are the levels after that,
