@@ -455,6 +455,19 @@ def _place_label(clause: str) -> str | None:
     return _PLACE_LABEL.get(low)
 
 
+#: a place said in a clause: as :data:`_PLACED`, but without "base", which is often the footprint's
+#: noun ("widest base to narrowest base"); :data:`_BASE_PLACE` is "base" as a place
+_OWN_PLACE = re.compile(_PLACED.pattern.replace("|base|", "|"))
+#: "base" as a place: "at the base", "on the base", not "wide base to narrow base" or "by base area"
+_BASE_PLACE = re.compile(r"\b(?:at|on|to|toward|towards|near|by) (?:the )?(?:very )?base\b(?!\s*area)")
+
+
+def _says_a_place(low: str) -> bool:
+    """Whether a lower-case clause says where or which way (:data:`_PLACED`), "base" counting only as
+    a place ("at the base"), not as the footprint's noun ("widest base to narrowest base")."""
+    return _OWN_PLACE.search(low) is not None or _BASE_PLACE.search(low) is not None
+
+
 #: a word that can only be of the size (volume), not of the base: a size word of a clause in a text
 #: about footprints counts only with one of these
 _SIZE_ONLY = r"volum\w*|bulk\w*|siz\w*|roomy|chunk\w*"
@@ -585,17 +598,6 @@ def _placed_clauses(text: str, pieces: list[tuple[str, int, bool]] | None = None
     return clauses
 
 
-#: a place of a clause's own, for a range counted from the top: as :data:`_PLACED`, but "base" there
-#: is the footprint's noun ("widest base to narrowest base")
-_OWN_PLACE = re.compile(_PLACED.pattern.replace("|base|", "|"))
-#: "base" as a place: "at the base", "on the base", not "wide base to narrow base" or "by base area"
-_BASE_PLACE = re.compile(r"\b(?:at|on|to|toward|towards|near|by) (?:the )?(?:very )?base\b(?!\s*area)")
-
-
-def _says_a_place(low: str) -> bool:
-    """Whether a lower-case clause says where or which way (:data:`_PLACED`), "base" counting only as
-    a place ("at the base"), not as the footprint's noun ("widest base to narrowest base")."""
-    return _OWN_PLACE.search(low) is not None or _BASE_PLACE.search(low) is not None
 #: what a range said in a text counted from the top is read as: "from top to bottom, <range>"
 _FROM_THE_TOP = "from top to bottom, "
 
